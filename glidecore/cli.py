@@ -1,0 +1,228 @@
+"""The ``glide`` command line.
+
+Every subcommand takes ``--data DIR`` (else $GLIDE_DATA, else ../shared/data).
+Errors in the input print one line ``glide: error: ...`` on stderr and exit
+with status 2, without a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+
+import numpy as np
+
+from .errors import GlideError
+
+DESCRIPTION = """\
+glide: non-equilibrium glide dynamics of animal gliders from their lift and
+drag curves (Yeaton, Socha & Ross 2017). Angles on the command line are in
+degrees; velocities and times are rescaled (dimensionless, eq 2.5-2.8 of the
+paper) unless --physical is given.
+
+A SPECIES is a registered id (see `glide species`) or a path to a .csv with
+header alpha_deg,cl,cd, or to a species .toml file."""
+
+
+def _dump(obj) -> str:
+    def default(o):
+        if isinstance(o, np.generic):
+            return o.item()
+        if isinstance(o, np.ndarray):
+            return o.tolist()
+        raise TypeError(type(o))
+
+    return json.dumps(obj, indent=2, default=default, allow_nan=False)
+
+
+def _write_csv(columns: dict, out=None) -> None:
+    out = out or sys.stdout
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(list(columns))
+    for row in zip(*columns.values()):
+        w.writerow([f"{float(v):.10g}" for v in row])
+
+
+# --- subcommands ----------------------------------------------------------------
+def cmd_species(args) -> int:
+    from .species import REGISTRY
+
+    rows = [sp.summary(args.data) for sp in REGISTRY.values()]
+    if args.json:
+        print(_dump(rows))
+        return 0
+    print(f"{'id':<14} {'name':<40} {'alpha range (deg)':<18} {'epsilon':<10} source")
+    for r in rows:
+        rng = "any" if r["alpha_range_deg"] is None else "{:.4g} .. {:.4g}".format(*r["alpha_range_deg"])
+        eps = "-" if r["physical"] is None else f"{r['physical']['epsilon']:.4g}"
+        print(f"{r['id']:<14} {r['name']:<40} {rng:<18} {eps:<10} {r['citation']}")
+    return 0
+
+
+def _coefficient_table(model, step_deg: float) -> dict:
+    if np.isfinite(model.alpha_min):
+        lo, hi = model.alpha_range_deg
+    else:
+        lo, hi = -90.0, 90.0
+    a_deg = np.arange(lo, hi + 1e-9, step_deg)
+    a_deg[-1] = min(a_deg[-1], hi)
+    a = np.deg2rad(a_deg)
+    cl, cd = model.derivatives(a, order=1)
+    return {"alpha_deg": a_deg, "cl": cl[0], "cd": cd[0], "cl_over_cd": cl[0] / cd[0],
+            "dcl_dalpha_per_rad": cl[1], "dcd_dalpha_per_rad": cd[1]}
+
+
+def cmd_coefficients(args) -> int:
+    from .checks import positive
+    from .species import get_species
+
+    sp = get_species(args.species)
+    model = sp.coefficients(args.data)
+    table = _coefficient_table(model, positive("--step", args.step, "deg"))
+    if args.csv:
+        _write_csv(table)
+        return 0
+    summary = sp.summary(args.data)
+    if args.json:
+        out = {"species": sp.id, "alpha_range_deg": summary["alpha_range_deg"], "fit": table}
+        if summary["kind"] == "spline":
+            out["recipe"] = summary["recipe"]
+            out["data"] = {
+                "lift": {"alpha_deg": np.rad2deg(model.lift.alpha), "cl": model.lift.values},
+                "drag": {"alpha_deg": np.rad2deg(model.drag.alpha), "cd": model.drag.values},
+            }
+        print(_dump(out))
+        return 0
+    print(f"{sp.name} ({sp.id}): {sp.citation}")
+    if summary["kind"] == "spline":
+        r = summary["recipe"]
+        print(f"spline degree {r['degree']}, s = {r['smoothing']:g}, valid alpha "
+              "{:.4g} .. {:.4g} deg".format(*summary["alpha_range_deg"]))
+    print(f"{'alpha_deg':>10} {'CL':>9} {'CD':>9} {'CL/CD':>9}")
+    for a, cl, cd, r in zip(table["alpha_deg"], table["cl"], table["cd"], table["cl_over_cd"]):
+        print(f"{a:10.2f} {cl:9.4f} {cd:9.4f} {r:9.4f}")
+    return 0
+
+
+def _scales_from_args(args, sp):
+    from .errors import ParameterError
+    from .scaling import RHO_AIR, Scales
+
+    rho = RHO_AIR if args.rho is None else args.rho
+    if args.epsilon is not None or args.mass is not None or args.wing_loading is not None:
+        if args.chord is None:
+            raise ParameterError("--chord M is needed with --epsilon, --mass or --wing-loading")
+        if args.epsilon is not None:
+            return Scales(args.epsilon, args.chord)
+        if args.mass is not None:
+            if args.area is None:
+                raise ParameterError("--area M2 is needed with --mass")
+            return Scales.from_mass_area(args.mass, args.chord, args.area, rho)
+        return Scales.from_wing_loading(args.wing_loading, args.chord, rho)
+    return sp.physical_defaults(args.data).scales()
+
+
+def cmd_simulate(args) -> int:
+    from .simulate import simulate
+    from .species import get_species
+
+    sp = get_species(args.species)
+    scales = _scales_from_args(args, sp) if args.physical else None
+    res = simulate(sp, tuple(args.v0), np.deg2rad(args.pitch), t_max=args.t_max, physical=args.physical,
+                   height=args.height, scales=scales, dt=args.dt, data_dir=args.data)
+    if args.csv:
+        _write_csv(res.columns())
+        return 0
+    u = "s" if args.physical else "rescaled"
+    print(f"{sp.name}, pitch {args.pitch:g} deg, v0 = ({args.v0[0]:g}, {args.v0[1]:g}) [{res.units}]")
+    print(f"stopped: {res.status}: {res.message} ({u})")
+    print(f"final: x = {res.x[-1]:.6g}, z = {res.z[-1]:.6g}, vx = {res.vx[-1]:.6g}, vz = {res.vz[-1]:.6g}, "
+          f"gamma = {np.rad2deg(res.gamma[-1]):.4f} deg, alpha = {np.rad2deg(res.alpha[-1]):.4f} deg")
+    print("(use --csv for the whole trajectory)")
+    return 0
+
+
+def cmd_report(args) -> int:
+    from .report import build_reports
+
+    paths = build_reports(args.out, data_dir=args.data, species=args.species)
+    for p in paths:
+        print(p)
+    return 0
+
+
+# --- parser ---------------------------------------------------------------------
+def build_parser() -> argparse.ArgumentParser:
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--data", metavar="DIR", default=None,
+                        help="data folder (default: $GLIDE_DATA, else ../shared/data beside the repository)")
+    p = argparse.ArgumentParser(prog="glide", description=DESCRIPTION,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    s = sub.add_parser("species", parents=[common], help="list the registered species",
+                       description="List the registered species: sources, data files, valid angle-of-attack "
+                                   "range and physical sizes (epsilon, chord).")
+    s.add_argument("--json", action="store_true", help="machine-readable output: a list of species summaries")
+    s.set_defaults(func=cmd_species)
+
+    s = sub.add_parser("coefficients", parents=[common], help="fitted CL, CD of a species",
+                       description="Print the fitted lift and drag coefficients of SPECIES on a grid of angles "
+                                   "of attack over its valid range. Derivatives are per radian.")
+    s.add_argument("species", metavar="SPECIES")
+    g = s.add_mutually_exclusive_group()
+    g.add_argument("--json", action="store_true", help="fit on the grid, the data points and the recipe as JSON")
+    g.add_argument("--csv", action="store_true",
+                   help="CSV columns alpha_deg,cl,cd,cl_over_cd,dcl_dalpha_per_rad,dcd_dalpha_per_rad")
+    s.add_argument("--step", type=float, default=1.0, metavar="DEG", help="grid spacing in degrees (default 1)")
+    s.set_defaults(func=cmd_coefficients)
+
+    s = sub.add_parser("simulate", parents=[common], help="integrate one glide",
+                       description="Integrate one glide (adaptive Dormand-Prince, rtol 1e-10, atol 1e-12) until "
+                                   "the angle of attack leaves the data range, the time limit, or (with --height) "
+                                   "the ground. Rescaled units unless --physical.")
+    s.add_argument("species", metavar="SPECIES")
+    s.add_argument("--pitch", type=float, required=True, metavar="DEG", help="pitch angle theta in degrees")
+    s.add_argument("--v0", type=float, nargs=2, required=True, metavar=("VX", "VZ"),
+                   help="initial velocity (rescaled, or m/s with --physical); VZ < 0 is descending")
+    s.add_argument("--t-max", type=float, default=None, metavar="T",
+                   help="time limit (default rescaled t = 30, as in the paper; seconds with --physical)")
+    s.add_argument("--physical", action="store_true",
+                   help="SI units: v0 in m/s, --height in m, output in s and m (uses the species' epsilon and "
+                        "chord unless --epsilon/--mass/--wing-loading and --chord are given)")
+    s.add_argument("--height", type=float, default=None, metavar="H",
+                   help="launch height (m with --physical, else rescaled); stops at the ground z = 0")
+    s.add_argument("--epsilon", type=float, default=None, help="glide scaling parameter epsilon (with --chord)")
+    s.add_argument("--mass", type=float, default=None, metavar="KG", help="mass in kg (with --chord, --area)")
+    s.add_argument("--area", type=float, default=None, metavar="M2", help="projected area in m^2")
+    s.add_argument("--chord", type=float, default=None, metavar="M", help="chord in m")
+    s.add_argument("--wing-loading", type=float, default=None, metavar="N_M2", help="wing loading in N/m^2")
+    s.add_argument("--rho", type=float, default=None, metavar="KG_M3", help="air density (default 1.204)")
+    s.add_argument("--dt", type=float, default=None, help="output spacing (default: the integrator's steps)")
+    s.add_argument("--csv", action="store_true", help="CSV columns t,x,z,vx,vz,gamma_deg,alpha_deg with a header")
+    s.set_defaults(func=cmd_simulate)
+
+    s = sub.add_parser("report", parents=[common], help="write the HTML reports",
+                       description="Write one HTML report per species (and an index) into --out.")
+    s.add_argument("--out", default="reports", metavar="DIR", help="output folder (default reports/)")
+    s.add_argument("--species", nargs="*", default=None, metavar="SPECIES", help="only these species")
+    s.set_defaults(func=cmd_report)
+    return p
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except GlideError as exc:
+        print(f"glide: error: {exc}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:  # e.g. `glide simulate ... --csv | head`
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

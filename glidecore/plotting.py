@@ -1,0 +1,50 @@
+"""Matplotlib figures (headless 'Agg' backend), returned as PNG bytes or Figures."""
+
+from __future__ import annotations
+
+import io
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def figure_png(fig) -> bytes:
+    """Render a figure to PNG bytes and close it."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def coefficient_figure(model, title: str = ""):
+    """CL, CD and CL/CD against angle of attack (deg): data as markers, fit as lines (paper figure 4)."""
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(9.5, 3.6))
+    if np.isfinite(model.alpha_min):
+        lo, hi = model.alpha_min, model.alpha_max
+    else:
+        lo, hi = np.deg2rad(-30), np.deg2rad(90)
+    a = np.linspace(lo, hi, 400)
+    cl, cd = model.clcd(a)
+    d = np.rad2deg(a)
+    ax1.plot(d, cl, color="tab:blue", label="$C_L$ fit")
+    ax1.plot(d, cd, color="tab:red", label="$C_D$ fit")
+    ax2.plot(d, cl / cd, color="tab:purple", label="$C_L/C_D$ fit")
+    if hasattr(model, "lift"):
+        ax1.plot(np.rad2deg(model.lift.alpha), model.lift.values, "o", ms=4, color="tab:blue", mfc="none",
+                 label="$C_L$ data")
+        ax1.plot(np.rad2deg(model.drag.alpha), model.drag.values, "s", ms=4, color="tab:red", mfc="none",
+                 label="$C_D$ data")
+    for ax in (ax1, ax2):
+        ax.axhline(0, color="0.7", lw=0.8)
+        ax.set_xlabel("angle of attack $\\alpha$ (deg)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, frameon=False)
+    ax1.set_ylabel("force coefficient")
+    ax2.set_ylabel("lift-to-drag ratio")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return fig
