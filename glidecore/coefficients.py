@@ -24,6 +24,8 @@ import numpy as np
 from .errors import OutOfRangeError, ParameterError
 
 OUTSIDE_MODES = ("raise", "nan", "extend")
+#: angles within this many radians past an edge count as inside (floating-point rounding of gamma + theta)
+RANGE_TOL = 1e-12
 
 
 class CoefficientModel:
@@ -48,7 +50,7 @@ class CoefficientModel:
         if outside not in OUTSIDE_MODES:
             raise ParameterError(f"outside must be one of {OUTSIDE_MODES}, got {outside!r}")
         a = np.asarray(alpha, dtype=float)
-        bad = ~((a >= self.alpha_min) & (a <= self.alpha_max))  # NaN counts as outside
+        bad = ~((a >= self.alpha_min - RANGE_TOL) & (a <= self.alpha_max + RANGE_TOL))  # NaN is outside
         if outside == "raise" and bad.any():
             worst = a[bad].flat[0]
             lo, hi = self.alpha_range_deg

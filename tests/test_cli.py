@@ -1,0 +1,60 @@
+"""The glide command line: output formats and help."""
+
+import csv
+import io
+import json
+
+import numpy as np
+import pytest
+
+from glidecore import get_species, simulate
+
+
+def test_help_explains_each_subcommand(run_cli):
+    r = run_cli("--help")
+    assert r.returncode == 0
+    for cmd in ("species", "coefficients", "simulate", "report"):
+        assert cmd in r.stdout
+        sub = run_cli(cmd, "--help")
+        assert sub.returncode == 0 and "--data" in sub.stdout
+
+
+def test_species_json(run_cli):
+    r = run_cli("species", "--json")
+    rows = json.loads(r.stdout)
+    assert [x["id"] for x in rows][:2] == ["squirrel", "snake"]
+    snake = rows[1]
+    assert snake["alpha_range_deg"] == pytest.approx([-10, 60])
+    assert snake["recipe"]["degree"] == 2 and snake["physical"]["epsilon"] > 0
+
+
+def test_coefficients_csv_matches_library(run_cli):
+    r = run_cli("coefficients", "snake", "--csv", "--step", "5")
+    rows = list(csv.DictReader(io.StringIO(r.stdout)))
+    assert len(rows) == 15 and rows[0]["alpha_deg"] == "-10"
+    m = get_species("snake").coefficients()
+    a = np.deg2rad([float(x["alpha_deg"]) for x in rows])
+    np.testing.assert_allclose([float(x["cl"]) for x in rows], m.cl(a), rtol=1e-9)
+    np.testing.assert_allclose([float(x["dcd_dalpha_per_rad"]) for x in rows], m.cd(a, nu=1), rtol=1e-9, atol=1e-12)
+
+
+def test_coefficients_json_has_data_and_recipe(run_cli):
+    out = json.loads(run_cli("coefficients", "chukar", "--json").stdout)
+    assert out["recipe"]["resample_deg"] == list(range(-10, 81, 10))
+    assert out["data"]["lift"]["alpha_deg"] == pytest.approx(list(range(-10, 81, 10)))
+
+
+def test_simulate_csv_matches_library(run_cli):
+    r = run_cli("simulate", "squirrel", "--pitch", "2", "--v0", "0.8", "-0.1", "--t-max", "5", "--csv")
+    assert r.returncode == 0
+    rows = list(csv.DictReader(io.StringIO(r.stdout)))
+    assert list(rows[0]) == ["t", "x", "z", "vx", "vz", "gamma_deg", "alpha_deg"]
+    lib = simulate("squirrel", (0.8, -0.1), np.deg2rad(2.0), t_max=5.0)
+    assert len(rows) == lib.t.size
+    np.testing.assert_allclose([float(x["vz"]) for x in rows], lib.vz, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose([float(x["alpha_deg"]) for x in rows], np.rad2deg(lib.alpha), rtol=1e-9)
+
+
+def test_simulate_physical_text(run_cli):
+    r = run_cli("simulate", "snake", "--pitch", "3", "--v0", "4", "-1", "--physical", "--height", "10")
+    assert r.returncode == 0 and "stopped: ground" in r.stdout
