@@ -53,11 +53,11 @@ def cmd_species(args) -> int:
     if args.json:
         print(_dump(rows))
         return 0
-    print(f"{'id':<14} {'name':<40} {'alpha range (deg)':<18} {'epsilon':<10} source")
+    print(f"{'id':<19} {'name':<40} {'alpha range (deg)':<18} {'epsilon':<10} source")
     for r in rows:
         rng = "any" if r["alpha_range_deg"] is None else "{:.4g} .. {:.4g}".format(*r["alpha_range_deg"])
         eps = "-" if r["physical"] is None else f"{r['physical']['epsilon']:.4g}"
-        print(f"{r['id']:<14} {r['name']:<40} {rng:<18} {eps:<10} {r['citation']}")
+        print(f"{r['id']:<19} {r['name']:<40} {rng:<18} {eps:<10} {r['citation']}")
     return 0
 
 
@@ -144,6 +144,47 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def _trial_list(text: str | None):
+    from .errors import ParameterError
+
+    if text is None:
+        return None
+    try:
+        nums = [int(p) for p in text.split(",") if p.strip()]
+    except ValueError:
+        raise ParameterError(f"--trials takes comma-separated trial numbers like 22,54; got {text!r}") from None
+    if not nums:
+        raise ParameterError("--trials needs at least one trial number")
+    return nums
+
+
+def cmd_kinematics(args) -> int:
+    from .kinematics import analyse
+
+    res = analyse(args.data, trials=_trial_list(args.trials))
+    bins = [b.as_dict() for b in res.bins]
+    if args.json:
+        print(_dump({"trials": [t.number for t in res.trials], "bins": bins}))
+        return 0
+    if args.csv:
+        cols = {k: [b[k] if b[k] is not None else float("nan") for b in bins] for k in bins[0]}
+        _write_csv(cols)
+        return 0
+    print(f"{len(res.trials)} trials: {', '.join(str(t.number) for t in res.trials)}  ({res.path})")
+    print(f"{'gamma bin (deg)':<16} {'n':>5} {'gamma':>7} {'CL':>7} {'+-sem':>6} {'CD':>7} {'+-sem':>6} "
+          f"{'CL/CD':>7} {'+-std':>6} {'ratio':>7}")
+
+    def f(v, w=7, p=3):
+        return f"{'-':>{w}}" if v is None else f"{v:{w}.{p}f}"
+
+    for b in bins:
+        print(f"{b['lo_deg']:5.1f} - {b['hi_deg']:5.1f}    {b['n']:5d} {f(b['gamma_mean_deg'], 7, 2)} "
+              f"{f(b['cl_mean'])} {f(b['cl_sem'], 6)} {f(b['cd_mean'])} {f(b['cd_sem'], 6)} "
+              f"{f(b['clcd_taylor_mean'])} {f(b['clcd_taylor_std'], 6)} {f(b['clcd_ratio_of_means'])}")
+    print("CL/CD: second-order Taylor estimate (mean +- std); ratio: ratio of the bin means")
+    return 0
+
+
 def cmd_report(args) -> int:
     from .report import build_reports
 
@@ -203,6 +244,21 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--dt", type=float, default=None, help="output spacing (default: the integrator's steps)")
     s.add_argument("--csv", action="store_true", help="CSV columns t,x,z,vx,vz,gamma_deg,alpha_deg with a header")
     s.set_defaults(func=cmd_simulate)
+
+    s = sub.add_parser("kinematics", parents=[common], help="coefficients from filmed squirrel glides",
+                       description="Derive CL and CD from the filmed glides of Bahlman et al. (2013) (paper SI "
+                                   "section 4): select trials by start and end position, differentiate positions "
+                                   "with 81-point moving linear fits, apply the force balance with pitch 0, and "
+                                   "bin by glide angle (10-44 deg, 2 deg bins). Prints the trials and the bin "
+                                   "table: n, mean glide angle (deg), CL and CD mean/std/sem, CL/CD by the "
+                                   "second-order Taylor estimate (mean, std) and the ratio of the means.")
+    s.add_argument("--trials", default=None, metavar="N,...",
+                   help="use exactly these trial numbers (default: the recipe's selection of 15 trials)")
+    g = s.add_mutually_exclusive_group()
+    g.add_argument("--json", action="store_true",
+                   help='{"trials": [...], "bins": [{"lo_deg", "hi_deg", "n", "gamma_mean_deg", "cl_mean", ...}]}')
+    g.add_argument("--csv", action="store_true", help="the bin table as CSV (empty statistics are nan)")
+    s.set_defaults(func=cmd_kinematics)
 
     s = sub.add_parser("report", parents=[common], help="write the HTML reports",
                        description="Write one HTML report per species (and an index) into --out.")

@@ -81,6 +81,8 @@ class Species:
     physical: PhysicalDefaults | None = None
     base_dir: Path | None = None  # where relative files of a user species live
     note: str = ""
+    builder: Callable | None = None  # data_dir -> CoefficientModel, for derived (kinematic) species
+    files: tuple = ()  # files a builder reads, relative to the data folder
     _models: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -89,6 +91,8 @@ class Species:
 
     def data_files(self, data_dir=None) -> list[Path]:
         """Absolute paths of the files the recipe reads."""
+        if self.builder is not None:
+            return [resolve_data_dir(data_dir) / f for f in self.files]
         if self.recipe is None:
             return []
         base = self.base_dir if self.base_dir is not None else resolve_data_dir(data_dir)
@@ -103,6 +107,8 @@ class Species:
         if key not in self._models:
             if self.constant is not None:
                 self._models[key] = ConstantCoefficients(*self.constant, name=self.name)
+            elif self.builder is not None:
+                self._models[key] = self.builder(Path(key))
             else:
                 self._models[key] = build_model(self.recipe, Path(key), name=self.name)
         return self._models[key]
@@ -121,6 +127,14 @@ class Species:
             "(CLI: --epsilon E --chord M, or --mass KG --chord M --area M2)"
         )
 
+    def _builder_recipe(self) -> dict:
+        from .kinematics import KinematicsRecipe
+
+        r = KinematicsRecipe()
+        return {"kind": "kinematic", "files": list(self.files), "degree": r.degree, "smoothing": r.smoothing,
+                "window": r.window, "pitch_deg": r.pitch_deg, "bin_edges_deg": list(r.bin_edges_deg),
+                "range_deg": None, "keep_deg": None, "resample_deg": None}
+
     def summary(self, data_dir=None) -> dict:
         """Plain-data description: sources, files, fitted ranges, physical sizes."""
         out = {"id": self.id, "name": self.name, "latin": self.latin, "citation": self.citation, "note": self.note}
@@ -129,9 +143,9 @@ class Species:
         else:
             model = self.coefficients(data_dir)
             out.update(
-                kind="spline",
+                kind="spline" if self.recipe is not None else "kinematic",
                 files=[str(p) for p in self.data_files(data_dir)],
-                recipe=self.recipe.describe(),
+                recipe=self.recipe.describe() if self.recipe is not None else self._builder_recipe(),
                 alpha_range_deg=list(model.alpha_range_deg),
                 n_points=[int(model.lift.alpha.size), int(model.drag.alpha.size)],
             )
@@ -216,6 +230,33 @@ register(Species(
     size_match=_row("flying snake (average)"),
     note="CL = 0.54, CD = 0.29 are flying-snake averages, so the snake's sizes are used for physical units",
 ))
+
+
+def _kinematic_species():
+    from .kinematics import KinematicsRecipe, kinematic_squirrel_model, trial_model
+    from .trials import BAHLMAN_FILE
+
+    r = KinematicsRecipe()
+    sc = r.scales()
+    phys = PhysicalDefaults(sc.epsilon, r.chord, r.mass, r.area, r.mass * r.g / r.area,
+                            source="kinematics recipe of the data README (average squirrel, rho = 1.204)")
+    cite = "Bahlman et al. 2013, filmed glides of wild squirrels (paper SI section 4)"
+    register(Species(
+        "kinematic_squirrel", "Kinematic flying squirrel", "Glaucomys sabrinus", cite,
+        builder=lambda d: kinematic_squirrel_model(d), files=(str(BAHLMAN_FILE),), physical=phys,
+        note="spline of glide-angle bin means of the 15 selected trials, pitch 0 (paper figure 7)",
+    ))
+    for n in SELECTED_TRIALS:
+        register(Species(
+            f"squirrel_trial_{n:02d}", f"Flying squirrel, trial {n}", "Glaucomys sabrinus", cite,
+            builder=lambda d, n=n: trial_model(n, d), files=(str(BAHLMAN_FILE),), physical=phys,
+            note=f"spline of glide-angle bin means of trial {n} alone, pitch 0",
+        ))
+
+
+#: trials kept by the recipe's start/end selection (data README); the tests check the selection gives these
+SELECTED_TRIALS = (8, 15, 17, 19, 22, 23, 27, 29, 33, 34, 45, 46, 50, 54, 59)
+_kinematic_species()
 
 
 def species_ids() -> list[str]:

@@ -8,7 +8,10 @@ from glidecore.datadir import DEFAULT_DATA_DIR, resolve_data_dir
 
 
 def test_registry_ids():
-    assert species_ids() == ["squirrel", "snake", "chukar", "sugar_glider", "dragonfly", "flying_fish", "constant"]
+    ids = species_ids()
+    assert ids[:8] == ["squirrel", "snake", "chukar", "sugar_glider", "dragonfly", "flying_fish", "constant",
+                       "kinematic_squirrel"]
+    assert ids[8:] == [f"squirrel_trial_{n:02d}" for n in (8, 15, 17, 19, 22, 23, 27, 29, 33, 34, 45, 46, 50, 54, 59)]
     for sid in species_ids():
         sp = get_species(sid)
         assert sp.name and sp.citation and sp.latin
