@@ -93,3 +93,33 @@ def to_polar(vx, vz):
 def to_cartesian(gamma, v):
     """(gamma [rad], v) -> (vx, vz) = (v cos gamma, -v sin gamma)."""
     return v * np.cos(gamma), -v * np.sin(gamma)
+
+
+def cartesian_jacobian(vx, vz, pitch, coeffs: CoefficientModel, outside: str = "raise"):
+    """Jacobian d(vx', vz') / d(vx, vz) of eq 2.5-2.6, analytic (vectorised).
+
+    Uses d alpha / d vx = vz / v^2 and d alpha / d vz = -vx / v^2.
+
+    Returns
+    -------
+    ndarray, shape (2, 2) + broadcast shape of the inputs
+    """
+    vx = np.asarray(vx, dtype=float)
+    vz = np.asarray(vz, dtype=float)
+    v = np.hypot(vx, vz)
+    cl, cd = coeffs.derivatives(angle_of_attack(vx, vz, pitch), order=1, outside=outside)
+    L, D, Lp, Dp = cl[0], cd[0], cl[1], cd[1]
+    dax_dvx = -(vx / v) * (L * vz + D * vx) - (Lp * vz + Dp * vx) * vz / v - v * D
+    dax_dvz = -(vz / v) * (L * vz + D * vx) + (Lp * vz + Dp * vx) * vx / v - v * L
+    daz_dvx = (vx / v) * (L * vx - D * vz) + (Lp * vx - Dp * vz) * vz / v + v * L
+    daz_dvz = (vz / v) * (L * vx - D * vz) - (Lp * vx - Dp * vz) * vx / v - v * D
+    return np.array([[dax_dvx, dax_dvz], [daz_dvx, daz_dvz]])
+
+
+def cartesian_pitch_derivative(vx, vz, pitch, coeffs: CoefficientModel, outside: str = "raise"):
+    """d(vx', vz') / d theta of eq 2.5-2.6 (theta in radians): the input column of the linearisation."""
+    vx = np.asarray(vx, dtype=float)
+    vz = np.asarray(vz, dtype=float)
+    v = np.hypot(vx, vz)
+    cl, cd = coeffs.derivatives(angle_of_attack(vx, vz, pitch), order=1, outside=outside)
+    return np.array([-v * (cl[1] * vz + cd[1] * vx), v * (cl[1] * vx - cd[1] * vz)])

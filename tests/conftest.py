@@ -33,3 +33,18 @@ def run_cli():
 
 def rad(deg):
     return np.deg2rad(deg)
+
+
+#: every built-in species plus two individual trials (figure 7(d), (e))
+ALL_SPECIES = ("squirrel", "snake", "chukar", "sugar_glider", "dragonfly", "flying_fish", "constant",
+               "kinematic_squirrel", "squirrel_trial_22", "squirrel_trial_54")
+_MODELS: dict = {}
+
+
+def model(sid):
+    """Coefficient model of a species, built once per test session."""
+    from glidecore.species import get_species
+
+    if sid not in _MODELS:
+        _MODELS[sid] = get_species(sid).coefficients()
+    return _MODELS[sid]
