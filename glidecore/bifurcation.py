@@ -1,0 +1,88 @@
+"""Pitch bifurcation diagram: folds, Hopf points and edges of the equilibrium branch (paper section 3.2).
+
+Folds (saddle-node points) are roots of Delta(alpha) (proportional to
+d theta/d alpha), Hopf points roots of tau(alpha) with Delta > 0; both are
+bracketed on a fine alpha grid and refined by brentq to 1e-14 rad. Where the
+branch stops because the data range stops (or CL reaches 0, where the glide
+angle would pass 90 deg), that is an *edge*, not a fold.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .coefficients import CoefficientModel
+from .equilibria import XTOL, EquilibriumBranch, branch, branch_intervals, equilibrium_state, stability
+from .hopf import HopfPoint, hopf_point
+
+
+@dataclass
+class Fold:
+    """A saddle-node point: alpha, pitch, gamma in rad; v rescaled; ``kind`` 'max pitch' or 'min pitch'."""
+
+    alpha: float
+    pitch: float
+    gamma: float
+    v: float
+    kind: str
+
+    def as_dict(self) -> dict:
+        return {"pitch_deg": float(np.rad2deg(self.pitch)), "gamma_deg": float(np.rad2deg(self.gamma)),
+                "alpha_deg": float(np.rad2deg(self.alpha)), "v": self.v, "kind": self.kind}
+
+
+@dataclass
+class Edge:
+    """An end of the branch: alpha, pitch, gamma in rad; ``reason`` 'data range' or 'CL = 0'."""
+
+    alpha: float
+    pitch: float
+    gamma: float
+    reason: str
+
+    def as_dict(self) -> dict:
+        return {"pitch_deg": float(np.rad2deg(self.pitch)), "gamma_deg": float(np.rad2deg(self.gamma)),
+                "alpha_deg": float(np.rad2deg(self.alpha)), "reason": self.reason}
+
+
+@dataclass
+class BifurcationDiagram:
+    """Result of :func:`critical_points`: folds, Hopf points, edges and the sampled branch."""
+
+    folds: list[Fold]
+    hopf: list[HopfPoint]
+    edges: list[Edge]
+    branch: EquilibriumBranch = field(repr=False)
+
+
+def _roots(fun, lo, hi, n_grid):
+    a = np.linspace(lo, hi, n_grid)
+    f = fun(a)
+    out = [a[i] for i in range(a.size) if f[i] == 0.0 and 0 < i < a.size - 1]
+    for i in np.flatnonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0):
+        out.append(brentq(lambda x: float(fun(x)), a[i], a[i + 1], xtol=XTOL, rtol=4 * np.finfo(float).eps))
+    return sorted(out)
+
+
+def critical_points(coeffs: CoefficientModel, n_grid: int = 8001, n_branch: int = 2001) -> BifurcationDiagram:
+    """Folds, Hopf points and edges of the equilibrium branch, each located to ~1e-13 rad in alpha."""
+    folds, hopfs, edges = [], [], []
+    for lo, hi, why_lo, why_hi in branch_intervals(coeffs):
+        for a, why in ((lo, why_lo), (hi, why_hi)):
+            if why == "pitch span":
+                continue
+            g, th, *_ = equilibrium_state(coeffs, a)
+            edges.append(Edge(float(a), float(th), float(g), why))
+        for a in _roots(lambda x: stability(coeffs, x)["delta"], lo, hi, n_grid):
+            g, th, v, *_ = equilibrium_state(coeffs, a)
+            # theta(alpha) has a maximum where d theta/d alpha = (Delta CD^2/(CL^2+CD^2)) goes from + to -
+            h = 1e-6
+            kind = "max pitch" if stability(coeffs, a - h)["delta"] > 0 else "min pitch"
+            folds.append(Fold(float(a), float(th), float(g), float(v), kind))
+        for a in _roots(lambda x: stability(coeffs, x)["tau"], lo, hi, n_grid):
+            if stability(coeffs, a)["delta"] > 0:
+                hopfs.append(hopf_point(coeffs, a))
+    return BifurcationDiagram(folds, hopfs, edges, branch(coeffs, n_branch))
