@@ -1,0 +1,78 @@
+"""Periodic orbits from Hopf points: shooting + continuation, checked by independent integration."""
+
+import numpy as np
+import pytest
+from scipy.integrate import quad, solve_ivp
+
+from conftest import model
+from glidecore.bifurcation import critical_points
+from glidecore.model import cartesian_jacobian, cartesian_rhs
+from glidecore.orbits import continue_orbits
+
+
+@pytest.fixture(scope="module")
+def kinematic():
+    c = model("kinematic_squirrel")
+    hopf = sorted(critical_points(c).hopf, key=lambda h: h.pitch)
+    return c, hopf, continue_orbits(c, hopf[1])
+
+
+def _independent_return_error(c, o):
+    sol = solve_ivp(lambda t, y: cartesian_rhs(y[0], y[1], o.pitch, c), (0, o.period), o.x0, method="LSODA",
+                    rtol=1e-12, atol=1e-13)
+    return np.abs(sol.y[:, -1] - o.x0).max()
+
+
+def test_stable_branch_joins_the_hopf_points_at_5_6_and_6_2_deg(kinematic):
+    c, hopf, br = kinematic
+    assert br.end.startswith("amplitude returned to zero")
+    assert len(br.orbits) >= 8
+    assert all(o.stable for o in br.orbits)  # both Hopf points are supercritical
+    assert abs(br.orbits[-1].pitch - hopf[2].pitch) < np.deg2rad(0.01)
+    assert all(hopf[1].pitch - 1e-9 <= o.pitch <= hopf[2].pitch + 1e-9 for o in br.orbits)
+
+
+def test_orbits_are_periodic_under_an_independent_integrator(kinematic):
+    c, hopf, br = kinematic
+    for o in br.orbits[:: max(1, len(br.orbits) // 5)]:
+        assert _independent_return_error(c, o) < 1e-8
+
+
+def test_floquet_multiplier_is_the_exponential_of_the_trace_integral(kinematic):
+    c, hopf, br = kinematic
+    for o in br.orbits[1::4]:
+        sol = solve_ivp(lambda t, y: cartesian_rhs(y[0], y[1], o.pitch, c), (0, o.period), o.x0,
+                        method="DOP853", rtol=1e-12, atol=1e-13, dense_output=True)
+
+        def trace(t):
+            y = sol.sol(t)
+            return np.trace(cartesian_jacobian(y[0], y[1], o.pitch, c))
+
+        integral = sum(quad(trace, a, b, limit=200)[0] for a, b in zip(*[np.linspace(0, o.period, 21)[k:]
+                                                                          for k in (0, 1)]))
+        mu = sorted(o.multipliers, key=lambda m: abs(m - 1))
+        assert abs(mu[0] - 1) < 1e-6  # the trivial multiplier
+        assert abs(mu[1] - np.exp(integral)) < 1e-6 * max(1.0, abs(mu[1]))
+
+
+def test_first_orbit_matches_the_hopf_prediction(kinematic):
+    c, hopf, br = kinematic
+    for h, b in ((hopf[1], br), (hopf[0], continue_orbits(c, hopf[0], max_steps=3))):
+        o = b.orbits[0]
+        assert abs(o.period - h.period) < 0.01 * h.period  # eq 6.42: T ~ 2 pi / omega
+        amp = 0.5 * (o.gamma_max - o.gamma_min)
+        assert abs(amp - h.amplitude(o.pitch)) < 0.1 * amp  # eq 6.43
+        assert o.stable == (h.criticality == "supercritical")
+
+
+def test_sugar_glider_unstable_cycle_below_its_subcritical_hopf_point():
+    c = model("sugar_glider")
+    (h,) = critical_points(c).hopf
+    br = continue_orbits(c, h)
+    assert br.end == "orbit left the data range of the coefficients"
+    assert len(br.orbits) >= 4
+    assert all(not o.stable and o.pitch < h.pitch for o in br.orbits)
+    o = br.orbits[-1]
+    assert _independent_return_error(c, o) < 1e-8
+    lo, hi = c.alpha_range
+    assert lo <= o.alpha_min and o.alpha_max <= hi
