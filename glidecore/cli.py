@@ -265,6 +265,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default="reports", metavar="DIR", help="output folder (default reports/)")
     s.add_argument("--species", nargs="*", default=None, metavar="SPECIES", help="only these species")
     s.set_defaults(func=cmd_report)
+
+    from .cli_dynamics import add_parsers
+
+    add_parsers(sub, common)
     return p
 
 
