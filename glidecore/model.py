@@ -95,31 +95,41 @@ def to_cartesian(gamma, v):
     return v * np.cos(gamma), -v * np.sin(gamma)
 
 
-def cartesian_jacobian(vx, vz, pitch, coeffs: CoefficientModel, outside: str = "raise"):
-    """Jacobian d(vx', vz') / d(vx, vz) of eq 2.5-2.6, analytic (vectorised).
+def cartesian_linearization(vx, vz, pitch, coeffs: CoefficientModel, outside: str = "raise"):
+    """Right-hand side (eq 2.5-2.6), its Jacobian d(vx', vz')/d(vx, vz) and d(vx', vz')/d theta at once.
 
-    Uses d alpha / d vx = vz / v^2 and d alpha / d vz = -vx / v^2.
+    One evaluation of CL, CD and their first derivatives serves all three (theta in radians; uses
+    d alpha / d vx = vz / v^2 and d alpha / d vz = -vx / v^2).
 
     Returns
     -------
-    ndarray, shape (2, 2) + broadcast shape of the inputs
+    f : ndarray, shape (2,) + broadcast shape
+    J : ndarray, shape (2, 2) + broadcast shape
+    f_theta : ndarray, shape (2,) + broadcast shape
     """
     vx = np.asarray(vx, dtype=float)
     vz = np.asarray(vz, dtype=float)
     v = np.hypot(vx, vz)
     cl, cd = coeffs.derivatives(angle_of_attack(vx, vz, pitch), order=1, outside=outside)
     L, D, Lp, Dp = cl[0], cd[0], cl[1], cd[1]
-    dax_dvx = -(vx / v) * (L * vz + D * vx) - (Lp * vz + Dp * vx) * vz / v - v * D
-    dax_dvz = -(vz / v) * (L * vz + D * vx) + (Lp * vz + Dp * vx) * vx / v - v * L
-    daz_dvx = (vx / v) * (L * vx - D * vz) + (Lp * vx - Dp * vz) * vz / v + v * L
-    daz_dvz = (vz / v) * (L * vx - D * vz) - (Lp * vx - Dp * vz) * vx / v - v * D
-    return np.array([[dax_dvx, dax_dvz], [daz_dvx, daz_dvz]])
+    p, q = L * vz + D * vx, L * vx - D * vz
+    pp, qq = Lp * vz + Dp * vx, Lp * vx - Dp * vz  # d p / d alpha, d q / d alpha
+    f = np.array([-v * p, v * q - 1.0])
+    J = np.array([[-(vx / v) * p - pp * vz / v - v * D, -(vz / v) * p + pp * vx / v - v * L],
+                  [(vx / v) * q + qq * vz / v + v * L, (vz / v) * q - qq * vx / v - v * D]])
+    return f, J, np.array([-v * pp, v * qq])
+
+
+def cartesian_jacobian(vx, vz, pitch, coeffs: CoefficientModel, outside: str = "raise"):
+    """Jacobian d(vx', vz') / d(vx, vz) of eq 2.5-2.6, analytic (vectorised).
+
+    Returns
+    -------
+    ndarray, shape (2, 2) + broadcast shape of the inputs
+    """
+    return cartesian_linearization(vx, vz, pitch, coeffs, outside)[1]
 
 
 def cartesian_pitch_derivative(vx, vz, pitch, coeffs: CoefficientModel, outside: str = "raise"):
     """d(vx', vz') / d theta of eq 2.5-2.6 (theta in radians): the input column of the linearisation."""
-    vx = np.asarray(vx, dtype=float)
-    vz = np.asarray(vz, dtype=float)
-    v = np.hypot(vx, vz)
-    cl, cd = coeffs.derivatives(angle_of_attack(vx, vz, pitch), order=1, outside=outside)
-    return np.array([-v * (cl[1] * vz + cd[1] * vx), v * (cl[1] * vx - cd[1] * vz)])
+    return cartesian_linearization(vx, vz, pitch, coeffs, outside)[2]

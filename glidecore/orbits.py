@@ -27,42 +27,80 @@ from .coefficients import CoefficientModel
 from .equilibria import equilibrium_state
 from .errors import ParameterError
 from .hopf import HopfPoint
-from .model import angle_of_attack, cartesian_jacobian, cartesian_rhs, glide_angle
+from .model import angle_of_attack, cartesian_linearization, cartesian_rhs, glide_angle
 
 RTOL = 1e-11
 ATOL = 1e-13
 
 
-def _flow(coeffs, pitch, x0, T, stm=True, dense=False):
-    def rhs(t, y):
-        ax, az = cartesian_rhs(y[0], y[1], pitch, coeffs, outside="extend")
-        if not stm:
-            return [ax, az]
-        J = cartesian_jacobian(y[0], y[1], pitch, coeffs, outside="extend")
-        Phi = y[2:].reshape(2, 2)
-        return np.concatenate([[ax, az], (J @ Phi).ravel()])
+#: a trial orbit whose angle of attack goes this far (rad) past the data range is abandoned (Newton overshoot)
+ABANDON_MARGIN = 0.2
 
-    y0 = np.concatenate([x0, np.eye(2).ravel()]) if stm else np.asarray(x0, float)
-    return solve_ivp(rhs, (0.0, T), y0, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=dense)
+
+class _Diverged(Exception):
+    pass
+
+
+def _flow(coeffs, pitch, x0, T):
+    """Integrate the state, its state-transition matrix Phi and w = dx/d theta together (8 states).
+
+    Raises _Diverged when the trajectory strays ABANDON_MARGIN past the data range or the speed leaves
+    [0.05, 20] (a Newton overshoot: the spline's continued end pieces are meaningless out there).
+    """
+    lo, hi = coeffs.alpha_range
+
+    def rhs(t, y):
+        f, J, f_th = cartesian_linearization(y[0], y[1], pitch, coeffs, outside="extend")
+        Phi = y[2:6].reshape(2, 2)
+        return np.concatenate([f, (J @ Phi).ravel(), J @ y[6:8] + f_th])
+
+    def stray(t, y):
+        a = angle_of_attack(y[0], y[1], pitch)
+        v = np.hypot(y[0], y[1])
+        return min(a - (lo - ABANDON_MARGIN), (hi + ABANDON_MARGIN) - a, v - 0.05, 20.0 - v)
+
+    stray.terminal = True
+    y0 = np.concatenate([x0, np.eye(2).ravel(), [0.0, 0.0]])
+    sol = solve_ivp(rhs, (0.0, T), y0, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=True,
+                    events=stray)
+    if sol.status != 0:
+        raise _Diverged(sol.message)
+    return sol
 
 
 def _section(coeffs, alpha_e):
+    """Pitch, v*, unit vector u through the focus, and d x0/d alpha_e pieces of the section at alpha_e."""
     g, th, v, vx, vz = (float(x) for x in equilibrium_state(coeffs, alpha_e))
     u = np.array([np.cos(g), -np.sin(g)])  # unit vector from the origin through the equilibrium
-    return th, v, u
+    return th, v, u, g
 
 
-def _residual(coeffs, s, T, alpha_e, with_jac=True):
-    th, v, u = _section(coeffs, alpha_e)
+def _section_derivatives(coeffs, alpha_e, s):
+    """d x0/d alpha_e and d theta/d alpha_e for x0 = (v* + s) u(gamma*), analytic (SI eq 1.2)."""
+    cl, cd = coeffs.derivatives(alpha_e, order=1)
+    L, D, Lp, Dp = (float(c) for c in (cl[0], cd[0], cl[1], cd[1]))
+    S = L * L + D * D
+    g = np.arctan2(D, L)
+    dg = (L * Dp - D * Lp) / S
+    dv = -(L * Lp + D * Dp) / (2.0 * S ** 1.25)
+    v = S ** -0.25
+    u = np.array([np.cos(g), -np.sin(g)])
+    du = np.array([-np.sin(g), -np.cos(g)]) * dg
+    return dv * u + (v + s) * du, 1.0 - dg
+
+
+def _residual(coeffs, s, T, alpha_e):
+    """R = Phi_T(x0) - x0, dR/d(s, T, alpha_e) (2x3), and the solution (dense) of the flow."""
+    th, v, u, _ = _section(coeffs, alpha_e)
     x0 = (v + s) * u
-    sol = _flow(coeffs, th, x0, T, stm=with_jac)
+    sol = _flow(coeffs, th, x0, T)
     y = sol.y[:, -1]
     R = y[:2] - x0
-    if not with_jac:
-        return R, None, y
-    M = y[2:].reshape(2, 2)
+    M = y[2:6].reshape(2, 2)
     f = np.array(cartesian_rhs(y[0], y[1], th, coeffs, outside="extend"), float)
-    return R, np.column_stack([(M - np.eye(2)) @ u, f]), M
+    dx0, dth = _section_derivatives(coeffs, alpha_e, s)
+    d_alpha = M @ dx0 + y[6:8] * dth - dx0
+    return R, np.column_stack([(M - np.eye(2)) @ u, f, d_alpha]), sol
 
 
 @dataclass
@@ -94,14 +132,14 @@ class PeriodicOrbit:
                 "stable": bool(self.stable)}
 
 
-def _orbit(coeffs, s, T, alpha_e, n=400) -> PeriodicOrbit:
-    th, v, u = _section(coeffs, alpha_e)
-    sol = _flow(coeffs, th, (v + s) * u, T, stm=True, dense=True)
-    tt = np.linspace(0, T, n)
+def _orbit(coeffs, s, T, alpha_e, sol, n=400) -> PeriodicOrbit:
+    """The orbit record from a converged (s, T, alpha_e) and the flow solution of its last residual."""
+    th, v, u, _ = _section(coeffs, alpha_e)
+    tt = np.linspace(0, min(T, sol.t[-1]), n)
     y = sol.sol(tt)
     g = glide_angle(y[0], y[1])
     a = angle_of_attack(y[0], y[1], th)
-    M = sol.y[2:, -1].reshape(2, 2)
+    M = sol.y[2:6, -1].reshape(2, 2)
     mu = np.linalg.eigvals(M)
     other = mu[np.argmax(np.abs(mu - 1.0))]
     return PeriodicOrbit(float(th), float(alpha_e), float(s), float(T), float(g.min()), float(g.max()),
@@ -110,15 +148,22 @@ def _orbit(coeffs, s, T, alpha_e, n=400) -> PeriodicOrbit:
 
 def shoot(coeffs: CoefficientModel, alpha_e: float, s0: float, T0: float, tol: float = 1e-10,
           max_iter: int = 12) -> PeriodicOrbit:
-    """Newton shooting for the orbit around the focus at ``alpha_e`` from a guess (s0, T0)."""
+    """Newton shooting for the orbit around the focus at ``alpha_e`` (rad) from a guess (s0, T0).
+
+    Converged when |R| < ``tol`` and the last Newton step is below 1e3 ``tol``.
+    """
     s, T = float(s0), float(T0)
     for _ in range(max_iter):
-        R, J, _ = _residual(coeffs, s, T, alpha_e)
-        step = np.linalg.solve(J, -R)
-        s, T = s + step[0], T + step[1]
+        try:
+            R, J, sol = _residual(coeffs, s, T, alpha_e)
+            step = np.linalg.solve(J[:, :2], -R)
+        except (_Diverged, np.linalg.LinAlgError) as exc:
+            raise ParameterError(f"shooting diverged at alpha_e = {np.rad2deg(alpha_e):.4f} deg: {exc}") from None
         if np.max(np.abs(R)) < tol and np.max(np.abs(step)) < 1e3 * tol:
-            return _orbit(coeffs, s, T, alpha_e)
-    raise ParameterError(f"shooting did not converge at alpha_e = {np.rad2deg(alpha_e):.4f} deg (|R| = {np.max(np.abs(R)):.2e})")
+            return _orbit(coeffs, s, T, alpha_e, sol)
+        s, T = s + step[0], T + step[1]
+    raise ParameterError(f"shooting did not converge at alpha_e = {np.rad2deg(alpha_e):.4f} deg "
+                         f"(|R| = {np.max(np.abs(R)):.2e})")
 
 
 @dataclass
@@ -195,25 +240,29 @@ def continue_orbits(coeffs: CoefficientModel, hopf: HopfPoint, ds: float = 0.01,
             out.end = "the enclosed equilibrium reached the end of the data range"
             return out
         ok = False
+        r_prev = np.inf
         for _it in range(10):
             s, T, a = Xp
             if not (lo < a < hi) or T <= 0 or T > t_max:
                 break
-            R, J, _ = _residual(coeffs, s, T, a)
-            e = 1e-7
-            Rp, _, _ = _residual(coeffs, s, T, a + e, with_jac=False)
-            Rm, _, _ = _residual(coeffs, s, T, a - e, with_jac=False)
-            Ja = (Rp - Rm) / (2 * e)
+            try:
+                R, J, sol = _residual(coeffs, s, T, a)
+            except _Diverged:
+                break
+            r_now = np.max(np.abs(R))
+            if r_now > 2 * r_prev:  # Newton is diverging: retry with a smaller step
+                break
+            r_prev = r_now
             F = np.concatenate([R, [np.dot(W * (Xp - X), tangent) - step]])
-            JJ = np.vstack([np.column_stack([J, Ja]), W * tangent])
+            JJ = np.vstack([J, W * tangent])
             try:
                 dX = np.linalg.solve(JJ, -F)
             except np.linalg.LinAlgError:
                 break
-            Xp = Xp + dX
-            if np.max(np.abs(R)) < 1e-10 and np.max(np.abs(dX)) < 1e-9:
+            if r_now < 1e-10:  # Newton converges quadratically: the step would be ~|R| too
                 ok = True
                 break
+            Xp = Xp + dX
         if not ok:
             if step > ds / 64:
                 step /= 2
@@ -232,7 +281,7 @@ def continue_orbits(coeffs: CoefficientModel, hopf: HopfPoint, ds: float = 0.01,
         if s < 0.5 * out.orbits[0].s:
             out.end = "amplitude returned to zero (another Hopf point)"
             return out
-        o = _orbit(coeffs, s, T, a)
+        o = _orbit(coeffs, s, T, a, sol)
         if not extrapolate and (o.alpha_min < lo or o.alpha_max > hi):
             out.end = "orbit left the data range of the coefficients"
             return out

@@ -13,10 +13,13 @@ from glidecore import get_species, simulate
 def test_help_explains_each_subcommand(run_cli):
     r = run_cli("--help")
     assert r.returncode == 0
-    for cmd in ("species", "coefficients", "simulate", "report"):
+    for cmd in ("species", "coefficients", "simulate", "kinematics", "report", "equilibria", "bifurcation",
+                "linearize", "orbits", "basins", "manifolds"):
         assert cmd in r.stdout
         sub = run_cli(cmd, "--help")
         assert sub.returncode == 0 and "--data" in sub.stdout
+        if cmd in ("equilibria", "bifurcation", "orbits", "basins", "manifolds"):
+            assert "degrees" in sub.stdout and "JSON" in sub.stdout  # units and output documented
 
 
 def test_species_json(run_cli):
