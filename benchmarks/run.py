@@ -1,0 +1,145 @@
+"""Benchmarks of the dynamics analysis against plain baselines measured in the same run.
+
+Run: ``make bench`` (or ``python -m benchmarks.run [--quick]``). Prints ratios (baseline time / glidecore
+time) and the accuracy of both, and writes benchmarks/results.json. Timings on a shared machine are noisy;
+the ratios, measured back to back, are what to compare.
+
+1. Bifurcation diagram, all species: glidecore's exact branch with folds and Hopf points
+   (:func:`glidecore.bifurcation.critical_points`) against the paper's grid method (4000 pitches x 1000 glide
+   angles, Newton from every sign change; :func:`benchmarks.baselines.grid_newton_branch`). Accuracy: the
+   pitch error of each fold and Hopf point against the exact ones (whose own residuals |Delta|, |tau| are
+   also reported).
+2. Periodic-orbit branches (kinematic squirrel from -0.76 deg, sugar glider): pseudo-arclength shooting
+   (:func:`glidecore.orbits.continue_orbits`) against backward-time integration from near the focus at every
+   pitch of the branch until successive returns agree to 1e-9. Accuracy: the return error of each method's
+   orbit under an independent integrator (LSODA, rtol 1e-12).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from glidecore.bifurcation import critical_points
+from glidecore.equilibria import stability
+from glidecore.model import cartesian_rhs
+from glidecore.orbits import continue_orbits
+from glidecore.species import get_species
+
+from .baselines import backward_orbit, grid_newton_branch
+
+SPECIES = ("squirrel", "snake", "chukar", "sugar_glider", "dragonfly", "flying_fish", "kinematic_squirrel",
+           "squirrel_trial_22", "squirrel_trial_54")
+
+
+def _nearest_error(found, exact):
+    """Max over exact points of the distance to the nearest found one (deg); inf if one is missed."""
+    if not exact:
+        return 0.0
+    if not found:
+        return float("inf")
+    return float(max(min(abs(f - e) for f in found) for e in exact))
+
+
+def _spurious(found, exact, tol_deg):
+    """Found points farther than ``tol_deg`` from every exact one (e.g. branch edges taken for folds)."""
+    return int(sum(all(abs(f - e) > tol_deg for e in exact) for f in found))
+
+
+def bench_bifurcation(n_pitch=4000, n_gamma=1000):
+    rows = []
+    t_exact = t_base = 0.0
+    for sid in SPECIES:
+        c = get_species(sid).coefficients()
+        t0 = time.perf_counter()
+        bd = critical_points(c)
+        t1 = time.perf_counter()
+        base = grid_newton_branch(c, n_pitch, n_gamma)
+        t2 = time.perf_counter()
+        t_exact += t1 - t0
+        t_base += t2 - t1
+        in_window = lambda p: abs(np.rad2deg(p)) <= 45.0  # noqa: E731  (the baseline's pitch window)
+        ex_f = [float(np.rad2deg(f.pitch)) for f in bd.folds if in_window(f.pitch)]
+        ex_h = [float(np.rad2deg(h.pitch)) for h in bd.hopf if in_window(h.pitch)]
+        rows.append({
+            "species": sid, "exact_s": t1 - t0, "baseline_s": t2 - t1,
+            "folds_deg": ex_f, "hopf_deg": ex_h,
+            "exact_max_abs_delta_at_folds": max([abs(float(stability(c, f.alpha)["delta"])) for f in bd.folds],
+                                                default=0.0),
+            "exact_max_abs_tau_at_hopf": max([abs(float(stability(c, h.alpha)["tau"])) for h in bd.hopf],
+                                             default=0.0),
+            "baseline_fold_error_deg": _nearest_error(list(np.rad2deg(base["folds"])), ex_f),
+            "baseline_hopf_error_deg": _nearest_error(list(np.rad2deg(base["hopf"])), ex_h),
+            "baseline_spurious_folds": _spurious(list(np.rad2deg(base["folds"])), ex_f, 4 * 90.0 / n_pitch),
+        })
+        print(f"  {sid:<20} exact {t1 - t0:7.3f} s   baseline {t2 - t1:7.2f} s   baseline errors: fold "
+              f"{rows[-1]['baseline_fold_error_deg']:.1e} deg, Hopf {rows[-1]['baseline_hopf_error_deg']:.1e} deg, "
+              f"{rows[-1]['baseline_spurious_folds']} spurious folds (edges)",
+              flush=True)
+    return {"ratio": t_base / t_exact, "exact_s": t_exact, "baseline_s": t_base, "rows": rows,
+            "grid": [n_pitch, n_gamma]}
+
+
+def _return_error(c, pitch, x0, T):
+    sol = solve_ivp(lambda t, y: cartesian_rhs(y[0], y[1], pitch, c, outside="extend"), (0, T), x0,
+                    method="LSODA", rtol=1e-12, atol=1e-13)
+    return float(np.hypot(*(sol.y[:, -1] - x0)))
+
+
+def bench_orbits(cases=(("kinematic_squirrel", 0), ("sugar_glider", 0)), max_orbits=None):
+    out = []
+    for sid, k in cases:
+        c = get_species(sid).coefficients()
+        h = sorted(critical_points(c).hopf, key=lambda q: q.pitch)[k]
+        t0 = time.perf_counter()
+        br = continue_orbits(c, h)
+        t1 = time.perf_counter()
+        orbits = br.orbits[:max_orbits] if max_orbits else br.orbits
+        t_cont = (t1 - t0) * len(orbits) / len(br.orbits)
+        base_err, cont_err, t_base, n_conv = [], [], 0.0, 0
+        for o in orbits:
+            tb = time.perf_counter()
+            T, gmin, gmax, _, conv, x_b = backward_orbit(c, o.alpha_e, o.period)
+            t_base += time.perf_counter() - tb
+            n_conv += conv
+            if conv:
+                base_err.append(_return_error(c, o.pitch, x_b, T))
+            cont_err.append(_return_error(c, o.pitch, o.x0, o.period))
+        row = {"species": sid, "hopf_pitch_deg": float(np.rad2deg(h.pitch)), "n_orbits": len(orbits),
+               "continuation_s": t_cont, "baseline_s": t_base, "ratio": t_base / t_cont,
+               "baseline_converged": n_conv,
+               "continuation_max_return_error": max(cont_err), "baseline_max_return_error": max(base_err or [np.nan])}
+        out.append(row)
+        print(f"  {sid:<20} {len(orbits)} orbits: continuation {t_cont:6.2f} s, backward integration "
+              f"{t_base:7.2f} s ({n_conv} converged); return errors {row['continuation_max_return_error']:.1e} vs "
+              f"{row['baseline_max_return_error']:.1e}", flush=True)
+    tc = sum(r["continuation_s"] for r in out)
+    tb = sum(r["baseline_s"] for r in out)
+    return {"ratio": tb / tc, "continuation_s": tc, "baseline_s": tb, "rows": out}
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m benchmarks.run", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--quick", action="store_true", help="smaller baseline grid (400 x 100) and 3 orbits per branch")
+    p.add_argument("--out", default=str(Path(__file__).with_name("results.json")), help="where to write JSON")
+    args = p.parse_args(argv)
+    print("1. bifurcation diagram: exact branch vs 4000 x 1000 grid + Newton" if not args.quick else
+          "1. bifurcation diagram (quick: 400 x 100 grid)")
+    bif = bench_bifurcation(*((400, 100) if args.quick else (4000, 1000)))
+    print(f"   ratio baseline/exact = {bif['ratio']:.0f}x  (aim >= 100x)")
+    print("2. periodic-orbit branches: continuation vs backward integration per pitch")
+    orb = bench_orbits(max_orbits=3 if args.quick else None)
+    print(f"   ratio backward/continuation = {orb['ratio']:.1f}x  (aim >= 50x)")
+    Path(args.out).write_text(json.dumps({"bifurcation": bif, "orbits": orb}, indent=2))
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
