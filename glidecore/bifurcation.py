@@ -15,7 +15,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .coefficients import CoefficientModel
-from .equilibria import XTOL, EquilibriumBranch, branch, branch_intervals, equilibrium_state, stability
+from .equilibria import XTOL, EquilibriumBranch, branch, branch_intervals, equilibrium_state, tau_delta
 from .hopf import HopfPoint, hopf_point
 
 
@@ -58,10 +58,9 @@ class BifurcationDiagram:
     branch: EquilibriumBranch = field(repr=False)
 
 
-def _roots(fun, lo, hi, n_grid):
-    a = np.linspace(lo, hi, n_grid)
-    f = fun(a)
-    out = [a[i] for i in range(a.size) if f[i] == 0.0 and 0 < i < a.size - 1]
+def _roots(fun, a, f):
+    """Roots of ``fun`` bracketed by sign changes of its samples ``f`` on the grid ``a``, refined by brentq."""
+    out = [a[i] for i in np.flatnonzero(f[1:-1] == 0.0) + 1]
     for i in np.flatnonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0):
         out.append(brentq(lambda x: float(fun(x)), a[i], a[i + 1], xtol=XTOL, rtol=4 * np.finfo(float).eps))
     return sorted(out)
@@ -76,13 +75,15 @@ def critical_points(coeffs: CoefficientModel, n_grid: int = 8001, n_branch: int 
                 continue
             g, th, *_ = equilibrium_state(coeffs, a)
             edges.append(Edge(float(a), float(th), float(g), why))
-        for a in _roots(lambda x: stability(coeffs, x)["delta"], lo, hi, n_grid):
+        grid = np.linspace(lo, hi, n_grid)
+        tau, delta = tau_delta(coeffs, grid)
+        for a in _roots(lambda x: tau_delta(coeffs, x)[1], grid, delta):
             g, th, v, *_ = equilibrium_state(coeffs, a)
             # theta(alpha) has a maximum where d theta/d alpha = (Delta CD^2/(CL^2+CD^2)) goes from + to -
             h = 1e-6
-            kind = "max pitch" if stability(coeffs, a - h)["delta"] > 0 else "min pitch"
+            kind = "max pitch" if tau_delta(coeffs, a - h)[1] > 0 else "min pitch"
             folds.append(Fold(float(a), float(th), float(g), float(v), kind))
-        for a in _roots(lambda x: stability(coeffs, x)["tau"], lo, hi, n_grid):
-            if stability(coeffs, a)["delta"] > 0:
+        for a in _roots(lambda x: tau_delta(coeffs, x)[0], grid, tau):
+            if tau_delta(coeffs, a)[1] > 0:
                 hopfs.append(hopf_point(coeffs, a))
     return BifurcationDiagram(folds, hopfs, edges, branch(coeffs, n_branch))

@@ -56,6 +56,13 @@ def classify(tau, delta):
     return out if out.shape else out.item()
 
 
+def tau_delta(coeffs: CoefficientModel, alpha):
+    """tau and Delta of eq 2.11-2.12 only (cheap; for root finding), at angles of attack ``alpha`` (rad)."""
+    cl, cd = coeffs.derivatives(alpha, order=1)
+    L, D, Lp, Dp = cl[0], cd[0], cl[1], cd[1]
+    return Lp / D + 3.0, (Lp * D - L * Dp) / (D * D) + (L / D) ** 2 + 1.0
+
+
 def stability(coeffs: CoefficientModel, alpha):
     """tau, Delta, both eigenvalues (eq 2.10) and the type at equilibria with angle of attack ``alpha`` (rad).
 

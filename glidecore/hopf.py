@@ -118,34 +118,38 @@ def lyapunov_si_printed(coeffs: CoefficientModel, alpha: float) -> float:
 
 def _derivative_tensors(coeffs, alpha, pitch, h=2e-3):
     """Second and third derivative tensors of the polar RHS at the equilibrium, by central differences
-    with one Richardson step (error O(h^4))."""
-    g0 = float(np.arctan2(*coeffs.clcd(alpha)[::-1]))
-    v0 = float(sum(c * c for c in coeffs.clcd(alpha)) ** -0.25)
-    x0 = np.array([g0, v0])
-
-    def F(x):
-        return np.array(polar_rhs(x[0], x[1], pitch, coeffs, outside="extend"), dtype=float)
-
-    def d2(i, j, s):
-        ei, ej = np.eye(2)[i] * s, np.eye(2)[j] * s
-        return (F(x0 + ei + ej) - F(x0 + ei - ej) - F(x0 - ei + ej) + F(x0 - ei - ej)) / (4 * s * s)
-
-    def d3(i, j, k, s):
-        e = np.eye(2) * s
-        tot = np.zeros(2)
-        for si in (1, -1):
-            for sj in (1, -1):
-                for sk in (1, -1):
-                    tot += si * sj * sk * F(x0 + si * e[i] + sj * e[j] + sk * e[k])
-        return tot / (8 * s ** 3)
-
+    with one Richardson step (error O(h^4)); all stencil points are evaluated in one vectorised call."""
+    L, D = (float(c) for c in coeffs.clcd(alpha))
+    x0 = np.array([np.arctan2(D, L), (L * L + D * D) ** -0.25])
+    signs3 = np.array([(a, b, c) for a in (1, -1) for b in (1, -1) for c in (1, -1)], float)
+    signs2 = signs3[::2, :2]  # (+,+), (+,-), (-,+), (-,-)
+    idx2 = [(i, j) for i in range(2) for j in range(2)]
+    idx3 = [(i, j, k) for i in range(2) for j in range(2) for k in range(2)]
+    pts, E = [], np.eye(2)
+    for s in (h, h / 2):
+        for i, j in idx2:
+            pts += [x0 + s * (si * E[i] + sj * E[j]) for si, sj in signs2]
+        for i, j, k in idx3:
+            pts += [x0 + s * (si * E[i] + sj * E[j] + sk * E[k]) for si, sj, sk in signs3]
+    P = np.array(pts)
+    F = np.array(polar_rhs(P[:, 0], P[:, 1], pitch, coeffs, outside="extend")).T  # (n_points, 2)
+    w2 = np.prod(signs2, axis=1)
+    w3 = np.prod(signs3, axis=1)
     H = np.zeros((2, 2, 2))
     T = np.zeros((2, 2, 2, 2))
-    for i in range(2):
-        for j in range(2):
-            H[:, i, j] = (4 * d2(i, j, h / 2) - d2(i, j, h)) / 3
-            for k in range(2):
-                T[:, i, j, k] = (4 * d3(i, j, k, h / 2) - d3(i, j, k, h)) / 3
+    pos = 0
+    d2, d3 = {}, {}
+    for s in (h, h / 2):
+        for ij in idx2:
+            d2[s, ij] = w2 @ F[pos:pos + 4] / (4 * s * s)
+            pos += 4
+        for ijk in idx3:
+            d3[s, ijk] = w3 @ F[pos:pos + 8] / (8 * s ** 3)
+            pos += 8
+    for ij in idx2:
+        H[:, ij[0], ij[1]] = (4 * d2[h / 2, ij] - d2[h, ij]) / 3
+    for ijk in idx3:
+        T[:, ijk[0], ijk[1], ijk[2]] = (4 * d3[h / 2, ijk] - d3[h, ijk]) / 3
     return H, T
 
 
