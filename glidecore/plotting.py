@@ -48,3 +48,40 @@ def coefficient_figure(model, title: str = ""):
         fig.suptitle(title)
     fig.tight_layout()
     return fig
+
+
+#: colours of the equilibrium types in bifurcation diagrams: cool = attracting, warm = repelling (paper fig 6)
+TYPE_COLOURS = {"stable node": "tab:blue", "stable focus": "tab:cyan", "unstable node": "tab:red",
+                "unstable focus": "tab:orange", "saddle": "tab:purple"}
+
+
+def bifurcation_figure(diagram, title: str = ""):
+    """Equilibrium glide angle against pitch (deg), coloured by type, with folds, Hopf points and edges
+    (paper figure 6). ``diagram`` is a :class:`glidecore.bifurcation.BifurcationDiagram`."""
+    b = diagram.branch
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    th, g = np.rad2deg(b.theta), np.rad2deg(b.gamma)
+    types = b.type.astype(str)
+    for t, col in TYPE_COLOURS.items():
+        m = types == t
+        if m.any():
+            ax.plot(np.where(m, th, np.nan), np.where(m, g, np.nan), color=col, lw=2.2, label=t)
+    for f in diagram.folds:
+        ax.plot(np.rad2deg(f.pitch), np.rad2deg(f.gamma), "kD", ms=5)
+    for h in diagram.hopf:
+        ax.plot(np.rad2deg(h.pitch), np.rad2deg(h.gamma), "k*", ms=10)
+    for e in diagram.edges:
+        ax.plot(np.rad2deg(e.pitch), np.rad2deg(e.gamma), "x", color="0.4", ms=7)
+    ax.plot([], [], "kD", ms=5, label="fold")
+    ax.plot([], [], "k*", ms=10, label="Hopf point")
+    ax.plot([], [], "x", color="0.4", label="end of data")
+    lo = max(-60.0, np.nanmin(th))
+    ax.set_xlim(lo, min(60.0, np.nanmax(th)) + 1)
+    ax.set_xlabel("pitch angle $\\theta$ (deg)")
+    ax.set_ylabel("equilibrium glide angle $\\gamma^*$ (deg)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, frameon=False, loc="best")
+    if title:
+        ax.set_title(title)
+    fig.tight_layout()
+    return fig

@@ -15,7 +15,7 @@ from jinja2 import Environment, FileSystemLoader, StrictUndefined, select_autoes
 
 from .datadir import REPO_ROOT
 from .errors import GlideError
-from .plotting import coefficient_figure, figure_png
+from .plotting import bifurcation_figure, coefficient_figure, figure_png
 from .species import REGISTRY, get_species
 
 log = logging.getLogger(__name__)
@@ -33,9 +33,15 @@ def _png_uri(png: bytes) -> str:
 
 def species_context(sp, data_dir=None) -> dict:
     """Everything a species report shows, as plain data."""
+    from .bifurcation import critical_points
+
     summary = sp.summary(data_dir)
     model = sp.coefficients(data_dir)
-    return {"summary": summary, "coefficient_plot": _png_uri(figure_png(coefficient_figure(model, sp.name)))}
+    bd = critical_points(model)
+    return {"summary": summary, "coefficient_plot": _png_uri(figure_png(coefficient_figure(model, sp.name))),
+            "bifurcation_plot": _png_uri(figure_png(bifurcation_figure(bd, sp.name))),
+            "folds": [f.as_dict() for f in bd.folds], "hopf": [h.as_dict() for h in bd.hopf],
+            "edges": [e.as_dict() for e in bd.edges]}
 
 
 def build_reports(out_dir="reports", data_dir=None, species=None, progress: bool = True) -> list[Path]:
@@ -61,7 +67,8 @@ def build_reports(out_dir="reports", data_dir=None, species=None, progress: bool
         path = out / f"{sp.id}.html"
         path.write_text(env.get_template("species.html.j2").render(**ctx), encoding="utf-8")
         written.append(path)
-        items.append({"id": sp.id, "name": sp.name, "error": None, "summary": ctx["summary"]})
+        items.append({"id": sp.id, "name": sp.name, "error": None,
+                      "summary": dict(ctx["summary"], folds=ctx["folds"], hopf=ctx["hopf"], edges=ctx["edges"])})
     idx = out / "index.html"
     idx.write_text(env.get_template("index.html.j2").render(items=items), encoding="utf-8")
     js = out / "species.json"

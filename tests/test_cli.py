@@ -61,3 +61,16 @@ def test_simulate_csv_matches_library(run_cli):
 def test_simulate_physical_text(run_cli):
     r = run_cli("simulate", "snake", "--pitch", "3", "--v0", "4", "-1", "--physical", "--height", "10")
     assert r.returncode == 0 and "stopped: ground" in r.stdout
+
+
+def test_report_renders_every_kind_of_species(run_cli, tmp_path):
+    # a spline, a constant and a kinematic species: each must render, with its bifurcation section
+    r = run_cli("report", "--out", tmp_path, "--species", "snake", "constant", "kinematic_squirrel")
+    assert r.returncode == 0, r.stderr
+    for sid in ("snake", "constant", "kinematic_squirrel"):
+        html = (tmp_path / f"{sid}.html").read_text()
+        assert "pitch bifurcation diagram" in html and "data:image/png;base64," in html
+    assert "Hopf" in (tmp_path / "kinematic_squirrel.html").read_text()
+    rows = json.loads((tmp_path / "species.json").read_text())
+    kin = next(x for x in rows if x["id"] == "kinematic_squirrel")
+    assert [round(h["pitch_deg"], 2) for h in kin["hopf"]] == [-0.76, 5.62, 6.17]
