@@ -101,23 +101,38 @@ def bench_orbits(cases=(("kinematic_squirrel", 0), ("sugar_glider", 0)), max_orb
         t1 = time.perf_counter()
         orbits = br.orbits[:max_orbits] if max_orbits else br.orbits
         t_cont = (t1 - t0) * len(orbits) / len(br.orbits)
-        base_err, cont_err, t_base, n_conv = [], [], 0.0, 0
+        base_err, cont_err, t_base, n_conv, per_orbit = [], [], 0.0, 0, []
         for o in orbits:
             tb = time.perf_counter()
-            T, gmin, gmax, _, conv, x_b = backward_orbit(c, o.alpha_e, o.period)
-            t_base += time.perf_counter() - tb
+            T, gmin, gmax, t_int, conv, x_b = backward_orbit(c, o.alpha_e, o.period)
+            dt = time.perf_counter() - tb
+            t_base += dt
+            per_orbit.append({"pitch_deg": float(np.rad2deg(o.pitch)), "baseline_s": dt,
+                              "baseline_periods_integrated": float(t_int / o.period), "converged": bool(conv),
+                              # against the continued orbit (which closes to 1e-10 independently)
+                              "baseline_period_error": float(abs(T - o.period)) if conv else None,
+                              "baseline_gamma_max_error_deg": float(np.rad2deg(abs(gmax - o.gamma_max)))
+                              if conv else None})
             n_conv += conv
             if conv:
                 base_err.append(_return_error(c, o.pitch, x_b, T))
             cont_err.append(_return_error(c, o.pitch, o.x0, o.period))
         row = {"species": sid, "hopf_pitch_deg": float(np.rad2deg(h.pitch)), "n_orbits": len(orbits),
                "continuation_s": t_cont, "baseline_s": t_base, "ratio": t_base / t_cont,
-               "baseline_converged": n_conv,
+               "baseline_converged": n_conv, "per_orbit": per_orbit,
+               "continuation_s_per_orbit": t_cont / len(orbits),
                "continuation_max_return_error": max(cont_err), "baseline_max_return_error": max(base_err or [np.nan])}
         out.append(row)
         print(f"  {sid:<20} {len(orbits)} orbits: continuation {t_cont:6.2f} s, backward integration "
               f"{t_base:7.2f} s ({n_conv} converged); return errors {row['continuation_max_return_error']:.1e} vs "
               f"{row['baseline_max_return_error']:.1e}", flush=True)
+        for q in per_orbit:
+            err = ("not converged" if not q["converged"] else
+                   f"period error {q['baseline_period_error']:.1e}, gamma_max error "
+                   f"{q['baseline_gamma_max_error_deg']:.1e} deg")
+            print(f"     pitch {q['pitch_deg']:8.4f} deg: backward {q['baseline_s']:6.2f} s over "
+                  f"{q['baseline_periods_integrated']:7.0f} periods ({err}) vs {t_cont / len(orbits):5.2f} s per "
+                  "continued orbit", flush=True)
     tc = sum(r["continuation_s"] for r in out)
     tb = sum(r["baseline_s"] for r in out)
     return {"ratio": tb / tc, "continuation_s": tc, "baseline_s": tb, "rows": out}

@@ -102,10 +102,12 @@ def cmd_orbits(args) -> int:
     from .bifurcation import critical_points
     from .orbits import continue_orbits
 
+    from tqdm import tqdm
+
     sp, c = _model(args)
     hopf = critical_points(c).hopf
     branches = []
-    for h in hopf:
+    for h in tqdm(hopf, desc="orbit branches", unit="Hopf point", disable=args.json or not hopf):
         br = continue_orbits(c, h, max_steps=args.max_steps, extrapolate=args.extrapolate)
         d = br.as_dict()
         d["hopf"] = h.as_dict()
