@@ -70,6 +70,12 @@ class Basins:
 
 def launch_grid(vx=DEFAULT_VX, vz=DEFAULT_VZ):
     """Launch velocities on a grid: ``vx`` and ``vz`` as (start, stop, count); returns flat arrays."""
+    from .errors import ParameterError
+
+    for name, (a, b, n) in (("vx", vx), ("vz", vz)):
+        if not (np.isfinite(a) and np.isfinite(b)) or int(n) != n or n < 1:
+            raise ParameterError(f"launch grid {name} = ({a}, {b}, {n}) needs finite start and stop and a "
+                                 "whole count >= 1")
     gx, gz = np.meshgrid(np.linspace(*vx[:2], int(vx[2])), np.linspace(*vz[:2], int(vz[2])))
     return gx.ravel(), gz.ravel()
 

@@ -85,6 +85,8 @@ def cmd_bifurcation(args) -> int:
 def cmd_linearize(args) -> int:
     from .linearize import verify_linearization
 
+    if args.n < 2:
+        raise ParameterError(f"--n {args.n}: give at least 2 equilibria")
     sp, c = _model(args)
     chk = verify_linearization(c, n=args.n, progress=not args.json)
     out = {"species": sp.id, "n_equilibria": chk.n_equilibria, "max_pole_rel_error": chk.max_pole_rel_error,
@@ -153,6 +155,8 @@ def cmd_basins(args) -> int:
 def cmd_manifolds(args) -> int:
     from .manifolds import saddle_manifolds, slow_directions
 
+    if args.every < 1:
+        raise ParameterError(f"--every {args.every}: give a whole number >= 1")
     sp, c = _model(args)
     pitch = _pitch(args.pitch)
     out = {"species": sp.id, "pitch_deg": args.pitch, "saddles": [], "slow_directions": []}

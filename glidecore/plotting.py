@@ -72,9 +72,12 @@ def bifurcation_figure(diagram, title: str = ""):
         ax.plot(np.rad2deg(h.pitch), np.rad2deg(h.gamma), "k*", ms=10)
     for e in diagram.edges:
         ax.plot(np.rad2deg(e.pitch), np.rad2deg(e.gamma), "x", color="0.4", ms=7)
-    ax.plot([], [], "kD", ms=5, label="fold")
-    ax.plot([], [], "k*", ms=10, label="Hopf point")
-    ax.plot([], [], "x", color="0.4", label="end of data")
+    if diagram.folds:
+        ax.plot([], [], "kD", ms=5, label="fold")
+    if diagram.hopf:
+        ax.plot([], [], "k*", ms=10, label="Hopf point")
+    if diagram.edges:
+        ax.plot([], [], "x", color="0.4", label="end of branch (data range or $C_L$ = 0)")
     lo = max(-60.0, np.nanmin(th))
     ax.set_xlim(lo, min(60.0, np.nanmax(th)) + 1)
     ax.set_xlabel("pitch angle $\\theta$ (deg)")

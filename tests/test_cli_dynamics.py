@@ -74,3 +74,14 @@ def test_bad_pitch_and_species(run_cli):
         assert r.returncode == 2 and "not a pitch angle" in r.stderr and "Traceback" not in r.stderr
     r = run_cli("bifurcation", "snak")
     assert r.returncode == 2 and "snake" in r.stderr
+
+
+def test_bad_numbers_get_one_clear_line(run_cli):
+    for args, text in ((("basins", "squirrel", "--pitch", "0", "--vx", "0.1", "1", "0"), "whole count >= 1"),
+                       (("basins", "squirrel", "--pitch", "0", "--t-max", "-1"), "must be positive"),
+                       (("manifolds", "snake", "--pitch", "5", "--every", "0"), "--every 0"),
+                       (("linearize", "snake", "--n", "1"), "at least 2"),
+                       (("bifurcation", "snake", "--samples", "1"), "n must be >= 2")):
+        r = run_cli(*args)
+        assert r.returncode == 2, (args, r.stderr)
+        assert text in r.stderr and "Traceback" not in r.stderr, (args, r.stderr)
