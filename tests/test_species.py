@@ -5,6 +5,7 @@ import pytest
 
 from glidecore import get_species, load_species_file, simulate, species_ids
 from glidecore.datadir import DEFAULT_DATA_DIR, resolve_data_dir
+from glidecore.errors import DataDirectoryError
 
 
 def test_registry_ids():
@@ -79,4 +80,8 @@ def test_data_dir_resolution_order(tmp_path, monkeypatch):
     assert resolve_data_dir(tmp_path / "a") == tmp_path / "a"
     assert resolve_data_dir() == tmp_path / "b"
     monkeypatch.delenv("GLIDE_DATA")
-    assert resolve_data_dir() == DEFAULT_DATA_DIR
+    if DEFAULT_DATA_DIR.is_dir():
+        assert resolve_data_dir() == DEFAULT_DATA_DIR
+    else:  # a clone without ../shared/data beside it (the data then come from GLIDE_DATA)
+        with pytest.raises(DataDirectoryError, match="GLIDE_DATA"):
+            resolve_data_dir()
