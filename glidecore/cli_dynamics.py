@@ -179,94 +179,79 @@ def cmd_manifolds(args) -> int:
     return 0
 
 
+def _parser(sub, common, name, func, help, description, pitch=False):
+    """A dynamics subparser: SPECIES, --data (from ``common``), optional --pitch DEG, and --json."""
+    s = sub.add_parser(name, parents=[common], help=help, description=description,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    s.add_argument("species", metavar="SPECIES")
+    if pitch:
+        s.add_argument("--pitch", type=float, required=True, metavar="DEG", help="pitch angle theta in degrees")
+    s.add_argument("--json", action="store_true", help="machine-readable output (keys in the description)")
+    s.set_defaults(func=func)
+    return s
+
+
 def add_parsers(sub, common) -> None:
     """Register the dynamics subcommands on the ``glide`` parser."""
     units = ("Angles in degrees, velocities and times rescaled (eq 2.5-2.8); eigenvalues are [re, im] in "
              "1/(rescaled time).")
-    fmt = argparse.RawDescriptionHelpFormatter
-    s = sub.add_parser("equilibria", parents=[common], help="all equilibrium glides at a pitch", formatter_class=fmt,
-                       description="All equilibria at pitch --pitch, located exactly on the branch parameterised by "
-                                   "the angle of attack (brentq to 1e-14 rad), with tau, Delta, eigenvalues "
-                                   "(eq 2.10-2.12) and type. " + units + "\n\nJSON: a list of {pitch_deg, gamma_deg, "
-                                   "alpha_deg, v, vx, vz, tau, delta, eigenvalues [[re, im], [re, im]], type, "
-                                   "pitch_sensitivity (d gamma*/d theta), residual (max |acceleration| at the state)}.")
-    s.add_argument("species", metavar="SPECIES")
-    s.add_argument("--pitch", type=float, required=True, metavar="DEG", help="pitch angle theta in degrees")
-    s.add_argument("--json", action="store_true", help="machine-readable list")
-    s.set_defaults(func=cmd_equilibria)
+    s = _parser(sub, common, "equilibria", cmd_equilibria, pitch=True, help="all equilibrium glides at a pitch",
+                description="All equilibria at pitch --pitch, located exactly on the branch parameterised by "
+                            "the angle of attack (brentq to 1e-14 rad), with tau, Delta, eigenvalues "
+                            "(eq 2.10-2.12) and type. " + units + "\n\nJSON: a list of {pitch_deg, gamma_deg, "
+                            "alpha_deg, v, vx, vz, tau, delta, eigenvalues [[re, im], [re, im]], type, "
+                            "pitch_sensitivity (d gamma*/d theta), residual (max |acceleration| at the state)}.")
 
-    s = sub.add_parser("bifurcation", parents=[common], help="folds, Hopf points and edges of the branch",
-                       formatter_class=fmt,
-                       description="Pitch bifurcation diagram (paper figure 6): folds (Delta = 0), Hopf points "
-                                   "(tau = 0, Delta > 0) with omega and the first Lyapunov coefficient (SI eq "
-                                   "6.39, verified), and the edges where the data range or CL = 0 ends the branch. "
-                                   + units + "\n\nJSON: {folds: [{pitch_deg, gamma_deg, alpha_deg, v, kind}], "
-                                   "hopf: [{pitch_deg, gamma_deg, omega, lyapunov, d, period, criticality, ...}], "
-                                   "edges: [{pitch_deg, gamma_deg, reason}], branch: [{alpha_deg, pitch_deg, "
-                                   "gamma_deg, v, type, segment}]}.")
-    s.add_argument("species", metavar="SPECIES")
+    s = _parser(sub, common, "bifurcation", cmd_bifurcation, help="folds, Hopf points and edges of the branch",
+                description="Pitch bifurcation diagram (paper figure 6): folds (Delta = 0), Hopf points "
+                            "(tau = 0, Delta > 0) with omega and the first Lyapunov coefficient (SI eq "
+                            "6.39, verified), and the edges where the data range or CL = 0 ends the branch. "
+                            + units + "\n\nJSON: {folds: [{pitch_deg, gamma_deg, alpha_deg, v, kind}], "
+                            "hopf: [{pitch_deg, gamma_deg, omega, lyapunov, d, period, criticality, ...}], "
+                            "edges: [{pitch_deg, gamma_deg, reason}], branch: [{alpha_deg, pitch_deg, "
+                            "gamma_deg, v, type, segment}]}.")
     s.add_argument("--samples", type=int, default=501, help="branch samples in the JSON (default 501)")
-    s.add_argument("--json", action="store_true", help="machine-readable output")
-    s.set_defaults(func=cmd_bifurcation)
 
-    s = sub.add_parser("linearize", parents=[common], help="python-control check of the eigenvalue formulas",
-                       formatter_class=fmt,
-                       description="Build the Cartesian model as a control.NonlinearIOSystem (states vx, vz; "
-                                   "input pitch; outputs glide angle, speed), linearise it with control.linearize "
-                                   "(Richardson-extrapolated central steps) at N equilibria along the branch, and "
-                                   "compare the poles with eq 2.10 and the static pitch-to-glide-angle gain with "
-                                   "d gamma*/d theta of the branch.\n\nJSON: {n_equilibria, max_pole_rel_error, "
-                                   "max_gain_rel_error, rows: [{alpha_deg, pitch_deg, type, poles, eigenvalues, "
-                                   "pole_rel_error, static_gain, pitch_sensitivity, gain_rel_error}]}.")
-    s.add_argument("species", metavar="SPECIES")
+    s = _parser(sub, common, "linearize", cmd_linearize, help="python-control check of the eigenvalue formulas",
+                description="Build the Cartesian model as a control.NonlinearIOSystem (states vx, vz; "
+                            "input pitch; outputs glide angle, speed), linearise it with control.linearize "
+                            "(Richardson-extrapolated central steps) at N equilibria along the branch, and "
+                            "compare the poles with eq 2.10 and the static pitch-to-glide-angle gain with "
+                            "d gamma*/d theta of the branch.\n\nJSON: {n_equilibria, max_pole_rel_error, "
+                            "max_gain_rel_error, rows: [{alpha_deg, pitch_deg, type, poles, eigenvalues, "
+                            "pole_rel_error, static_gain, pitch_sensitivity, gain_rel_error}]}.")
     s.add_argument("--n", type=int, default=600, help="number of equilibria (default 600)")
-    s.add_argument("--json", action="store_true", help="machine-readable output")
-    s.set_defaults(func=cmd_linearize)
 
-    s = sub.add_parser("orbits", parents=[common], help="periodic orbits continued from Hopf points",
-                       formatter_class=fmt,
-                       description="Periodic orbits born at each Hopf point, by Newton shooting with the "
-                                   "state-transition matrix and pseudo-arclength continuation in pitch. Periods in "
-                                   "rescaled time; stability from the Floquet multipliers. " + units +
-                                   "\n\nJSON: {branches: [{hopf_pitch_deg, end, hopf, samples: [{pitch_deg, period, "
-                                   "gamma_min_deg, gamma_max_deg, floquet_multipliers, stable}], predicted: "
-                                   "[{pitch_deg, period, gamma_amplitude_deg}] (SI eq 6.42-6.43)}]}.")
-    s.add_argument("species", metavar="SPECIES")
+    s = _parser(sub, common, "orbits", cmd_orbits, help="periodic orbits continued from Hopf points",
+                description="Periodic orbits born at each Hopf point, by Newton shooting with the "
+                            "state-transition matrix and pseudo-arclength continuation in pitch. Periods in "
+                            "rescaled time; stability from the Floquet multipliers. " + units +
+                            "\n\nJSON: {branches: [{hopf_pitch_deg, end, hopf, samples: [{pitch_deg, period, "
+                            "gamma_min_deg, gamma_max_deg, floquet_multipliers, stable}], predicted: "
+                            "[{pitch_deg, period, gamma_amplitude_deg}] (SI eq 6.42-6.43)}]}.")
     s.add_argument("--max-steps", type=int, default=200, help="continuation step limit per branch (default 200)")
     s.add_argument("--extrapolate", action="store_true",
                    help="follow orbits past the data range of the coefficients (not backed by data)")
-    s.add_argument("--json", action="store_true", help="machine-readable output")
-    s.set_defaults(func=cmd_orbits)
 
-    s = sub.add_parser("basins", parents=[common], help="which launch velocities reach which equilibrium",
-                       formatter_class=fmt,
-                       description="Integrate a grid of launch velocities at pitch --pitch and report which stable "
-                                   "equilibrium each reaches, which fall (angle of attack leaves the data range), "
-                                   "which are undecided at --t-max and which start outside the data range. Default "
-                                   "grid: the paper's typical take-off region, vx 0.1..1.2, vz -0.3..0.1 "
-                                   "(rescaled). " + units + "\n\nJSON: {pitch_deg, n_launches, attractors: [equilibrium "
-                                   "items + index, fraction], fell_fraction, undecided_fraction, "
-                                   "outside_at_launch_fraction, launches: [{vx, vz, outcome}]} with outcome = "
-                                   "attractor index, -1 fell, -2 undecided, -3 outside at launch.")
-    s.add_argument("species", metavar="SPECIES")
-    s.add_argument("--pitch", type=float, required=True, metavar="DEG", help="pitch angle theta in degrees")
+    s = _parser(sub, common, "basins", cmd_basins, pitch=True, help="which launch velocities reach which equilibrium",
+                description="Integrate a grid of launch velocities at pitch --pitch and report which stable "
+                            "equilibrium each reaches, which fall (angle of attack leaves the data range), "
+                            "which are undecided at --t-max and which start outside the data range. Default "
+                            "grid: the paper's typical take-off region, vx 0.1..1.2, vz -0.3..0.1 "
+                            "(rescaled). " + units + "\n\nJSON: {pitch_deg, n_launches, attractors: [equilibrium "
+                            "items + index, fraction], fell_fraction, undecided_fraction, "
+                            "outside_at_launch_fraction, launches: [{vx, vz, outcome}]} with outcome = "
+                            "attractor index, -1 fell, -2 undecided, -3 outside at launch.")
     s.add_argument("--vx", type=float, nargs=3, default=[0.1, 1.2, 24], metavar=("START", "STOP", "N"),
                    help="horizontal launch speeds (rescaled; default 0.1 1.2 24)")
     s.add_argument("--vz", type=float, nargs=3, default=[-0.3, 0.1, 9], metavar=("START", "STOP", "N"),
                    help="vertical launch speeds (rescaled, negative = descending; default -0.3 0.1 9)")
     s.add_argument("--t-max", type=float, default=60.0, help="rescaled time limit (default 60)")
-    s.add_argument("--json", action="store_true", help="machine-readable output")
-    s.set_defaults(func=cmd_basins)
 
-    s = sub.add_parser("manifolds", parents=[common], help="terminal velocity manifolds at a pitch",
-                       formatter_class=fmt,
-                       description="Stable and unstable manifolds of every saddle (integrated forward for the "
-                                   "unstable, backward for the stable branches), their 2nd/3rd-order approximation "
-                                   "coefficients a, b (SI 6.4), and the slow direction of stable nodes. " + units +
-                                   "\n\nJSON: {saddles: [{saddle, a, b, lambda_u, lambda_s, unstable: [{kind, "
-                                   "sign, end, vx, vz, acceleration}], stable: [...]}], slow_directions: [...]}.")
-    s.add_argument("species", metavar="SPECIES")
-    s.add_argument("--pitch", type=float, required=True, metavar="DEG", help="pitch angle theta in degrees")
+    s = _parser(sub, common, "manifolds", cmd_manifolds, pitch=True, help="terminal velocity manifolds at a pitch",
+                description="Stable and unstable manifolds of every saddle (integrated forward for the "
+                            "unstable, backward for the stable branches), their 2nd/3rd-order approximation "
+                            "coefficients a, b (SI 6.4), and the slow direction of stable nodes. " + units +
+                            "\n\nJSON: {saddles: [{saddle, a, b, lambda_u, lambda_s, unstable: [{kind, "
+                            "sign, end, vx, vz, acceleration}], stable: [...]}], slow_directions: [...]}.")
     s.add_argument("--every", type=int, default=4, help="keep every N-th manifold sample in the JSON (default 4)")
-    s.add_argument("--json", action="store_true", help="machine-readable output")
-    s.set_defaults(func=cmd_manifolds)
