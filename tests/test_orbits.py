@@ -55,13 +55,19 @@ def test_floquet_multiplier_is_the_exponential_of_the_trace_integral(kinematic):
         assert abs(mu[1] - np.exp(integral)) < 1e-6 * max(1.0, abs(mu[1]))
 
 
-def test_first_orbit_matches_the_hopf_prediction(kinematic):
-    c, hopf, br = kinematic
-    for h, b in ((hopf[1], br), (hopf[0], continue_orbits(c, hopf[0], max_steps=3))):
-        o = b.orbits[0]
-        assert abs(o.period - h.period) < 0.01 * h.period  # eq 6.42: T ~ 2 pi / omega
+@pytest.mark.parametrize("sid", ["kinematic_squirrel", "sugar_glider", "squirrel_trial_22", "squirrel_trial_54"])
+def test_first_orbit_matches_the_hopf_prediction(sid):
+    # the first orbit has a predicted glide-angle amplitude of 0.2 deg; observed: period within 0.2 %,
+    # amplitude within 1.8 % (the next order of the normal form)
+    c = model(sid)
+    hopf = critical_points(c).hopf
+    assert hopf
+    for h in hopf:
+        o = continue_orbits(c, h, max_steps=0).orbits[0]
+        assert abs(o.period - h.period) < 0.003 * h.period  # eq 6.42: T ~ 2 pi / omega
         amp = 0.5 * (o.gamma_max - o.gamma_min)
-        assert abs(amp - h.amplitude(o.pitch)) < 0.1 * amp  # eq 6.43
+        assert abs(amp - h.amplitude(o.pitch)) < 0.025 * amp  # eq 6.43
+        assert abs(np.rad2deg(amp) - 0.2) < 0.01
         assert o.stable == (h.criticality == "supercritical")
 
 
