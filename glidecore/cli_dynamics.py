@@ -227,7 +227,7 @@ def add_parsers(sub, common) -> None:
                             "state-transition matrix and pseudo-arclength continuation in pitch. Periods in "
                             "rescaled time; stability from the Floquet multipliers. " + units +
                             "\n\nJSON: {branches: [{hopf_pitch_deg, end, hopf, samples: [{pitch_deg, period, "
-                            "gamma_min_deg, gamma_max_deg, floquet_multipliers, stable}], predicted: "
+                            "gamma_min_deg, gamma_max_deg, floquet_multipliers, stable, outside_data}], predicted: "
                             "[{pitch_deg, period, gamma_amplitude_deg}] (SI eq 6.42-6.43)}]}.")
     s.add_argument("--max-steps", type=int, default=200, help="continuation step limit per branch (default 200)")
     s.add_argument("--extrapolate", action="store_true",

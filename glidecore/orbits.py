@@ -109,7 +109,8 @@ class PeriodicOrbit:
 
     Attributes: pitch, alpha_e (angle of attack of the enclosed focus), s (offset from the focus on the
     section), period, gamma_min, gamma_max, alpha_min, alpha_max (along the orbit), multipliers (Floquet),
-    stable, x0 (the orbit's point on the section, (vx, vz) rescaled).
+    stable, x0 (the orbit's point on the section, (vx, vz) rescaled), outside_data (True when the orbit
+    reaches angles of attack outside the data range; only with ``continue_orbits(extrapolate=True)``).
     """
 
     pitch: float
@@ -123,13 +124,14 @@ class PeriodicOrbit:
     multipliers: np.ndarray
     stable: bool
     x0: np.ndarray
+    outside_data: bool = False
 
     def as_dict(self) -> dict:
         return {"pitch_deg": float(np.rad2deg(self.pitch)), "period": self.period,
                 "gamma_min_deg": float(np.rad2deg(self.gamma_min)),
                 "gamma_max_deg": float(np.rad2deg(self.gamma_max)),
                 "floquet_multipliers": [[float(z.real), float(z.imag)] for z in self.multipliers],
-                "stable": bool(self.stable)}
+                "stable": bool(self.stable), "outside_data": bool(self.outside_data)}
 
 
 def _orbit(coeffs, s, T, alpha_e, sol, n=400) -> PeriodicOrbit:
@@ -142,8 +144,10 @@ def _orbit(coeffs, s, T, alpha_e, sol, n=400) -> PeriodicOrbit:
     M = sol.y[2:6, -1].reshape(2, 2)
     mu = np.linalg.eigvals(M)
     other = mu[np.argmax(np.abs(mu - 1.0))]
+    lo, hi = coeffs.alpha_range
     return PeriodicOrbit(float(th), float(alpha_e), float(s), float(T), float(g.min()), float(g.max()),
-                         float(a.min()), float(a.max()), mu, bool(abs(other) < 1.0), (v + s) * u)
+                         float(a.min()), float(a.max()), mu, bool(abs(other) < 1.0), (v + s) * u,
+                         bool(a.min() < lo or a.max() > hi))
 
 
 def shoot(coeffs: CoefficientModel, alpha_e: float, s0: float, T0: float, tol: float = 1e-10,
@@ -199,8 +203,8 @@ def continue_orbits(coeffs: CoefficientModel, hopf: HopfPoint, ds: float = 0.01,
         Predicted glide-angle amplitude (rad, eq 6.43) of the first orbit shot.
     extrapolate : bool
         Keep following orbits that reach angles of attack outside the data range
-        (the spline's end pieces are continued). Off by default; such orbits are
-        flagged by ``end`` and are not backed by data.
+        (the spline's end pieces are continued). Off by default; such orbits have
+        ``outside_data`` set and are not backed by data.
 
     The first orbit is shot from the Hopf prediction (period 2 pi/omega, radius
     of eq 6.42) on the side where the cycle exists. The branch ends when the

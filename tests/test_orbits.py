@@ -81,4 +81,8 @@ def test_sugar_glider_unstable_cycle_below_its_subcritical_hopf_point():
     o = br.orbits[-1]
     assert _independent_return_error(c, o) < 1e-8
     lo, hi = c.alpha_range
-    assert lo <= o.alpha_min and o.alpha_max <= hi
+    assert lo <= o.alpha_min and o.alpha_max <= hi and not o.outside_data
+    # past the data, with extrapolate=True, the orbits are flagged
+    ext = continue_orbits(c, h, max_steps=len(br.orbits) + 2, extrapolate=True)
+    assert len(ext.orbits) > len(br.orbits)
+    assert ext.orbits[len(br.orbits)].outside_data and ext.orbits[len(br.orbits)].as_dict()["outside_data"]
