@@ -23,6 +23,7 @@ import numpy as np
 from .checks import finite
 from .coefficients import CoefficientModel
 from .equilibria import Equilibrium, equilibria
+from .errors import ParameterError
 from .trajectories import integrate_many
 
 DEFAULT_VX = (0.1, 1.2, 24)
@@ -70,8 +71,6 @@ class Basins:
 
 def launch_grid(vx=DEFAULT_VX, vz=DEFAULT_VZ):
     """Launch velocities on a grid: ``vx`` and ``vz`` as (start, stop, count); returns flat arrays."""
-    from .errors import ParameterError
-
     for name, (a, b, n) in (("vx", vx), ("vz", vz)):
         if not (np.isfinite(a) and np.isfinite(b)) or int(n) != n or n < 1:
             raise ParameterError(f"launch grid {name} = ({a}, {b}, {n}) needs finite start and stop and a "

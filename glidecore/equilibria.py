@@ -56,6 +56,18 @@ def classify(tau, delta):
     return out if out.shape else out.item()
 
 
+def branch_slopes(coeffs: CoefficientModel, alpha):
+    """Derivatives along the branch with respect to alpha (rad): d gamma*/d alpha, d theta/d alpha, d v*/d alpha.
+
+    From gamma* = atan2(CD, CL) and v* = (CL^2 + CD^2)^(-1/4) (SI eq 1.2); d theta/d alpha = 1 - d gamma*/d alpha.
+    """
+    cl, cd = coeffs.derivatives(alpha, order=1)
+    L, D, Lp, Dp = cl[0], cd[0], cl[1], cd[1]
+    s = L * L + D * D
+    g_p = (L * Dp - D * Lp) / s
+    return g_p, 1.0 - g_p, -(L * Lp + D * Dp) / (2.0 * s ** 1.25)
+
+
 def tau_delta(coeffs: CoefficientModel, alpha):
     """tau and Delta of eq 2.11-2.12 only (cheap; for root finding), at angles of attack ``alpha`` (rad)."""
     cl, cd = coeffs.derivatives(alpha, order=1)
@@ -81,9 +93,9 @@ def stability(coeffs: CoefficientModel, alpha):
     pref = D / (2.0 * s ** 0.25)
     root = np.sqrt((tau * tau - 8.0 * delta).astype(complex))
     eig = np.stack([pref * (-tau + root), pref * (-tau - root)], axis=-1)
-    g_p = (L * Dp - D * Lp) / s
+    g_p, th_p, _ = branch_slopes(coeffs, alpha)
     with np.errstate(divide="ignore", invalid="ignore"):
-        sens = g_p / (1.0 - g_p)
+        sens = g_p / th_p
     v = s ** -0.25
     jac = np.array([[-v * (Lp + D), -2.0 * L], [v * v * (L - Dp), -2.0 * v * D]])
     return {"tau": tau, "delta": delta, "eigenvalues": eig, "type": classify(tau, delta),

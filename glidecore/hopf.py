@@ -44,6 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .coefficients import CoefficientModel
+from .equilibria import branch_slopes, equilibrium_state
 from .model import polar_rhs
 from .taylor import combine, partial, polar_taylor, substitute
 
@@ -119,8 +120,8 @@ def lyapunov_si_printed(coeffs: CoefficientModel, alpha: float) -> float:
 def _derivative_tensors(coeffs, alpha, pitch, h=2e-3):
     """Second and third derivative tensors of the polar RHS at the equilibrium, by central differences
     with one Richardson step (error O(h^4)); all stencil points are evaluated in one vectorised call."""
-    L, D = (float(c) for c in coeffs.clcd(alpha))
-    x0 = np.array([np.arctan2(D, L), (L * L + D * D) ** -0.25])
+    g, _, v, *_ = equilibrium_state(coeffs, alpha)
+    x0 = np.array([float(g), float(v)])
     signs3 = np.array([(a, b, c) for a in (1, -1) for b in (1, -1) for c in (1, -1)], float)
     signs2 = signs3[::2, :2]  # (+,+), (+,-), (-,+), (-,-)
     idx2 = [(i, j) for i in range(2) for j in range(2)]
@@ -230,10 +231,9 @@ def hopf_point(coeffs: CoefficientModel, alpha: float) -> HopfPoint:
     """All Hopf quantities at a located Hopf point (tau(alpha) = 0, Delta > 0)."""
     A, F1, F2, v, L, D, omega, P = _hopf_basis(coeffs, alpha)
     cl, cd = coeffs.derivatives(alpha, order=2)
-    L1, L2, D1 = float(cl[1]), float(cl[2]), float(cd[1])
+    L2, D1 = float(cl[2]), float(cd[1])
     gamma = float(np.arctan2(D, L))
-    g_p = (L * D1 - D * L1) / (L * L + D * D)
-    d = 0.5 * v * (-L2 - 3 * float(cd[1])) / (1.0 - g_p)
+    d = 0.5 * v * (-L2 - 3 * D1) / float(branch_slopes(coeffs, alpha)[1])
     a = lyapunov_si(coeffs, alpha)
     side = int(np.sign(-d / a)) if a != 0 and d != 0 else 0
     return HopfPoint(float(alpha), float(alpha - gamma), gamma, float(v), omega, a,

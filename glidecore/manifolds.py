@@ -34,11 +34,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
 from .coefficients import CoefficientModel
 from .equilibria import Equilibrium, equilibria
 from .errors import ParameterError
-from .model import acceleration_magnitude, angle_of_attack, cartesian_rhs, to_cartesian
+from .model import acceleration_magnitude, angle_of_attack, cartesian_rhs, to_cartesian, to_polar
 from .taylor import combine, polar_taylor, substitute
 
 RTOL = 1e-12
@@ -261,10 +262,6 @@ def approximation_errors(coeffs: CoefficientModel, saddle: Equilibrium, x_values
     (psi, r) plane), the transverse coordinate y of the integrated manifold is found by interpolation
     and compared with 0, a x^2 and a x^2 + b x^3. Returns {'x', 'order1', 'order2', 'order3'} arrays.
     """
-    from scipy.optimize import brentq
-
-    from .model import to_polar
-
     ap = approximate_manifold(coeffs, saddle, "unstable")
     xs = sign * np.abs(np.asarray(x_values, float))
     sol, _ = _solve_branch(coeffs, saddle, "unstable", sign, float(np.min(np.abs(xs))) * 1e-3, 20.0)

@@ -24,7 +24,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .coefficients import CoefficientModel
-from .equilibria import equilibrium_state
+from .equilibria import branch_slopes, equilibrium_state
 from .errors import ParameterError
 from .hopf import HopfPoint
 from .model import angle_of_attack, cartesian_linearization, cartesian_rhs, glide_angle
@@ -69,29 +69,23 @@ def _flow(coeffs, pitch, x0, T):
 
 
 def _section(coeffs, alpha_e):
-    """Pitch, v*, unit vector u through the focus, and d x0/d alpha_e pieces of the section at alpha_e."""
+    """Pitch, v* and the unit vector u from the origin through the focus at alpha_e (rad)."""
     g, th, v, vx, vz = (float(x) for x in equilibrium_state(coeffs, alpha_e))
-    u = np.array([np.cos(g), -np.sin(g)])  # unit vector from the origin through the equilibrium
-    return th, v, u, g
+    return th, v, np.array([np.cos(g), -np.sin(g)])
 
 
 def _section_derivatives(coeffs, alpha_e, s):
     """d x0/d alpha_e and d theta/d alpha_e for x0 = (v* + s) u(gamma*), analytic (SI eq 1.2)."""
-    cl, cd = coeffs.derivatives(alpha_e, order=1)
-    L, D, Lp, Dp = (float(c) for c in (cl[0], cd[0], cl[1], cd[1]))
-    S = L * L + D * D
-    g = np.arctan2(D, L)
-    dg = (L * Dp - D * Lp) / S
-    dv = -(L * Lp + D * Dp) / (2.0 * S ** 1.25)
-    v = S ** -0.25
+    g, _, v, *_ = (float(x) for x in equilibrium_state(coeffs, alpha_e))
+    dg, dth, dv = (float(x) for x in branch_slopes(coeffs, alpha_e))
     u = np.array([np.cos(g), -np.sin(g)])
     du = np.array([-np.sin(g), -np.cos(g)]) * dg
-    return dv * u + (v + s) * du, 1.0 - dg
+    return dv * u + (v + s) * du, dth
 
 
 def _residual(coeffs, s, T, alpha_e):
     """R = Phi_T(x0) - x0, dR/d(s, T, alpha_e) (2x3), and the solution (dense) of the flow."""
-    th, v, u, _ = _section(coeffs, alpha_e)
+    th, v, u = _section(coeffs, alpha_e)
     x0 = (v + s) * u
     sol = _flow(coeffs, th, x0, T)
     y = sol.y[:, -1]
@@ -136,7 +130,7 @@ class PeriodicOrbit:
 
 def _orbit(coeffs, s, T, alpha_e, sol, n=400) -> PeriodicOrbit:
     """The orbit record from a converged (s, T, alpha_e) and the flow solution of its last residual."""
-    th, v, u, _ = _section(coeffs, alpha_e)
+    th, v, u = _section(coeffs, alpha_e)
     tt = np.linspace(0, min(T, sol.t[-1]), n)
     y = sol.sol(tt)
     g = glide_angle(y[0], y[1])
@@ -214,8 +208,7 @@ def continue_orbits(coeffs: CoefficientModel, hopf: HopfPoint, ds: float = 0.01,
     """
     out = OrbitBranch(hopf)
     # which way in alpha is "towards the cycle side" in pitch: d theta / d alpha at the Hopf point
-    h = 1e-7
-    dth = (equilibrium_state(coeffs, hopf.alpha + h)[1] - equilibrium_state(coeffs, hopf.alpha - h)[1]) / (2 * h)
+    dth = float(branch_slopes(coeffs, hopf.alpha)[1])
     sgn = np.sign(dth) * hopf.cycle_side
     if sgn == 0:
         out.end = "degenerate Hopf point"
