@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from glidecore.equilibria import equilibrium_state, stability
-from glidecore.model import cartesian_rhs, glide_angle
+from glidecore.analysis.equilibria import equilibrium_state, stability
+from glidecore.system import cartesian_rhs, glide_angle
 
 
 def _condition(coeffs, gamma, pitch):

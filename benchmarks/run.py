@@ -5,12 +5,12 @@ time) and the accuracy of both, and writes benchmarks/results.json. Timings on a
 the ratios, measured back to back, are what to compare.
 
 1. Bifurcation diagram, all species: glidecore's exact branch with folds and Hopf points
-   (:func:`glidecore.bifurcation.critical_points`) against the paper's grid method (4000 pitches x 1000 glide
+   (:func:`glidecore.analysis.bifurcation.critical_points`) against the paper's grid method (4000 pitches x 1000 glide
    angles, Newton from every sign change; :func:`benchmarks.baselines.grid_newton_branch`). Accuracy: the
    pitch error of each fold and Hopf point against the exact ones (whose own residuals |Delta|, |tau| are
    also reported).
 2. Periodic-orbit branches (kinematic squirrel from -0.76 deg, sugar glider): pseudo-arclength shooting
-   (:func:`glidecore.orbits.continue_orbits`) against backward-time integration from near the focus at every
+   (:func:`glidecore.analysis.orbits.continue_orbits`) against backward-time integration from near the focus at every
    pitch of the branch until successive returns agree to 1e-9. Accuracy: the return error of each method's
    orbit under an independent integrator (LSODA, rtol 1e-12).
 """
@@ -25,10 +25,10 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from glidecore.bifurcation import critical_points
-from glidecore.equilibria import stability
-from glidecore.model import cartesian_rhs
-from glidecore.orbits import continue_orbits
+from glidecore.analysis.bifurcation import critical_points
+from glidecore.analysis.equilibria import stability
+from glidecore.system import cartesian_rhs
+from glidecore.analysis.orbits import continue_orbits
 from glidecore.species import get_species
 
 from .baselines import backward_orbit, grid_newton_branch

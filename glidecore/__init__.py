@@ -1,18 +1,57 @@
-"""glidecore: non-equilibrium glide dynamics of animal gliders (Yeaton, Socha & Ross 2017)."""
+"""glidecore: non-equilibrium glide dynamics of animal gliders (Yeaton, Socha & Ross 2017).
 
-from .coefficients import CoefficientModel, ConstantCoefficients, SplineCoefficients
-from .datadir import resolve_data_dir
-from .errors import (DataDirectoryError, DataFileError, GlideError, OutOfRangeError, ParameterError,
-                     UnknownSpeciesError)
-from .model import acceleration_magnitude, angle_of_attack, cartesian_rhs, glide_angle, polar_rhs
-from .scaling import Scales
-from .simulate import GlideResult, simulate
-from .species import Species, get_species, load_species_file, species_ids
+The public API of every layer, from the bottom up:
 
-__all__ = [
-    "CoefficientModel", "ConstantCoefficients", "SplineCoefficients", "resolve_data_dir",
-    "DataDirectoryError", "DataFileError", "GlideError", "OutOfRangeError", "ParameterError",
-    "UnknownSpeciesError", "acceleration_magnitude", "angle_of_attack", "cartesian_rhs", "glide_angle",
-    "polar_rhs", "Scales", "GlideResult", "simulate", "Species", "get_species", "load_species_file",
-    "species_ids",
-]
+* io and errors: :func:`resolve_data_dir`, the exception classes;
+* aero: :class:`CoefficientModel`, :class:`SplineCoefficients`, :class:`ConstantCoefficients`, :class:`Recipe`;
+* species: :func:`get_species`, :func:`species_ids`, :func:`load_species_file`, :func:`coefficients_of`,
+  :class:`Species`, :class:`Scales`;
+* system: :class:`GlideSystem` and the equations of motion; :func:`simulate`, :func:`integrate_many`;
+* analysis: :func:`equilibria`, :func:`branch`, :func:`critical_points`, :func:`continue_orbits`,
+  :func:`saddle_manifolds`, :func:`basins`, :func:`verify_linearization` (each accepts a species id, a
+  Species or a coefficient model).
+
+Angles are radians throughout; velocities and times are rescaled unless a function says otherwise.
+"""
+
+__version__ = "0.2.0"
+
+import importlib
+
+#: public name -> module that defines it (imported on first use, so ``import glidecore`` and the ``glide``
+#: command stay quick: python-control and the analyses load only when asked for)
+_EXPORTS = {
+    # io, errors
+    "resolve_data_dir": "io.datadir", "DataDirectoryError": "errors", "DataFileError": "errors",
+    "GlideError": "errors", "OutOfRangeError": "errors", "OutputError": "errors", "ParameterError": "errors",
+    "UnknownSpeciesError": "errors",
+    # aero, species
+    "CoefficientModel": "aero.coefficients", "ConstantCoefficients": "aero.coefficients",
+    "SplineCoefficients": "aero.coefficients", "Recipe": "aero.fitting", "PhysicalDefaults": "species",
+    "Species": "species", "Scales": "scaling", "coefficients_of": "species", "get_species": "species",
+    "load_species_file": "species", "species_ids": "species",
+    # system
+    "GlideSystem": "system", "acceleration_magnitude": "system", "angle_of_attack": "system",
+    "cartesian_rhs": "system", "glide_angle": "system", "polar_rhs": "system", "to_cartesian": "system",
+    "to_polar": "system", "GlideResult": "simulation", "simulate": "simulation", "Ensemble": "trajectories",
+    "integrate_many": "trajectories",
+    # analysis
+    **{name: "analysis" for name in (
+        "Basins", "BifurcationDiagram", "Equilibrium", "EquilibriumBranch", "HopfPoint", "LinearizationCheck",
+        "OrbitBranch", "PeriodicOrbit", "SaddleManifolds", "basins", "branch", "continue_orbits",
+        "critical_points", "equilibria", "saddle_manifolds", "slow_directions", "verify_linearization")},
+}
+
+__all__ = ["__version__", *_EXPORTS]
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'glidecore' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

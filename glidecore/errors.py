@@ -39,3 +39,7 @@ class ParameterError(GlideError, ValueError):
 
 class OutOfRangeError(GlideError, ValueError):
     """An angle of attack outside the measured range of a coefficient model."""
+
+
+class OutputError(GlideError, OSError):
+    """An output path that cannot be written (a file where a folder is needed, no permission, ...)."""

@@ -1,12 +1,17 @@
 """Many trajectories at once: one vectorised right-hand side, fixed-step RK4 with per-trajectory stopping.
 
 Used for launch-velocity basins and for the trajectories of velocity polar
-diagrams, where thousands of glides are integrated together. Each trajectory
-stops (is frozen) when its angle of attack leaves the data range, or when it
-comes within ``capture`` of a stable equilibrium. With the default step
-dt = 0.01 (rescaled time) the RK4 error per unit time is ~1e-9 for these
-smooth fields (tested against solve_ivp at rtol 1e-11); classification near a
-separatrix is as uncertain as that.
+diagrams, where thousands of glides are integrated together. The equations
+and the data-range rule are those of :class:`glidecore.system.GlideSystem`
+(rescaled units). Each trajectory stops (is frozen) when its angle of attack
+leaves the data range, or when it comes within ``capture`` of a stable
+equilibrium. With the default step dt = 0.01 (rescaled time) the RK4 error
+per unit time is ~1e-9 for these smooth fields (tested against solve_ivp at
+rtol 1e-11); classification near a separatrix is as uncertain as that.
+
+Memory is bounded: launches are integrated in chunks of at most ``chunk``
+trajectories, and a request beyond :data:`MAX_TRAJECTORIES` launches or
+:data:`MAX_OUTPUT_VALUES` stored samples is refused with a clear error.
 """
 
 from __future__ import annotations
@@ -15,9 +20,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .coefficients import CoefficientModel
 from .errors import ParameterError
-from .model import angle_of_attack, cartesian_rhs
+from .species import coefficients_of
+from .system import GlideSystem, check_pitch
+
+#: most launches one call integrates (about a minute per 10^5 launches over t = 30 here)
+MAX_TRAJECTORIES = 1_000_000
+#: most stored output samples (n_out x launches) per call: 2 x 8 bytes each, 320 MB at the cap
+MAX_OUTPUT_VALUES = 20_000_000
+#: default number of trajectories integrated together (bounds the temporaries to a few MB)
+CHUNK = 4096
 
 
 @dataclass
@@ -40,44 +52,72 @@ class Ensemble:
     vz_end: np.ndarray
 
 
-def integrate_many(coeffs: CoefficientModel, vx0, vz0, pitch: float, t_max: float = 30.0, dt: float = 0.01,
-                   targets=(), capture: float = 1e-4, n_out: int = 301) -> Ensemble:
+def integrate_many(species, vx0, vz0, pitch: float, t_max: float = 30.0, dt: float = 0.01, targets=(),
+                   capture: float = 1e-4, n_out: int = 301, chunk: int = CHUNK,
+                   progress: bool = False) -> Ensemble:
     """Integrate eq 2.5-2.6 from every (vx0[i], vz0[i]) at pitch ``pitch`` (rad) together.
 
-    ``targets`` is a sequence of (vx, vz) points (stable equilibria); a trajectory within ``capture`` of
-    one stops there.
+    ``species`` is a species id, a Species or a coefficient model. ``targets`` is a sequence of (vx, vz)
+    points (stable equilibria); a trajectory within ``capture`` of one stops there. ``n_out`` output
+    times are spread evenly over [0, t_max].
     """
-    vx = np.array(vx0, float).ravel()
-    vz = np.array(vz0, float).ravel()
-    if vx.shape != vz.shape:
-        raise ParameterError(f"vx0 and vz0 must have the same size, got {vx.size} and {vz.size}")
-    if not (np.all(np.isfinite(vx)) and np.all(np.isfinite(vz))):
+    system = GlideSystem(coefficients_of(species), pitch=pitch)
+    pitch = check_pitch(pitch)
+    vx_all = np.array(vx0, float).ravel()
+    vz_all = np.array(vz0, float).ravel()
+    if vx_all.shape != vz_all.shape:
+        raise ParameterError(f"vx0 and vz0 must have the same size, got {vx_all.size} and {vz_all.size}")
+    if not (np.all(np.isfinite(vx_all)) and np.all(np.isfinite(vz_all))):
         raise ParameterError("initial velocities must be finite")
-    if np.any(np.hypot(vx, vz) == 0):
+    if np.any(np.hypot(vx_all, vz_all) == 0):
         raise ParameterError("an initial velocity is zero: the angle of attack is undefined there")
     if not (dt > 0 and t_max > 0):
         raise ParameterError(f"dt and t_max must be positive, got dt={dt}, t_max={t_max}")
-    lo, hi = coeffs.alpha_range
-    n = vx.size
-    status = np.full(n, "running", dtype=object)
-    target = np.full(n, -1)
-    stop = np.full(n, np.inf)
-    tg = np.array(targets, float).reshape(-1, 2)
+    n = vx_all.size
+    if n > MAX_TRAJECTORIES:
+        raise ParameterError(f"{n} launches exceed the limit of {MAX_TRAJECTORIES} per call: use a coarser grid "
+                             "(or several calls)")
+    if not (isinstance(chunk, (int, np.integer)) and chunk >= 1):
+        raise ParameterError(f"chunk must be a whole number >= 1, got {chunk!r}")
     steps = int(np.ceil(t_max / dt))
     h = t_max / steps
     out_idx = np.unique(np.round(np.linspace(0, steps, n_out)).astype(int))
+    if out_idx.size * n > MAX_OUTPUT_VALUES:
+        raise ParameterError(f"{out_idx.size} output times x {n} launches exceed {MAX_OUTPUT_VALUES} stored "
+                             "samples: ask for fewer output times (n_out) or fewer launches")
+    tg = np.array(targets, float).reshape(-1, 2)
     t_out = out_idx * h
     X = np.full((out_idx.size, n), np.nan)
     Z = np.full((out_idx.size, n), np.nan)
-    k_out = 0
-    active = np.ones(n, bool)
+    status = np.full(n, "running", dtype=object)
+    target = np.full(n, -1)
+    stop = np.full(n, np.inf)
+    vx_end, vz_end = vx_all.copy(), vz_all.copy()
+
+    from tqdm import tqdm
+
+    starts = range(0, n, chunk)
+    bar = tqdm(total=len(starts) * steps, desc="trajectories", unit="step", delay=0.5, disable=not progress,
+               leave=False)
+    try:
+        for s0 in starts:
+            sl = slice(s0, min(n, s0 + chunk))
+            _rk4_chunk(system, pitch, vx_end[sl], vz_end[sl], steps, h, out_idx, tg, capture,
+                       X[:, sl], Z[:, sl], status[sl], target[sl], stop[sl], bar)
+    finally:
+        bar.close()
+    return Ensemble(t_out, X, Z, stop, status, target, vx_end, vz_end)
+
+
+def _rk4_chunk(system, pitch, vx, vz, steps, h, out_idx, tg, capture, X, Z, status, target, stop, bar):
+    """RK4 on one chunk of trajectories; ``vx``, ``vz`` and the output slices are updated in place."""
+    active = np.ones(vx.size, bool)
 
     def f(x, z):
-        return cartesian_rhs(x, z, pitch, coeffs, outside="extend")
+        return system.accelerations(x, z, pitch, outside="extend")
 
     def check(step):
-        a = angle_of_attack(vx, vz, pitch)
-        bad = active & ((a < lo) | (a > hi))
+        bad = active & (system.range_margin(vx, vz, pitch) < 0.0)
         status[bad] = "alpha_range"
         stop[bad] = step * h
         active[bad] = False
@@ -89,12 +129,15 @@ def integrate_many(coeffs: CoefficientModel, vx0, vz0, pitch: float, t_max: floa
             active[hit] = False
 
     check(0)
+    k_out = 0
     for step in range(steps + 1):
         if k_out < out_idx.size and out_idx[k_out] == step:
-            X[k_out, active | (stop == step * h)] = vx[active | (stop == step * h)]
-            Z[k_out, active | (stop == step * h)] = vz[active | (stop == step * h)]
+            keep = active | (stop == step * h)
+            X[k_out, keep] = vx[keep]
+            Z[k_out, keep] = vz[keep]
             k_out += 1
         if step == steps or not active.any():
+            bar.update(steps - step)
             break
         i = np.flatnonzero(active)
         x, z = vx[i], vz[i]
@@ -105,4 +148,4 @@ def integrate_many(coeffs: CoefficientModel, vx0, vz0, pitch: float, t_max: floa
         vx[i] = x + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
         vz[i] = z + h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
         check(step + 1)
-    return Ensemble(t_out, X, Z, stop, status, target, vx, vz)
+        bar.update(1)

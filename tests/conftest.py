@@ -1,25 +1,53 @@
 import os
 import subprocess
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from glidecore.datadir import DEFAULT_DATA_DIR, resolve_data_dir
+from glidecore.io.datadir import resolve_data_dir
 
 REPO = Path(__file__).resolve().parent.parent
 
 
 @pytest.fixture(scope="session")
 def data_dir() -> Path:
-    # The published data must be there (CI has ../shared/data): a missing folder fails loudly.
+    """The data glide uses by default: the copy installed with the package."""
     return resolve_data_dir()
+
+
+@dataclass
+class CliResult:
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+@pytest.fixture
+def cli(capsys, monkeypatch):
+    """Run ``glide ARGS`` in this process through :func:`glidecore.cli.main`; returns (returncode, stdout,
+    stderr). Environment changes go through ``env=``."""
+    from glidecore.cli import main
+
+    def run(*args, env=None):
+        for k, v in (env or {}).items():
+            monkeypatch.setenv(k, v)
+        capsys.readouterr()
+        try:
+            code = main([str(a) for a in args])
+        except SystemExit as exc:  # argparse: --help, --version, usage errors
+            code = exc.code if isinstance(exc.code, int) else 2
+        out = capsys.readouterr()
+        return CliResult(code, out.out, out.err)
+
+    return run
 
 
 @pytest.fixture
 def run_cli():
-    """Run the real console entry point in a subprocess; returns CompletedProcess."""
+    """Run the real console entry point in a subprocess (python -m glidecore.cli); returns CompletedProcess."""
 
     def run(*args, env=None, cwd=None):
         e = dict(os.environ)

@@ -1,12 +1,14 @@
 """Every bad-input case gives one clear message: a GlideError subclass in the API, exit 2 in the CLI."""
 
+import dataclasses
 import shutil
 
 import numpy as np
 import pytest
 import scipy.io
 
-from glidecore import DataDirectoryError, DataFileError, UnknownSpeciesError, get_species, load_species_file
+from glidecore import (DataDirectoryError, DataFileError, ParameterError, UnknownSpeciesError, get_species,
+                       load_species_file)
 from glidecore.species import Species
 
 
@@ -20,10 +22,9 @@ def data_copy(tmp_path, data_dir):
     return dst
 
 
-def fresh(sid):
+def fresh(sid) -> Species:
     """A copy of a registered species with an empty model cache."""
-    sp = get_species(sid)
-    return Species(sp.id, sp.name, sp.latin, sp.citation, sp.recipe, sp.constant, sp.size_match)
+    return dataclasses.replace(get_species(sid), _models={})
 
 
 SONG_CL = "coefficients/Song2008/cl_025mm.csv"
@@ -48,14 +49,14 @@ CSV_CASES = {
 
 
 @pytest.mark.parametrize("case", CSV_CASES)
-def test_malformed_two_column_csv(case, data_copy, run_cli):
+def test_malformed_two_column_csv(case, data_copy, cli):
     fn, msg = CSV_CASES[case]
     path = data_copy / SONG_CL
     _edit_lines(path, fn)
     with pytest.raises(DataFileError, match=msg) as exc:
         fresh("squirrel").coefficients(data_copy)
     assert str(path) in str(exc.value)
-    r = run_cli("coefficients", "squirrel", "--data", data_copy)
+    r = cli("coefficients", "squirrel", "--data", data_copy)
     assert r.returncode == 2
     assert "Traceback" not in r.stderr and str(path) in r.stderr and r.stderr.startswith("glide: error:")
 
@@ -73,13 +74,13 @@ def test_table_csv_missing_column(data_copy):
         fresh("sugar_glider").coefficients(data_copy)
 
 
-def test_mat_file_without_expected_arrays(data_copy, run_cli):
+def test_mat_file_without_expected_arrays(data_copy, cli):
     path = data_copy / "coefficients/Holden2014/aero_data_mod360.mat"
     m = scipy.io.loadmat(path)
     scipy.io.savemat(path, {"alpha": m["alpha"], "C_lift": m["C_lift"]})
     with pytest.raises(DataFileError, match=r"missing array 'C_drag'"):
         fresh("snake").coefficients(data_copy)
-    r = run_cli("coefficients", "snake", "--data", data_copy)
+    r = cli("coefficients", "snake", "--data", data_copy)
     assert r.returncode == 2 and "C_drag" in r.stderr and "Traceback" not in r.stderr
 
 
@@ -96,14 +97,14 @@ def test_mat_file_with_nan_and_not_a_mat(data_copy):
         fresh("snake").coefficients(data_copy)
 
 
-def test_unknown_species(run_cli):
+def test_unknown_species(cli):
     with pytest.raises(UnknownSpeciesError, match=r"valid ids are squirrel, snake.*did you mean 'squirrel'"):
         get_species("squirel")
-    r = run_cli("coefficients", "sugarglider")
+    r = cli("coefficients", "sugarglider")
     assert r.returncode == 2 and "did you mean 'sugar_glider'" in r.stderr and "Traceback" not in r.stderr
 
 
-def test_missing_data_folder(tmp_path, run_cli, monkeypatch):
+def test_missing_data_folder(tmp_path, cli, monkeypatch):
     from glidecore import resolve_data_dir
 
     with pytest.raises(DataDirectoryError, match="given as data_dir/--data does not exist"):
@@ -111,18 +112,18 @@ def test_missing_data_folder(tmp_path, run_cli, monkeypatch):
     monkeypatch.setenv("GLIDE_DATA", str(tmp_path / "nope"))
     with pytest.raises(DataDirectoryError, match="GLIDE_DATA"):
         resolve_data_dir()
-    r = run_cli("coefficients", "snake", env={"GLIDE_DATA": str(tmp_path / "nope")})
+    r = cli("coefficients", "snake", env={"GLIDE_DATA": str(tmp_path / "nope")})
     assert r.returncode == 2 and "GLIDE_DATA" in r.stderr and "Traceback" not in r.stderr
     # the constant species needs no data at all
-    r = run_cli("coefficients", "constant", "--csv", env={"GLIDE_DATA": str(tmp_path / "nope")})
+    r = cli("coefficients", "constant", "--csv", env={"GLIDE_DATA": str(tmp_path / "nope")})
     assert r.returncode == 0 and r.stdout.startswith("alpha_deg,cl,cd")
 
 
 def test_no_data_anywhere_names_all_three_places(tmp_path, monkeypatch):
-    import glidecore.datadir as dd
+    import glidecore.io.datadir as dd
 
     monkeypatch.delenv("GLIDE_DATA", raising=False)
-    monkeypatch.setattr(dd, "DEFAULT_DATA_DIR", tmp_path / "absent")
+    monkeypatch.setattr(dd, "PACKAGE_DATA_DIR", tmp_path / "absent")
     with pytest.raises(DataDirectoryError) as exc:
         dd.resolve_data_dir()
     msg = str(exc.value)
@@ -138,16 +139,16 @@ def test_no_data_anywhere_names_all_three_places(tmp_path, monkeypatch):
     (["--physical", "--mass", "0.1", "--chord", "0.1"], "--area M2 is needed"),
     (["--t-max", "nan"], "t_max must be finite"),
 ])
-def test_impossible_parameters_cli(args, msg, run_cli):
-    r = run_cli("simulate", "chukar", "--pitch", "0", "--v0", "1", "0", *args)
+def test_impossible_parameters_cli(args, msg, cli):
+    r = cli("simulate", "chukar", "--pitch", "0", "--v0", "1", "0", *args)
     assert r.returncode == 2, r.stderr
     assert msg in r.stderr and "Traceback" not in r.stderr
 
 
-def test_nan_velocity_and_out_of_range_pitch_cli(run_cli):
-    r = run_cli("simulate", "snake", "--pitch", "0", "--v0", "nan", "0")
+def test_nan_velocity_and_out_of_range_pitch_cli(cli):
+    r = cli("simulate", "snake", "--pitch", "0", "--v0", "nan", "0")
     assert r.returncode == 2 and "v0 must be finite" in r.stderr
-    r = run_cli("simulate", "snake", "--pitch", "85", "--v0", "1", "0")
+    r = cli("simulate", "snake", "--pitch", "85", "--v0", "1", "0")
     assert r.returncode == 2 and "initial angle of attack 85 deg" in r.stderr
 
 
@@ -178,3 +179,112 @@ def test_positive_drag_required(tmp_path):
     p.write_text("alpha_deg,cl,cd\n" + "\n".join(f"{a},{0.05 * a},{0.1 - 0.01 * a}" for a in range(0, 40, 5)) + "\n")
     with pytest.raises(DataFileError, match="drag coefficient is not positive"):
         load_species_file(p)
+
+
+def test_zero_launch_speed_is_refused(cli):
+    r = cli("simulate", "snake", "--pitch", "5", "--v0", "0", "0")
+    assert r.returncode == 2 and "v0 = (0, 0) has zero speed" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_endless_time_limit_stops_at_the_step_limit(cli):
+    r = cli("simulate", "constant", "--pitch", "0", "--v0", "1", "0", "--t-max", "1e12", "--max-steps", "300")
+    assert r.returncode == 0
+    assert "stopped: step_limit" in r.stdout and "300 steps took the glide to t = " in r.stdout
+    assert r.stderr.count("glide: warning: the step limit was reached") == 1
+    r = cli("simulate", "constant", "--pitch", "0", "--v0", "1", "0", "--max-steps", "0")
+    assert r.returncode == 2 and "max_steps must be a whole number >= 1" in r.stderr
+
+
+def test_basins_grid_is_capped_before_any_memory_is_used(cli):
+    r = cli("basins", "squirrel", "--pitch", "0", "--vx", "0.1", "1.2", "100000", "--vz", "-0.3", "0.1", "1000")
+    assert r.returncode == 2 and "100000 x 1000 velocities exceeds the limit of 1000000 launches" in r.stderr
+    r = cli("basins", "squirrel", "--pitch", "0", "--vx", "0.1", "1.2", "inf", "--vz", "-0.3", "0.1", "3")
+    assert r.returncode == 2 and "whole count >= 1" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_integrate_many_bounds_memory_and_chunks_bit_for_bit():
+    from glidecore.trajectories import MAX_OUTPUT_VALUES, integrate_many
+
+    c = get_species("squirrel").coefficients()
+    vx, vz = np.meshgrid(np.linspace(0.2, 1.1, 7), np.linspace(-0.3, 0.05, 5))
+    whole = integrate_many(c, vx, vz, 0.0, t_max=3.0, n_out=31)
+    chunked = integrate_many(c, vx, vz, 0.0, t_max=3.0, n_out=31, chunk=4)
+    np.testing.assert_array_equal(whole.vx, chunked.vx)
+    np.testing.assert_array_equal(whole.vz_end, chunked.vz_end)
+    assert list(whole.status) == list(chunked.status)
+    with pytest.raises(ParameterError, match="stored samples"):
+        integrate_many(c, np.full(MAX_OUTPUT_VALUES // 100 + 1, 0.5), np.zeros(MAX_OUTPUT_VALUES // 100 + 1), 0.0,
+                       n_out=100)
+
+
+def test_report_output_that_cannot_be_written(cli, tmp_path):
+    a_file = tmp_path / "not_a_folder"
+    a_file.write_text("keep me")
+    for out in (a_file, a_file / "sub"):
+        r = cli("report", "--out", out, "--species", "constant")
+        assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1 and str(a_file) in r.stderr
+    assert a_file.read_text() == "keep me"
+
+
+def test_atomic_writes_leave_the_old_file_or_the_new_one(tmp_path):
+    from glidecore.report import write_atomic
+
+    p = tmp_path / "page.html"
+    write_atomic(p, "old")
+    with pytest.raises(TypeError):
+        write_atomic(p, 12345)  # fails while writing: the old page stays, no temporary file is left
+    assert p.read_text() == "old" and [x.name for x in tmp_path.iterdir()] == ["page.html"]
+    write_atomic(p, "new")
+    assert p.read_text() == "new" and [x.name for x in tmp_path.iterdir()] == ["page.html"]
+
+
+def test_numbers_in_options_and_messages(cli):
+    # negative numbers in scientific notation are values, not options; messages show plain numbers
+    for value in ("-1e9", "-2.5E+3", "-inf"):
+        r = cli("equilibria", "snake", "--pitch", value)
+        assert r.returncode == 2 and "is not a pitch angle" in r.stderr, (value, r.stderr)
+    r = cli("simulate", "snake", "--pitch", "nan", "--v0", "1", "0")
+    assert r.returncode == 2 and "--pitch nan is not a pitch angle" in r.stderr and "np.float64" not in r.stderr
+    r = cli("simulate", "snake", "--pitch", "-1e-3", "--v0", "1", "-1e-2", "--t-max", "1")
+    assert r.returncode == 0, r.stderr
+    from glidecore import simulate
+
+    with pytest.raises(ParameterError) as exc:
+        simulate("constant", (1.0, 0.0), np.float64(np.nan))
+    assert "np.float64" not in str(exc.value) and "nan" in str(exc.value)
+
+
+def test_constant_species_needs_no_data_folder(cli, tmp_path):
+    missing = tmp_path / "no_data_here"
+    out = tmp_path / "reports"
+    r = cli("--data", missing, "report", "--out", out, "--species", "constant")
+    assert r.returncode == 0, r.stderr
+    html = (out / "constant.html").read_text()
+    assert "Constant coefficients" in html and "no_data_here" in html  # says why the physical sizes are missing
+    r = cli("equilibria", "constant", "--pitch", "3", "--data", missing)
+    assert r.returncode == 0 and "stable focus" in r.stdout
+
+
+def test_header_checks_of_table_files(tmp_path):
+    from glidecore.io.datafiles import read_table_csv, read_xy_csv
+
+    p = tmp_path / "t.csv"
+    p.write_text("0,0.1,0.2\n10,0.5,0.3\n")
+    with pytest.raises(DataFileError, match="expected a header row naming the columns"):
+        read_table_csv(p, {"alpha_deg": ("alpha_deg",), "cl": ("cl",), "cd": ("cd",)})
+    p.write_text("alpha_deg,cl,cd\n")
+    with pytest.raises(DataFileError, match="no data rows after the header"):
+        read_table_csv(p, {"alpha_deg": ("alpha_deg",), "cl": ("cl",), "cd": ("cd",)})
+    p.write_text("alpha,cl\n0,0.1\n")
+    with pytest.raises(DataFileError, match="without header"):
+        read_xy_csv(p)
+
+
+def test_hopf_point_refuses_an_equilibrium_that_is_not_one():
+    from glidecore import GlideError
+    from glidecore.analysis.hopf import hopf_point
+
+    c = get_species("snake").coefficients()
+    with pytest.raises(GlideError, match="is not a Hopf point"):  # a saddle at alpha = 40 deg: Delta < 0
+        hopf_point(c, float(np.deg2rad(40.0)))

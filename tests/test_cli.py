@@ -7,23 +7,44 @@ import json
 import numpy as np
 import pytest
 
+import glidecore
 from glidecore import get_species, simulate
 
 
-def test_help_explains_each_subcommand(run_cli):
+COMMANDS = ("species", "coefficients", "simulate", "kinematics", "report", "equilibria", "bifurcation",
+            "linearize", "orbits", "basins", "manifolds")
+
+
+def test_entry_point_help_and_version(run_cli):
+    # the real entry point, in a subprocess: help, version, and an error's exit status
     r = run_cli("--help")
-    assert r.returncode == 0
-    for cmd in ("species", "coefficients", "simulate", "kinematics", "report", "equilibria", "bifurcation",
-                "linearize", "orbits", "basins", "manifolds"):
-        assert cmd in r.stdout
-        sub = run_cli(cmd, "--help")
+    assert r.returncode == 0 and all(cmd in r.stdout for cmd in COMMANDS)
+    r = run_cli("--version")
+    assert r.returncode == 0 and r.stdout.strip() == f"glide {glidecore.__version__}"
+    r = run_cli("coefficients", "sugarglider")
+    assert r.returncode == 2 and r.stderr.startswith("glide: error:") and "Traceback" not in r.stderr
+
+
+def test_help_explains_each_subcommand(cli):
+    for cmd in COMMANDS:
+        sub = cli(cmd, "--help")
         assert sub.returncode == 0 and "--data" in sub.stdout
         if cmd in ("equilibria", "bifurcation", "orbits", "basins", "manifolds"):
             assert "degrees" in sub.stdout and "JSON" in sub.stdout  # units and output documented
 
 
-def test_species_json(run_cli):
-    r = run_cli("species", "--json")
+def test_data_option_before_or_after_the_command(cli, tmp_path):
+    missing = tmp_path / "nowhere"
+    for args in (("--data", missing, "coefficients", "snake"), ("coefficients", "snake", "--data", missing)):
+        r = cli(*args)
+        assert r.returncode == 2 and "nowhere" in r.stderr and "does not exist" in r.stderr, args
+    # the option after the command wins over the one before it
+    r = cli("--data", missing, "coefficients", "snake", "--csv", "--data", glidecore.resolve_data_dir())
+    assert r.returncode == 0 and r.stdout.startswith("alpha_deg,cl,cd")
+
+
+def test_species_json(cli):
+    r = cli("species", "--json")
     rows = json.loads(r.stdout)
     assert [x["id"] for x in rows][:2] == ["squirrel", "snake"]
     snake = rows[1]
@@ -31,8 +52,8 @@ def test_species_json(run_cli):
     assert snake["recipe"]["degree"] == 2 and snake["physical"]["epsilon"] > 0
 
 
-def test_coefficients_csv_matches_library(run_cli):
-    r = run_cli("coefficients", "snake", "--csv", "--step", "5")
+def test_coefficients_csv_matches_library(cli):
+    r = cli("coefficients", "snake", "--csv", "--step", "5")
     rows = list(csv.DictReader(io.StringIO(r.stdout)))
     assert len(rows) == 15 and rows[0]["alpha_deg"] == "-10"
     m = get_species("snake").coefficients()
@@ -41,14 +62,14 @@ def test_coefficients_csv_matches_library(run_cli):
     np.testing.assert_allclose([float(x["dcd_dalpha_per_rad"]) for x in rows], m.cd(a, nu=1), rtol=1e-9, atol=1e-12)
 
 
-def test_coefficients_json_has_data_and_recipe(run_cli):
-    out = json.loads(run_cli("coefficients", "chukar", "--json").stdout)
+def test_coefficients_json_has_data_and_recipe(cli):
+    out = json.loads(cli("coefficients", "chukar", "--json").stdout)
     assert out["recipe"]["resample_deg"] == list(range(-10, 81, 10))
     assert out["data"]["lift"]["alpha_deg"] == pytest.approx(list(range(-10, 81, 10)))
 
 
-def test_simulate_csv_matches_library(run_cli):
-    r = run_cli("simulate", "squirrel", "--pitch", "2", "--v0", "0.8", "-0.1", "--t-max", "5", "--csv")
+def test_simulate_csv_matches_library(cli):
+    r = cli("simulate", "squirrel", "--pitch", "2", "--v0", "0.8", "-0.1", "--t-max", "5", "--csv")
     assert r.returncode == 0
     rows = list(csv.DictReader(io.StringIO(r.stdout)))
     assert list(rows[0]) == ["t", "x", "z", "vx", "vz", "gamma_deg", "alpha_deg"]
@@ -58,14 +79,14 @@ def test_simulate_csv_matches_library(run_cli):
     np.testing.assert_allclose([float(x["alpha_deg"]) for x in rows], np.rad2deg(lib.alpha), rtol=1e-9)
 
 
-def test_simulate_physical_text(run_cli):
-    r = run_cli("simulate", "snake", "--pitch", "3", "--v0", "4", "-1", "--physical", "--height", "10")
+def test_simulate_physical_text(cli):
+    r = cli("simulate", "snake", "--pitch", "3", "--v0", "4", "-1", "--physical", "--height", "10")
     assert r.returncode == 0 and "stopped: ground" in r.stdout
 
 
-def test_report_renders_every_kind_of_species(run_cli, tmp_path):
+def test_report_renders_every_kind_of_species(cli, tmp_path):
     # a spline, a constant and a kinematic species: each must render, with its bifurcation section
-    r = run_cli("report", "--out", tmp_path, "--species", "snake", "constant", "kinematic_squirrel")
+    r = cli("report", "--out", tmp_path, "--species", "snake", "constant", "kinematic_squirrel")
     assert r.returncode == 0, r.stderr
     for sid in ("snake", "constant", "kinematic_squirrel"):
         html = (tmp_path / f"{sid}.html").read_text()

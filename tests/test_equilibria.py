@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from conftest import ALL_SPECIES, model, rad
-from glidecore.coefficients import ConstantCoefficients
-from glidecore.equilibria import branch, branch_intervals, classify, equilibria, equilibrium_state, stability
+from glidecore.aero.coefficients import ConstantCoefficients
+from glidecore.analysis.equilibria import branch, branch_intervals, classify, equilibria, equilibrium_state, stability
 from glidecore.errors import ParameterError
-from glidecore.model import angle_of_attack, cartesian_jacobian, cartesian_rhs, polar_rhs, to_cartesian
+from glidecore.system import angle_of_attack, cartesian_jacobian, cartesian_rhs, polar_rhs, to_cartesian
 
 
 def _fd_jacobian(f, x, h):

@@ -1,47 +1,61 @@
-"""Each species' fit follows the recipe of ../shared/data/README.md exactly."""
+"""Each species' fit follows the recipe of the data README (glidecore/data/README.md) exactly."""
 
 import numpy as np
 import pytest
 import scipy.io
+from scipy.interpolate import InterpolatedUnivariateSpline
 
 from glidecore import get_species
 from glidecore.species import REGISTRY
 
 SPLINE_IDS = [sid for sid, sp in REGISTRY.items() if sp.recipe is not None]
 
-# Independent statement of the recipes (README table), read from the files with numpy directly.
+# Independent statement of the recipes (data README table), read from the files with numpy directly.
+G20 = np.arange(-10, 81, 10)
 EXPECTED = {
-    "squirrel": dict(k=5, s=0.03, range=(-20, 60)),
+    "squirrel": dict(k=5, s=0.03, range=(-20, 60), xy=("Song2008/cl_025mm.csv", "Song2008/cd_025mm.csv")),
+    "squirrel_010mm": dict(k=5, s=0.03, range=(-20, 60), xy=("Song2008/cl_010mm.csv", "Song2008/cd_010mm.csv")),
     "snake": dict(k=2, s=1e-4, range=(-10, 60), grid=np.arange(-10, 61, 5)),
-    "chukar": dict(k=3, s=1e-4, range=(-10, 80), grid=np.arange(-10, 81, 10)),
-    "sugar_glider": dict(k=3, s=1e-4, range=(-38, 42)),
-    "dragonfly": dict(k=3, s=1e-4, range=(-20, 70), grid=np.array([-20, -10, 0, 10, 20, 30, 50, 70])),
-    "flying_fish": dict(k=3, s=1e-4, range=(-15, 45), grid=np.arange(-15, 46, 5)),
+    "chukar": dict(k=3, s=1e-4, range=(-10, 80), grid=G20,
+                   xy=("Heers2011/cl_alpha_20.csv", "Heers2011/cd_alpha_20.csv")),
+    "sugar_glider": dict(k=3, s=1e-4, range=(-38, 42), table="Nachtigall1974/F1_polar_10.1ms.csv"),
+    "sugar_glider_4_5ms": dict(k=3, s=1e-4, range=(-38, 42), table="Nachtigall1974/F1_polar_4.5ms.csv"),
+    "sugar_glider_fur": dict(k=5, s=0.01, range=(-35, 143), table="Nachtigall1974/polar_plate_with_fur.csv"),
+    "dragonfly": dict(k=3, s=1e-4, range=(-20, 70), grid=np.array([-20, -10, 0, 10, 20, 30, 50, 70]),
+                      xy=("Wakeling1997/wakeling1997_cl.csv", "Wakeling1997/wakeling1997_cd.csv")),
+    "flying_fish": dict(k=3, s=1e-4, range=(-15, 45), grid=np.arange(-15, 46, 5),
+                        xy=("Park2010/park2010_cl_L2.csv", "Park2010/park2010_cd_L2.csv")),
+    **{f"chukar_{d}dph": dict(k=3, s=1e-4, range=(-10, 80), grid=G20,
+                              xy=(f"Heers2011/cl_alpha_{d}.csv", f"Heers2011/cd_alpha_{d}.csv")) for d in (8, 10, 49)},
+    "chukar_100dph": dict(k=3, s=1e-4, range=(-10, 50), grid=np.arange(-10, 51, 10),
+                          xy=("Heers2011/cl_alpha_100.csv", "Heers2011/cd_alpha_100.csv")),
 }
+
+
+def test_every_spline_species_has_an_independent_recipe():
+    assert sorted(SPLINE_IDS) == sorted(EXPECTED)
 
 
 def independent_points(sid, data_dir):
     """(alpha_deg, CL), (alpha_deg, CD) the recipe should fit, computed without glidecore."""
     c = data_dir / "coefficients"
-    if sid == "squirrel":
-        cl = np.loadtxt(c / "Song2008/cl_025mm.csv", delimiter=",")
-        cd = np.loadtxt(c / "Song2008/cd_025mm.csv", delimiter=",")
-        return (cl[:, 0], cl[:, 1]), (cd[:, 0], cd[:, 1])
+    exp = EXPECTED[sid]
     if sid == "snake":
         m = scipy.io.loadmat(c / "Holden2014/aero_data_mod360.mat")
         a = np.rad2deg(m["alpha"].ravel())
         keep = (a >= -12) & (a <= 61)
         return (a[keep], m["C_lift"].ravel()[keep]), (a[keep], m["C_drag"].ravel()[keep])
-    if sid == "sugar_glider":
-        t = np.loadtxt(c / "Nachtigall1974/F1_polar_10.1ms.csv", delimiter=",", skiprows=1)
-        return (t[:, 0], t[:, 2]), (t[:, 0], t[:, 1])  # ca = lift, cw = drag
-    files = {"chukar": ("Heers2011/cl_alpha_20.csv", "Heers2011/cd_alpha_20.csv"),
-             "dragonfly": ("Wakeling1997/wakeling1997_cl.csv", "Wakeling1997/wakeling1997_cd.csv"),
-             "flying_fish": ("Park2010/park2010_cl_L2.csv", "Park2010/park2010_cd_L2.csv")}[sid]
-    cl = np.loadtxt(c / files[0], delimiter=",")
-    cd = np.loadtxt(c / files[1], delimiter=",")
-    g = EXPECTED[sid]["grid"]
-    return (g, np.interp(g, cl[:, 0], cl[:, 1])), (g, np.interp(g, cd[:, 0], cd[:, 1]))
+    if "table" in exp:
+        t = np.loadtxt(c / exp["table"], delimiter=",", skiprows=1)
+        return (t[:, 0], t[:, 2]), (t[:, 0], t[:, 1])  # aoa, cw (= drag), ca (= lift)
+    cl = np.loadtxt(c / exp["xy"][0], delimiter=",")
+    cd = np.loadtxt(c / exp["xy"][1], delimiter=",")
+    if "grid" not in exp:
+        return (cl[:, 0], cl[:, 1]), (cd[:, 0], cd[:, 1])
+    g = exp["grid"]
+    # the paper's resampling: a degree-1 interpolating spline, whose end pieces extend linearly
+    lin = lambda t: InterpolatedUnivariateSpline(t[:, 0], t[:, 1], k=1, ext=0)(g)  # noqa: E731
+    return (g, lin(cl)), (g, lin(cd))
 
 
 @pytest.mark.parametrize("sid", SPLINE_IDS)
@@ -95,6 +109,26 @@ def test_derivatives_match_finite_differences(sid, data_dir):
             np.testing.assert_allclose(arr[n], fd, rtol=0, atol=2e-5 * scale)
 
 
+@pytest.mark.parametrize("sid, file, past", [
+    ("dragonfly", "Wakeling1997/wakeling1997_cl.csv", [70.0]),
+    ("dragonfly", "Wakeling1997/wakeling1997_cd.csv", [70.0]),
+    ("flying_fish", "Park2010/park2010_cl_L2.csv", [-15.0, 45.0]),
+])
+def test_resampling_past_the_data_extends_the_end_segment(sid, file, past, data_dir):
+    """Grid angles a fraction of a degree past the digitised points lie on the line through the last two."""
+    pts = np.loadtxt(data_dir / "coefficients" / file, delimiter=",")
+    model = get_species(sid).coefficients(data_dir)
+    fit = model.lift if "_cl" in file else model.drag
+    for a in past:
+        assert a < pts[0, 0] or a > pts[-1, 0]  # really past the data
+        (x0, y0), (x1, y1) = (pts[:2] if a < pts[0, 0] else pts[-2:])
+        expected = y0 + (a - x0) * (y1 - y0) / (x1 - x0)
+        i = int(np.argmin(np.abs(np.rad2deg(fit.alpha) - a)))
+        assert fit.values[i] == pytest.approx(expected, rel=1e-13)
+        held = pts[0, 1] if a < pts[0, 0] else pts[-1, 1]
+        assert abs(fit.values[i] - held) > 1e-5  # and differs from holding the end value (by 5e-5 to 1e-3)
+
+
 def test_third_derivative_of_quadratic_spline_is_zero(data_dir):
     model = get_species("snake").coefficients(data_dir)
     a = np.linspace(*model.alpha_range, 11)
@@ -118,6 +152,6 @@ def test_outside_range_is_explicit(data_dir):
         m.cl(out)
     v = m.cl(out, outside="nan")
     assert np.isnan(v[0]) and np.isnan(v[2]) and np.isfinite(v[1])
-    assert v[1] == m.cl(0.0)
+    assert v[1] == m.lift.spline(0.0)  # inside the range, the spline itself
     with pytest.raises(OutOfRangeError, match="NaN"):
         m.cd(np.nan)

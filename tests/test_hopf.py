@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 
 from conftest import ALL_SPECIES, model
-from glidecore.bifurcation import critical_points
-from glidecore.equilibria import equilibrium_state, stability
-from glidecore.hopf import lyapunov_kuznetsov, lyapunov_si, lyapunov_si_printed
-from glidecore.model import polar_rhs
-from glidecore.linearize import _knots
-from glidecore.taylor import polar_taylor
+from glidecore.analysis.bifurcation import critical_points
+from glidecore.analysis.equilibria import equilibrium_state, stability
+from glidecore.analysis.hopf import lyapunov_kuznetsov, lyapunov_si, lyapunov_si_printed
+from glidecore.system import polar_rhs
+from glidecore.analysis.linearize import _knots
+from glidecore.analysis.taylor import polar_taylor
 
 HOPF_SPECIES = ("kinematic_squirrel", "sugar_glider", "squirrel_trial_22", "squirrel_trial_54")
 

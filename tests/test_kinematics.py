@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from glidecore import DataFileError, ParameterError, get_species, simulate
-from glidecore import kinematics as K
-from glidecore.differentiation import moving_window_slope
-from glidecore.trials import Selection, Trial, read_trials, select_trials
+from glidecore.aero import kinematics as K
+from glidecore.aero.differentiation import moving_window_slope
+from glidecore.io.trials import Selection, Trial, read_trials, select_trials
 
 
 # --- moving-window derivative ---------------------------------------------------------

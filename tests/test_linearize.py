@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from conftest import ALL_SPECIES, model
-from glidecore.coefficients import ConstantCoefficients
-from glidecore.equilibria import equilibrium_at
-from glidecore.linearize import _pair_error, glide_iosys, linearize_accurate, verify_linearization
-from glidecore.model import cartesian_jacobian, cartesian_pitch_derivative
+from glidecore.aero.coefficients import ConstantCoefficients
+from glidecore.analysis.equilibria import equilibrium_at
+from glidecore.analysis.linearize import _pair_error, glide_iosys, linearize_accurate, verify_linearization
+from glidecore.system import cartesian_jacobian, cartesian_pitch_derivative
 
 
 @pytest.mark.parametrize("sid", ALL_SPECIES)

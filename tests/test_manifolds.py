@@ -5,12 +5,12 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from conftest import model, rad
-from glidecore.basins import basins, launch_grid
-from glidecore.equilibria import equilibria
+from glidecore.analysis.basins import basins, launch_grid
+from glidecore.analysis.equilibria import equilibria
 from glidecore.errors import ParameterError
-from glidecore.manifolds import (acceleration_along, approximate_manifold, approximation_errors,
+from glidecore.analysis.manifolds import (acceleration_along, approximate_manifold, approximation_errors,
                                  integrate_manifold, saddle_manifolds, slow_directions)
-from glidecore.model import cartesian_jacobian, cartesian_rhs, polar_rhs, to_polar
+from glidecore.system import cartesian_jacobian, cartesian_rhs, polar_rhs, to_polar
 from glidecore.trajectories import integrate_many
 
 
@@ -144,9 +144,12 @@ def test_basins_of_the_squirrel_at_zero_pitch():
     b = basins(c, 0.0)
     fr = b.fractions()
     assert len(b.attractors) == 2 and b.outcome.size == 24 * 9
-    assert abs(sum(fr.values()) - 1.0) < 1e-12
+    # launches outside the data range, counted independently from the launch angles (range -20..60 deg)
+    launch_alpha = -np.degrees(np.arctan2(b.vz0, b.vx0))
+    assert fr["outside_at_launch"] == pytest.approx(np.mean((launch_alpha < -20) | (launch_alpha > 60)), abs=1e-15)
+    assert 0.0 < fr["outside_at_launch"] < fr["fell"] < 1.0  # some of the take-off region falls
     # independent check of a sample of launches: each alone with solve_ivp, the data-range edge as an event
-    from glidecore.model import angle_of_attack
+    from glidecore.system import angle_of_attack
 
     def edge(t, y):
         a = angle_of_attack(y[0], y[1], 0.0)

@@ -5,7 +5,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from glidecore import get_species
-from glidecore.model import acceleration_magnitude, cartesian_rhs, glide_angle, polar_rhs, to_cartesian
+from glidecore.system import acceleration_magnitude, cartesian_rhs, glide_angle, polar_rhs, to_cartesian
 
 SPECIES = ["squirrel", "snake", "chukar", "sugar_glider", "dragonfly", "flying_fish", "constant"]
 
@@ -53,7 +53,7 @@ def test_equilibrium_of_constant_coefficients_is_a_root():
     vx, vz = to_cartesian(g, v)
     ax, az = cartesian_rhs(vx, vz, 0.0, get_species("constant").coefficients())
     assert abs(ax) < 1e-15 and abs(az) < 1e-15
-    assert glide_angle(vx, vz) == np.float64(g) or abs(glide_angle(vx, vz) - g) < 1e-15
+    assert abs(glide_angle(vx, vz) - g) < 1e-15
 
 
 def test_glide_angle_sign_convention():

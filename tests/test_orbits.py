@@ -5,9 +5,9 @@ import pytest
 from scipy.integrate import quad, solve_ivp
 
 from conftest import model
-from glidecore.bifurcation import critical_points
-from glidecore.model import cartesian_jacobian, cartesian_rhs
-from glidecore.orbits import continue_orbits
+from glidecore.analysis.bifurcation import critical_points
+from glidecore.system import cartesian_jacobian, cartesian_rhs
+from glidecore.analysis.orbits import continue_orbits
 
 
 @pytest.fixture(scope="module")

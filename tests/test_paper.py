@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from conftest import model, rad
-from glidecore.bifurcation import critical_points
-from glidecore.coefficients import ConstantCoefficients
-from glidecore.equilibria import equilibria, stability
+from glidecore.analysis.bifurcation import critical_points
+from glidecore.aero.coefficients import ConstantCoefficients
+from glidecore.analysis.equilibria import equilibria, stability
 
 
 def test_squirrel_fold_near_2_deg_and_four_equilibria():

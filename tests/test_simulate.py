@@ -86,7 +86,29 @@ def test_bad_simulation_input():
         simulate("constant", (1.0, 0.0), 0.0, t_max=-1)
     with pytest.raises(ParameterError, match="height"):
         simulate("constant", (1.0, 0.0), 0.0, height=0.0)
-    with pytest.raises(ParameterError, match="pitch function returned"):
+    with pytest.raises(ParameterError, match="pitch function's value at t = 0 must be finite, got nan"):
         simulate("constant", (1.0, 0.0), lambda t: np.nan)
+    with pytest.raises(ParameterError, match=r"v0 = \(0, 0\) has zero speed"):
+        simulate("constant", (0.0, 0.0), 0.0)
+    with pytest.raises(ParameterError, match=r"pitch = 120 deg is beyond \+-90 deg"):
+        simulate("constant", (1.0, 0.0), np.deg2rad(120.0))
+    with pytest.raises(ParameterError, match=r"value at t = 0\.5\d* = 114\.592 deg is beyond \+-90 deg"):
+        simulate("constant", (1.0, 0.0), lambda t: 0.0 if t < 0.5 else 2.0, t_max=2.0)
+    with pytest.raises(ParameterError, match="max_steps must be a whole number"):
+        simulate("constant", (1.0, 0.0), 0.0, max_steps=0)
+
+
+def test_step_limit_ends_a_glide_with_its_result():
+    """A t_max far beyond any glide stops at the step limit with the glide up to there, not endlessly."""
+    full = simulate("constant", (1.0, 0.0), 0.0, t_max=50.0)
+    r = simulate("constant", (1.0, 0.0), 0.0, t_max=1e12, max_steps=40)
+    assert r.status == "step_limit" and "40 steps" in r.message and "1e+12" in r.message
+    assert 0 < r.t[-1] < 50.0 and r.t.size == 41  # t = 0 and 40 steps, the last one where it stopped
+    # the same integration as without a limit, step for step and bit for bit; the stop state comes from
+    # the integrator's interpolant at the step's end, equal to its last step to rounding
+    np.testing.assert_array_equal(r.t, full.t[:41])
+    np.testing.assert_array_equal(r.vx[:40], full.vx[:40])
+    np.testing.assert_array_equal(r.z[:40], full.z[:40])
+    np.testing.assert_allclose([r.vx[40], r.vz[40], r.z[40]], [full.vx[40], full.vz[40], full.z[40]], rtol=1e-14)
     with pytest.raises(ParameterError, match="CD"):
         ConstantCoefficients(0.5, 0.0)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from glidecore import get_species, load_species_file, simulate, species_ids
-from glidecore.datadir import DEFAULT_DATA_DIR, resolve_data_dir
+from glidecore.io.datadir import PACKAGE_DATA_DIR, resolve_data_dir
 from glidecore.errors import DataDirectoryError
 
 
@@ -12,7 +12,9 @@ def test_registry_ids():
     ids = species_ids()
     assert ids[:8] == ["squirrel", "snake", "chukar", "sugar_glider", "dragonfly", "flying_fish", "constant",
                        "kinematic_squirrel"]
-    assert ids[8:] == [f"squirrel_trial_{n:02d}" for n in (8, 15, 17, 19, 22, 23, 27, 29, 33, 34, 45, 46, 50, 54, 59)]
+    assert ids[8:23] == [f"squirrel_trial_{n:02d}" for n in (8, 15, 17, 19, 22, 23, 27, 29, 33, 34, 45, 46, 50, 54, 59)]
+    assert ids[23:] == ["squirrel_010mm", "sugar_glider_4_5ms", "sugar_glider_fur", "chukar_8dph", "chukar_10dph",
+                        "chukar_49dph", "chukar_100dph"]
     for sid in species_ids():
         sp = get_species(sid)
         assert sp.name and sp.citation and sp.latin
@@ -37,7 +39,7 @@ def test_table_epsilon_is_consistent_with_its_sizes():
 
 
 def test_chukar_asks_for_sizes():
-    s = get_species("chukar").summary()
+    s = get_species("chukar").as_dict()
     assert s["physical"] is None and "supply them" in s["physical_missing"]
 
 
@@ -80,8 +82,9 @@ def test_data_dir_resolution_order(tmp_path, monkeypatch):
     assert resolve_data_dir(tmp_path / "a") == tmp_path / "a"
     assert resolve_data_dir() == tmp_path / "b"
     monkeypatch.delenv("GLIDE_DATA")
-    if DEFAULT_DATA_DIR.is_dir():
-        assert resolve_data_dir() == DEFAULT_DATA_DIR
-    else:  # a clone without ../shared/data beside it (the data then come from GLIDE_DATA)
-        with pytest.raises(DataDirectoryError, match="GLIDE_DATA"):
-            resolve_data_dir()
+    # without either, the data installed with the package, wherever the clone or install is
+    assert resolve_data_dir() == PACKAGE_DATA_DIR
+    assert (PACKAGE_DATA_DIR / "scaling" / "epsilon.csv").is_file()
+    monkeypatch.setenv("GLIDE_DATA", str(tmp_path / "missing"))
+    with pytest.raises(DataDirectoryError, match="GLIDE_DATA"):
+        resolve_data_dir()

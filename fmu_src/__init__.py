@@ -1,0 +1,1 @@
+"""The FMU slave sources of glide (installed with the wheel as ``glidecore.fmu_src``)."""

@@ -1,0 +1,196 @@
+"""Fitting recipes: from data files to a :class:`SplineCoefficients` model.
+
+A :class:`Recipe` states exactly how the paper made each species' curves
+(the data README, ``glidecore/data/README.md``): which files, which angle cuts, an optional
+linear resampling grid, and the spline degree and smoothing factor. Splines
+are :class:`scipy.interpolate.UnivariateSpline` fits with alpha in radians,
+so that the smoothing factor ``s`` bounds the sum of squared residuals at the
+fitted points exactly as in the paper's code.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import UnivariateSpline
+
+from ..errors import DataFileError, ParameterError
+from ..io.datafiles import check_angles, read_mat, read_table_csv, read_xy_csv
+from .coefficients import SplineCoefficients, SplineFit
+
+LIFT_NAMES = ("cl", "ca", "ca1", "ca2", "c_lift", "lift")
+DRAG_NAMES = ("cd", "cw", "cw1", "cw2", "c_drag", "drag")
+ALPHA_NAMES = ("alpha_deg", "aoa", "alpha")
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """How to turn data files into CL(alpha), CD(alpha).
+
+    Attributes
+    ----------
+    kind : {'xy', 'table', 'mat'}
+        'xy': two header-less CSVs ``files = (lift, drag)`` of alpha_deg, value.
+        'table': one CSV with a header; columns found by name (alpha_deg/aoa,
+        cl/ca*, cd/cw*: German cw is drag, ca is lift).
+        'mat': a MATLAB file with ``alpha`` (radians), ``C_lift``, ``C_drag``.
+    files : tuple of str
+        Paths relative to the data folder (or absolute).
+    degree : int
+        Spline degree k.
+    smoothing : float
+        Smoothing factor s (sum of squared residuals bound).
+    range_deg : (float, float) or None
+        Valid angle-of-attack range in degrees; None means the span of the
+        points that are fitted.
+    keep_deg : (float, float) or None
+        Keep only points with keep_deg[0] <= alpha <= keep_deg[1] before fitting.
+    resample_deg : tuple of float or None
+        Linearly interpolate the data to these angles before fitting (a
+        degree-1 interpolating spline, as in the paper's scripts: where a grid
+        angle lies a fraction of a degree past the digitised points, the end
+        segment is extended linearly; see :func:`resample_linear`).
+    """
+
+    kind: str
+    files: tuple
+    degree: int = 3
+    smoothing: float = 1e-4
+    range_deg: tuple | None = None
+    keep_deg: tuple | None = None
+    resample_deg: tuple | None = None
+
+    def __post_init__(self):
+        if self.kind not in ("xy", "table", "mat"):
+            raise ParameterError(f"recipe kind must be 'xy', 'table' or 'mat', got {self.kind!r}")
+        if not (isinstance(self.degree, (int, np.integer)) and 1 <= self.degree <= 5):
+            raise ParameterError(f"spline degree must be an integer from 1 to 5, got {self.degree!r}")
+        if not (np.isfinite(self.smoothing) and self.smoothing >= 0):
+            raise ParameterError(f"smoothing factor must be finite and >= 0, got {self.smoothing!r}")
+        for name in ("range_deg", "keep_deg"):
+            v = getattr(self, name)
+            if v is not None and not (len(v) == 2 and np.all(np.isfinite(v)) and v[0] < v[1]):
+                raise ParameterError(f"{name} must be two finite angles lo < hi in degrees, got {v!r}")
+        if self.resample_deg is not None:
+            r = np.asarray(self.resample_deg, dtype=float)
+            if r.ndim != 1 or r.size < 2 or not np.all(np.isfinite(r)) or np.any(np.diff(r) <= 0):
+                raise ParameterError(f"resample_deg must be increasing finite angles, got {self.resample_deg!r}")
+
+    def describe(self) -> dict:
+        """Plain-data description of the recipe (for JSON and reports)."""
+        return {
+            "kind": self.kind,
+            "files": list(self.files),
+            "degree": int(self.degree),
+            "smoothing": float(self.smoothing),
+            "range_deg": list(self.range_deg) if self.range_deg else None,
+            "keep_deg": list(self.keep_deg) if self.keep_deg else None,
+            "resample_deg": list(self.resample_deg) if self.resample_deg else None,
+        }
+
+
+@dataclass
+class RawCurves:
+    """Measured points as read from the files (degrees), before cuts and resampling."""
+
+    lift_alpha_deg: np.ndarray
+    lift: np.ndarray
+    drag_alpha_deg: np.ndarray
+    drag: np.ndarray
+    paths: list = field(default_factory=list)
+
+
+def _path(data_dir: Path | None, f) -> Path:
+    p = Path(f)
+    return p if p.is_absolute() or data_dir is None else data_dir / p
+
+
+def read_raw(recipe: Recipe, data_dir: Path | None) -> RawCurves:
+    """Read the recipe's files and return the measured points in degrees."""
+    paths = [_path(data_dir, f) for f in recipe.files]
+    if recipe.kind == "xy":
+        if len(paths) != 2:
+            raise ParameterError(f"an 'xy' recipe needs two files (lift, drag), got {recipe.files!r}")
+        al, cl = read_xy_csv(paths[0])
+        ad, cd = read_xy_csv(paths[1])
+        return RawCurves(al, cl, ad, cd, paths)
+    if recipe.kind == "table":
+        t = read_table_csv(paths[0], {"alpha_deg": ALPHA_NAMES, "cl": LIFT_NAMES, "cd": DRAG_NAMES})
+        return RawCurves(t["alpha_deg"], t["cl"], t["alpha_deg"], t["cd"], paths)
+    m = read_mat(paths[0], ("alpha", "C_lift", "C_drag"))
+    a = np.rad2deg(m["alpha"])
+    check_angles(paths[0], a)
+    return RawCurves(a, m["C_lift"], a, m["C_drag"], paths)
+
+
+def resample_linear(grid, alpha, values) -> np.ndarray:
+    """Piecewise-linear interpolation of (alpha, values) at ``grid``, end segments extended linearly.
+
+    This is the degree-1 interpolating spline of the paper's scripts: inside
+    the data it is ``np.interp``; a grid angle past the first (last) point
+    lies on the line through the first (last) two points.
+    """
+    g = np.asarray(grid, float)
+    a, y = np.asarray(alpha, float), np.asarray(values, float)
+    out = np.interp(g, a, y)
+    lo, hi = g < a[0], g > a[-1]
+    out[lo] = y[0] + (g[lo] - a[0]) * (y[1] - y[0]) / (a[1] - a[0])
+    out[hi] = y[-1] + (g[hi] - a[-1]) * (y[-1] - y[-2]) / (a[-1] - a[-2])
+    return out
+
+
+def prepare_points(recipe: Recipe, alpha_deg, values, path) -> tuple[np.ndarray, np.ndarray]:
+    """Apply the recipe's cut and resampling to one curve; returns (alpha_deg, values)."""
+    a, y = np.asarray(alpha_deg, float), np.asarray(values, float)
+    if recipe.keep_deg is not None:
+        keep = (a >= recipe.keep_deg[0]) & (a <= recipe.keep_deg[1])
+        a, y = a[keep], y[keep]
+    if recipe.resample_deg is not None:
+        grid = np.asarray(recipe.resample_deg, float)
+        if a.size < 2:
+            raise DataFileError(path, f"only {a.size} point(s) to interpolate from; need at least 2")
+        y = resample_linear(grid, a, y)
+        a = grid
+    need = recipe.degree + 1
+    if a.size < need:
+        raise DataFileError(
+            path, f"{a.size} points after the recipe's cuts, fewer than the {need} a degree-{recipe.degree} spline needs"
+        )
+    return a, y
+
+
+def fit_spline(alpha_deg, values, degree: int, smoothing: float, path) -> SplineFit:
+    """Fit ``UnivariateSpline(alpha_rad, values, k=degree, s=smoothing)``."""
+    a = np.deg2rad(np.asarray(alpha_deg, float))
+    y = np.asarray(values, float)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        try:
+            spl = UnivariateSpline(a, y, k=int(degree), s=float(smoothing))
+        except Exception as exc:
+            raise DataFileError(path, f"spline fit (k={degree}, s={smoothing}) failed: {exc}") from None
+    return SplineFit(spl, a, y, int(degree), float(smoothing))
+
+
+def build_model(recipe: Recipe, data_dir: Path | None, name: str = "") -> SplineCoefficients:
+    """Read, cut, resample and fit: the species' coefficient model."""
+    raw = read_raw(recipe, data_dir)
+    lp = raw.paths[0]
+    dp = raw.paths[-1]
+    la, ly = prepare_points(recipe, raw.lift_alpha_deg, raw.lift, lp)
+    da, dy = prepare_points(recipe, raw.drag_alpha_deg, raw.drag, dp)
+    lift = fit_spline(la, ly, recipe.degree, recipe.smoothing, lp)
+    drag = fit_spline(da, dy, recipe.degree, recipe.smoothing, dp)
+    if recipe.range_deg is not None:
+        lo, hi = recipe.range_deg
+    else:
+        lo, hi = max(la[0], da[0]), min(la[-1], da[-1])
+    model = SplineCoefficients(lift, drag, float(np.deg2rad(lo)), float(np.deg2rad(hi)), name)
+    grid = np.linspace(model.alpha_min, model.alpha_max, 2001)
+    if np.any(model.cd(grid) <= 0):
+        bad = np.rad2deg(grid[np.argmax(model.cd(grid) <= 0)])
+        raise DataFileError(dp, f"fitted drag coefficient is not positive at alpha = {bad:.3g} deg; check the drag data")
+    return model

@@ -1,0 +1,104 @@
+"""Basins of the stable equilibria among launch velocities (paper section 4: take-off and the ballistic phase).
+
+Each launch velocity (rescaled) is integrated at fixed pitch (all together,
+:func:`glidecore.trajectories.integrate_many`) until it comes within
+``capture`` of a stable equilibrium, its angle of attack leaves the data range
+(it stalls or dives out of the measured curves: counted as *falls*), or
+``t_max`` passes (*undecided*: e.g. circling on a stable periodic orbit or
+still slowly converging). Launches whose angle of attack is already outside
+the data range are counted apart (*outside at launch*): the model says
+nothing about them.
+
+The default launch set is the paper's typical take-off region: small
+horizontal speed and near-zero vertical speed, vx in [0.1, 1.2] and vz in
+[-0.3, 0.1] (rescaled), 24 x 9 velocities.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..checks import finite
+from ..errors import ParameterError
+from ..species import coefficients_of
+from ..trajectories import MAX_TRAJECTORIES, integrate_many
+from .equilibria import Equilibrium, equilibria
+
+DEFAULT_VX = (0.1, 1.2, 24)
+DEFAULT_VZ = (-0.3, 0.1, 9)
+
+
+@dataclass
+class Basins:
+    """Result of :func:`basins`: launch grid, outcome per launch, and fractions.
+
+    Attributes: pitch (rad), vx0, vz0 (launch velocities, rescaled, 1-d), outcome (per launch: index
+    into ``attractors``, -1 fell (left the data range), -2 undecided at t_max, -3 outside the data range at
+    launch), attractors (the stable
+    equilibria), t_max.
+    """
+
+    pitch: float
+    vx0: np.ndarray
+    vz0: np.ndarray
+    outcome: np.ndarray
+    attractors: list[Equilibrium]
+    t_max: float
+
+    def fractions(self) -> dict:
+        n = self.outcome.size
+        out = {f"equilibrium_{k}": float(np.mean(self.outcome == k)) for k in range(len(self.attractors))}
+        out["fell"] = float(np.sum(self.outcome == -1) / n)
+        out["undecided"] = float(np.sum(self.outcome == -2) / n)
+        out["outside_at_launch"] = float(np.sum(self.outcome == -3) / n)
+        return out
+
+    def as_dict(self) -> dict:
+        """JSON-ready (``glide basins --json``): angles in degrees, velocities rescaled."""
+        fr = self.fractions()
+        return {
+            "pitch_deg": float(np.rad2deg(self.pitch)), "t_max": self.t_max, "n_launches": int(self.outcome.size),
+            "attractors": [dict(e.as_dict(), index=k, fraction=fr[f"equilibrium_{k}"])
+                           for k, e in enumerate(self.attractors)],
+            "fell_fraction": fr["fell"], "undecided_fraction": fr["undecided"],
+            "outside_at_launch_fraction": fr["outside_at_launch"],
+            "launches": [{"vx": float(x), "vz": float(z), "outcome": int(o)}
+                         for x, z, o in zip(self.vx0, self.vz0, self.outcome)],
+        }
+
+
+def launch_grid(vx=DEFAULT_VX, vz=DEFAULT_VZ):
+    """Launch velocities on a grid: ``vx`` and ``vz`` as (start, stop, count); returns flat arrays."""
+    for name, (a, b, n) in (("vx", vx), ("vz", vz)):
+        if not (np.isfinite(a) and np.isfinite(b) and np.isfinite(n)) or int(n) != n or n < 1:
+            raise ParameterError(f"launch grid {name} = ({a:g}, {b:g}, {n:g}) needs finite start and stop and a "
+                                 "whole count >= 1")
+    if int(vx[2]) * int(vz[2]) > MAX_TRAJECTORIES:
+        raise ParameterError(f"a launch grid of {int(vx[2])} x {int(vz[2])} velocities exceeds the limit of "
+                             f"{MAX_TRAJECTORIES} launches: use fewer points")
+    gx, gz = np.meshgrid(np.linspace(*vx[:2], int(vx[2])), np.linspace(*vz[:2], int(vz[2])))
+    return gx.ravel(), gz.ravel()
+
+
+def basins(species, pitch: float, vx0=None, vz0=None, t_max: float = 60.0, dt: float = 0.01,
+           capture: float = 1e-4, progress: bool = False) -> Basins:
+    """Which launch velocities end in which stable equilibrium at pitch ``pitch`` (rad), and which fall.
+
+    ``species`` is a species id, a Species or a coefficient model; the launches default to the typical
+    take-off region (:data:`DEFAULT_VX`, :data:`DEFAULT_VZ`). Memory stays bounded for any grid (the
+    launches are integrated in chunks); more than
+    :data:`glidecore.trajectories.MAX_TRAJECTORIES` launches are refused.
+    """
+    coeffs = coefficients_of(species)
+    pitch = float(finite("pitch", pitch))
+    if vx0 is None or vz0 is None:
+        vx0, vz0 = launch_grid()
+    vx0, vz0 = np.asarray(vx0, float).ravel(), np.asarray(vz0, float).ravel()
+    att = [e for e in equilibria(coeffs, pitch) if e.type.startswith("stable")]
+    ens = integrate_many(coeffs, vx0, vz0, pitch, t_max=t_max, dt=dt, targets=[(e.vx, e.vz) for e in att],
+                         capture=capture, n_out=2, progress=progress)
+    outcome = np.where(ens.status == "captured", ens.target, np.where(ens.status == "alpha_range", -1, -2))
+    outcome[(ens.status == "alpha_range") & (ens.stop_time == 0)] = -3
+    return Basins(pitch, vx0, vz0, outcome.astype(int), att, t_max)

@@ -1,0 +1,99 @@
+"""Pitch bifurcation diagram: folds, Hopf points and edges of the equilibrium branch (paper section 3.2).
+
+Folds (saddle-node points) are roots of Delta(alpha) (proportional to
+d theta/d alpha), Hopf points roots of tau(alpha) with Delta > 0; both are
+bracketed on a fine alpha grid and refined by brentq to 1e-14 rad. Where the
+branch stops because the data range stops (or CL reaches 0, where the glide
+angle would pass 90 deg), that is an *edge*, not a fold.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ..species import coefficients_of
+from .equilibria import XTOL, EquilibriumBranch, branch, branch_intervals, equilibrium_state, tau_delta
+from .hopf import HopfPoint, hopf_point
+
+
+@dataclass
+class Fold:
+    """A saddle-node point: alpha, pitch, gamma in rad; v rescaled; ``kind`` 'max pitch' or 'min pitch'."""
+
+    alpha: float
+    pitch: float
+    gamma: float
+    v: float
+    kind: str
+
+    def as_dict(self) -> dict:
+        return {"pitch_deg": float(np.rad2deg(self.pitch)), "gamma_deg": float(np.rad2deg(self.gamma)),
+                "alpha_deg": float(np.rad2deg(self.alpha)), "v": self.v, "kind": self.kind}
+
+
+@dataclass
+class Edge:
+    """An end of the branch: alpha, pitch, gamma in rad; ``reason`` 'data range' or 'CL = 0'."""
+
+    alpha: float
+    pitch: float
+    gamma: float
+    reason: str
+
+    def as_dict(self) -> dict:
+        return {"pitch_deg": float(np.rad2deg(self.pitch)), "gamma_deg": float(np.rad2deg(self.gamma)),
+                "alpha_deg": float(np.rad2deg(self.alpha)), "reason": self.reason}
+
+
+@dataclass
+class BifurcationDiagram:
+    """Result of :func:`critical_points`: folds, Hopf points, edges and the sampled branch."""
+
+    folds: list[Fold]
+    hopf: list[HopfPoint]
+    edges: list[Edge]
+    branch: EquilibriumBranch = field(repr=False)
+
+    def as_dict(self) -> dict:
+        """JSON-ready (``glide bifurcation --json``): folds, hopf, edges and the branch samples (degrees)."""
+        return {"folds": [f.as_dict() for f in self.folds], "hopf": [h.as_dict() for h in self.hopf],
+                "edges": [e.as_dict() for e in self.edges], "branch": self.branch.as_dict()}
+
+
+def _roots(fun, a, f):
+    """Roots of ``fun`` bracketed by sign changes of its samples ``f`` on the grid ``a``, refined by brentq."""
+    out = [a[i] for i in np.flatnonzero(f[1:-1] == 0.0) + 1]
+    for i in np.flatnonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0):
+        out.append(brentq(lambda x: float(fun(x)), a[i], a[i + 1], xtol=XTOL, rtol=4 * np.finfo(float).eps))
+    return sorted(out)
+
+
+def critical_points(species, n_grid: int = 8001, n_branch: int = 2001) -> BifurcationDiagram:
+    """Folds, Hopf points and edges of the equilibrium branch, each located to ~1e-13 rad in alpha.
+
+    ``species`` is a species id, a Species or a coefficient model; ``n_branch`` branch samples are kept
+    for drawing (:func:`glidecore.analysis.equilibria.branch`).
+    """
+    coeffs = coefficients_of(species)
+    folds, hopfs, edges = [], [], []
+    for lo, hi, why_lo, why_hi in branch_intervals(coeffs):
+        for a, why in ((lo, why_lo), (hi, why_hi)):
+            if why == "pitch span":
+                continue
+            g, th, *_ = equilibrium_state(coeffs, a)
+            edges.append(Edge(float(a), float(th), float(g), why))
+        grid = np.linspace(lo, hi, n_grid)
+        tau, delta = tau_delta(coeffs, grid)
+        for a in _roots(lambda x: tau_delta(coeffs, x)[1], grid, delta):
+            g, th, v, *_ = equilibrium_state(coeffs, a)
+            # theta(alpha) has a maximum where d theta/d alpha = (Delta CD^2/(CL^2+CD^2)) goes from + to -
+            h = 1e-6
+            kind = "max pitch" if tau_delta(coeffs, a - h)[1] > 0 else "min pitch"
+            folds.append(Fold(float(a), float(th), float(g), float(v), kind))
+        for a in _roots(lambda x: tau_delta(coeffs, x)[0], grid, tau):
+            if tau_delta(coeffs, a)[1] > 0:
+                hopfs.append(hopf_point(coeffs, a))
+    return BifurcationDiagram(folds, hopfs, edges, branch(coeffs, n_branch))

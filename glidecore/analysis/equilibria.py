@@ -1,0 +1,261 @@
+"""Equilibrium glides: the exact branch, stability, and the equilibria at a pitch.
+
+At an equilibrium CL/CD = cot(gamma*) (eq 2.9) and alpha* = gamma* + theta,
+so every equilibrium of every pitch lies on one curve parameterised by the
+angle of attack (radians) over the part of the valid range where CL > 0::
+
+    gamma*(alpha) = atan2(CD, CL)
+    theta(alpha)  = alpha - gamma*(alpha)
+    v*(alpha)     = (CL^2 + CD^2)^(-1/4)                         (SI eq 1.2)
+
+Stability (eq 2.10-2.12)::
+
+    lambda = CD / (2 (CL^2+CD^2)^(1/4)) * (-tau +- sqrt(tau^2 - 8 Delta))
+    tau    = CL'/CD + 3
+    Delta  = (CL/CD)' + (CL/CD)^2 + 1
+
+Delta < 0 saddle; Delta > 0 and tau > 0 stable (node if tau^2 >= 8 Delta,
+else focus); Delta > 0 and tau < 0 unstable. Delta is proportional to
+d theta / d alpha, so folds of the branch are exactly Delta = 0, and the pitch
+sensitivity is d gamma*/d theta = g'/(1 - g') with g' = d gamma*/d alpha.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ..aero.coefficients import CoefficientModel
+from ..checks import finite
+from ..errors import ParameterError
+from ..species import coefficients_of
+from ..system import cartesian_rhs
+#: pitch span (rad) used for a model with no angle-of-attack limits (constant coefficients)
+UNBOUNDED_PITCH_SPAN = (np.deg2rad(-60.0), np.deg2rad(60.0))
+XTOL = 1e-14  # brentq absolute tolerance on alpha (rad); results are good to ~1e-13 rad
+
+
+def classify(tau, delta):
+    """Equilibrium type from tau and Delta (eq 2.11-2.12), vectorised; degenerate cases are named too."""
+    tau = np.asarray(tau, float)
+    delta = np.asarray(delta, float)
+    out = np.full(np.broadcast(tau, delta).shape, "", dtype=object)
+    stable = tau > 0
+    node = tau * tau >= 8 * delta
+    out[(delta < 0)] = "saddle"
+    pos = delta > 0
+    out[pos & stable & node] = "stable node"
+    out[pos & stable & ~node] = "stable focus"
+    out[pos & (tau < 0) & node] = "unstable node"
+    out[pos & (tau < 0) & ~node] = "unstable focus"
+    out[pos & (tau == 0)] = "centre (Hopf point)"
+    out[delta == 0] = "degenerate (fold)"
+    return out if out.shape else out.item()
+
+
+def branch_slopes(coeffs: CoefficientModel, alpha):
+    """Derivatives along the branch with respect to alpha (rad): d gamma*/d alpha, d theta/d alpha, d v*/d alpha.
+
+    From gamma* = atan2(CD, CL) and v* = (CL^2 + CD^2)^(-1/4) (SI eq 1.2); d theta/d alpha = 1 - d gamma*/d alpha.
+    """
+    cl, cd = coeffs.derivatives(alpha, order=1)
+    L, D, Lp, Dp = cl[0], cd[0], cl[1], cd[1]
+    s = L * L + D * D
+    g_p = (L * Dp - D * Lp) / s
+    return g_p, 1.0 - g_p, -(L * Lp + D * Dp) / (2.0 * s ** 1.25)
+
+
+def tau_delta(coeffs: CoefficientModel, alpha):
+    """tau and Delta of eq 2.11-2.12 only (cheap; for root finding), at angles of attack ``alpha`` (rad)."""
+    cl, cd = coeffs.derivatives(alpha, order=1)
+    L, D, Lp, Dp = cl[0], cd[0], cl[1], cd[1]
+    return Lp / D + 3.0, (Lp * D - L * Dp) / (D * D) + (L / D) ** 2 + 1.0
+
+
+def stability(coeffs: CoefficientModel, alpha):
+    """tau, Delta, both eigenvalues (eq 2.10) and the type at equilibria with angle of attack ``alpha`` (rad).
+
+    Returns
+    -------
+    dict of ndarray
+        'tau', 'delta', 'eigenvalues' (complex, shape alpha.shape + (2,), + root first),
+        'type', 'sensitivity' (d gamma*/d theta), 'jacobian' (polar, SI eq 1.1, shape (2, 2) + alpha.shape).
+    """
+    cl, cd = coeffs.derivatives(alpha, order=1)
+    L, D, Lp, Dp = cl[0], cd[0], cl[1], cd[1]
+    tau = Lp / D + 3.0
+    ratio_p = (Lp * D - L * Dp) / (D * D)
+    delta = ratio_p + (L / D) ** 2 + 1.0
+    s = L * L + D * D
+    pref = D / (2.0 * s ** 0.25)
+    root = np.sqrt((tau * tau - 8.0 * delta).astype(complex))
+    eig = np.stack([pref * (-tau + root), pref * (-tau - root)], axis=-1)
+    g_p, th_p, _ = branch_slopes(coeffs, alpha)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sens = g_p / th_p
+    v = s ** -0.25
+    jac = np.array([[-v * (Lp + D), -2.0 * L], [v * v * (L - Dp), -2.0 * v * D]])
+    return {"tau": tau, "delta": delta, "eigenvalues": eig, "type": classify(tau, delta),
+            "sensitivity": sens, "jacobian": jac}
+
+
+def equilibrium_state(coeffs: CoefficientModel, alpha):
+    """gamma* (rad), theta (rad), v*, vx*, vz* on the branch at angle of attack ``alpha`` (rad)."""
+    L, D = coeffs.clcd(alpha)
+    gamma = np.arctan2(D, L)
+    v = (L * L + D * D) ** -0.25
+    return gamma, np.asarray(alpha) - gamma, v, v * np.cos(gamma), -v * np.sin(gamma)
+
+
+def branch_intervals(coeffs: CoefficientModel, n_grid: int = 4001) -> list[tuple[float, float, str, str]]:
+    """Sub-intervals of the valid alpha range (rad) where CL > 0, with what ends each.
+
+    Each item is (lo, hi, why_lo, why_hi); why is 'data range' or 'CL = 0'.
+    """
+    if not np.isfinite(coeffs.alpha_min):
+        L, D = coeffs.clcd(0.0)
+        if L <= 0:
+            raise ParameterError(f"constant CL = {L} is not positive: no equilibrium glide exists")
+        g = float(np.arctan2(D, L))
+        return [(g + UNBOUNDED_PITCH_SPAN[0], g + UNBOUNDED_PITCH_SPAN[1], "pitch span", "pitch span")]
+    a = np.linspace(coeffs.alpha_min, coeffs.alpha_max, n_grid)
+    cl = coeffs.cl(a)
+    out, i = [], 0
+    f = lambda x: float(coeffs.cl(x))  # noqa: E731
+    while i < a.size:
+        if cl[i] <= 0:
+            i += 1
+            continue
+        j = i
+        while j + 1 < a.size and cl[j + 1] > 0:
+            j += 1
+        lo = a[0] if i == 0 else brentq(f, a[i - 1], a[i], xtol=XTOL)
+        hi = a[-1] if j == a.size - 1 else brentq(f, a[j], a[j + 1], xtol=XTOL)
+        out.append((float(lo), float(hi), "data range" if i == 0 else "CL = 0",
+                    "data range" if j == a.size - 1 else "CL = 0"))
+        i = j + 1
+    return out
+
+
+@dataclass
+class EquilibriumBranch:
+    """Samples of the equilibrium branch (angles in radians, velocities rescaled).
+
+    ``segment`` numbers the CL > 0 intervals; do not draw lines across segments.
+    """
+
+    alpha: np.ndarray
+    gamma: np.ndarray
+    theta: np.ndarray
+    v: np.ndarray
+    vx: np.ndarray
+    vz: np.ndarray
+    tau: np.ndarray
+    delta: np.ndarray
+    eigenvalues: np.ndarray
+    type: np.ndarray
+    sensitivity: np.ndarray
+    segment: np.ndarray
+
+    def as_dict(self) -> list[dict]:
+        """JSON-ready samples: alpha_deg, pitch_deg, gamma_deg, v, type, segment."""
+        return [{"alpha_deg": float(np.rad2deg(a)), "pitch_deg": float(np.rad2deg(t)),
+                 "gamma_deg": float(np.rad2deg(g)), "v": float(v), "type": str(ty), "segment": int(s)}
+                for a, t, g, v, ty, s in zip(self.alpha, self.theta, self.gamma, self.v, self.type, self.segment)]
+
+
+def branch(species, n: int = 2001) -> EquilibriumBranch:
+    """The equilibrium branch sampled at ``n`` angles of attack spread over its CL > 0 intervals.
+
+    ``species``: a species id, a Species or a coefficient model.
+    """
+    coeffs = coefficients_of(species)
+    if n < 2:
+        raise ParameterError(f"n must be >= 2, got {n}")
+    ivs = branch_intervals(coeffs)
+    total = sum(hi - lo for lo, hi, *_ in ivs)
+    parts, seg = [], []
+    for k, (lo, hi, *_) in enumerate(ivs):
+        m = max(2, int(round(n * (hi - lo) / total)))
+        parts.append(np.linspace(lo, hi, m))
+        seg.append(np.full(m, k))
+    a = np.concatenate(parts)
+    g, th, v, vx, vz = equilibrium_state(coeffs, a)
+    st = stability(coeffs, a)
+    return EquilibriumBranch(a, g, th, v, vx, vz, st["tau"], st["delta"], st["eigenvalues"], st["type"],
+                             st["sensitivity"], np.concatenate(seg))
+
+
+@dataclass
+class Equilibrium:
+    """One equilibrium glide (angles in radians, velocities rescaled).
+
+    ``residual`` is max |(vx', vz')| of eq 2.5-2.6 evaluated at the state.
+    """
+
+    pitch: float
+    alpha: float
+    gamma: float
+    v: float
+    vx: float
+    vz: float
+    tau: float
+    delta: float
+    eigenvalues: np.ndarray
+    type: str
+    sensitivity: float
+    residual: float
+
+    def as_dict(self) -> dict:
+        """JSON-ready, with angles in degrees (keys of ``glide equilibria --json``)."""
+        return {"pitch_deg": float(np.rad2deg(self.pitch)), "gamma_deg": float(np.rad2deg(self.gamma)),
+                "alpha_deg": float(np.rad2deg(self.alpha)), "v": self.v, "vx": self.vx, "vz": self.vz,
+                "tau": self.tau, "delta": self.delta,
+                "eigenvalues": [[float(z.real), float(z.imag)] for z in self.eigenvalues],
+                "type": self.type, "pitch_sensitivity": _finite_or_none(self.sensitivity),
+                "residual": self.residual}
+
+
+def _finite_or_none(x):
+    return float(x) if np.isfinite(x) else None
+
+
+def equilibrium_at(coeffs: CoefficientModel, alpha: float, pitch: float | None = None) -> Equilibrium:
+    """The equilibrium on the branch at angle of attack ``alpha`` (rad), with its residual."""
+    g, th, v, vx, vz = (float(x) for x in equilibrium_state(coeffs, alpha))
+    st = stability(coeffs, alpha)
+    p = th if pitch is None else pitch
+    ax, az = cartesian_rhs(vx, vz, p, coeffs)
+    return Equilibrium(float(p), float(alpha), g, v, vx, vz, float(st["tau"]), float(st["delta"]),
+                       np.asarray(st["eigenvalues"]), str(st["type"]), float(st["sensitivity"]),
+                       float(max(abs(ax), abs(az))))
+
+
+def equilibria(species, pitch: float, n_grid: int = 4001) -> list[Equilibrium]:
+    """All equilibria at pitch ``pitch`` (rad), ordered by glide angle (eq 2.9-2.12).
+
+    ``species`` is a species id, a Species or a coefficient model.
+
+    The roots of theta(alpha) = pitch are bracketed on ``n_grid`` angles per
+    CL > 0 interval and refined by brentq to 1e-14 rad; equilibria closer
+    together than the grid spacing (about 0.02 deg for a 80 deg range) at a
+    near-tangency can be missed, so folds are located separately
+    (:func:`glidecore.bifurcation.critical_points`).
+    """
+    coeffs = coefficients_of(species)
+    pitch = float(finite("pitch", pitch))
+    found = []
+    for lo, hi, *_ in branch_intervals(coeffs):
+        a = np.linspace(lo, hi, n_grid)
+        f = equilibrium_state(coeffs, a)[1] - pitch
+        fun = lambda x: float(equilibrium_state(coeffs, x)[1]) - pitch  # noqa: E731
+        for i in range(a.size):
+            if f[i] == 0.0:
+                found.append(a[i])
+        idx = np.flatnonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0)
+        for i in idx:
+            found.append(brentq(fun, a[i], a[i + 1], xtol=XTOL, rtol=4 * np.finfo(float).eps))
+    eqs = [equilibrium_at(coeffs, float(x), pitch) for x in sorted(set(found))]
+    return sorted(eqs, key=lambda e: e.gamma)

@@ -1,0 +1,169 @@
+"""Verification of the eigenvalue formula (eq 2.10) with python-control.
+
+The glide system (:class:`glidecore.system.GlideSystem`, eq 2.5-2.6) is
+wrapped as a ``control.NonlinearIOSystem`` with states (vx, vz), input pitch
+(rad) and outputs (glide angle [rad], speed). At each equilibrium it is linearised with ``control.linearize``.
+python-control differentiates with one-sided differences of step ``eps``;
+calling it with eps = +h, -h, +h/2 and -h/2 and combining the four results
+(central differences and one Richardson step) gives A, B, C, D with error
+O(h^4) instead of O(h). The poles of A are compared with eq 2.10, and the
+static gain of pitch -> glide angle, -C A^-1 B + D, with the pitch
+sensitivity d gamma*/d theta read off the branch.
+
+Splines are piecewise polynomials, so finite differences are exact only
+within one piece: the verified equilibria are chosen at least 3 h (in alpha)
+away from every spline knot, and h shrinks near knots.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+
+from ..species import coefficients_of
+from ..system import GlideSystem
+from .equilibria import branch_intervals, equilibrium_at
+
+H_DEFAULT = 1e-4  # chosen by a scan of h: rounding ~1e-16/h, truncation ~h^4 f^(5)
+
+
+def glide_iosys(species, name: str = "glide") -> control.NonlinearIOSystem:
+    """The glide system as a python-control nonlinear I/O system.
+
+    ``species``: a :class:`GlideSystem` (its units are kept), or a species id, Species or coefficient
+    model (rescaled units). States ``vx``, ``vz`` (rescaled or m/s); input ``pitch`` (rad); outputs
+    ``gamma`` (rad) and ``v`` (rescaled or m/s).
+    """
+    system = species if isinstance(species, GlideSystem) else GlideSystem(coefficients_of(species))
+
+    def updfcn(t, x, u, params):
+        return system.rhs(t, x[:2], u[0])
+
+    def outfcn(t, x, u, params):
+        out = system.outputs(x[:2], u[0])
+        return np.array([out["gamma"], out["v"]], dtype=float)
+
+    return control.nlsys(updfcn, outfcn, states=["vx", "vz"], inputs=["pitch"], outputs=["gamma", "v"],
+                         name=name)
+
+
+def linearize_accurate(sys: control.NonlinearIOSystem, x0, u0, h: float = H_DEFAULT) -> control.StateSpace:
+    """``control.linearize`` at eps = +-h, +-h/2, combined to O(h^4) accuracy."""
+    def mats(eps):
+        L = control.linearize(sys, x0, u0, eps=eps)
+        return [np.asarray(M, float) for M in (L.A, L.B, L.C, L.D)]
+
+    def central(eps):
+        p, m = mats(eps), mats(-eps)
+        return [(a + b) / 2 for a, b in zip(p, m)]
+
+    c1, c2 = central(h), central(h / 2)
+    A, B, C, D = [(4 * b - a) / 3 for a, b in zip(c1, c2)]
+    return control.ss(A, B, C, D)
+
+
+def _knots(coeffs) -> np.ndarray:
+    ks = [getattr(coeffs, w).spline.get_knots() for w in ("lift", "drag") if hasattr(coeffs, w)]
+    return np.unique(np.concatenate(ks)) if ks else np.array([])
+
+
+@dataclass
+class LinearizationCheck:
+    """python-control poles and gains against the formulas at each verified equilibrium (angles in rad)."""
+
+    alpha: np.ndarray
+    pitch: np.ndarray
+    poles: np.ndarray  # (n, 2) complex, from control
+    eigenvalues: np.ndarray  # (n, 2) complex, eq 2.10
+    pole_rel_error: np.ndarray
+    gain: np.ndarray  # static gain pitch -> gamma from control
+    sensitivity: np.ndarray  # d gamma*/d theta from the branch
+    gain_rel_error: np.ndarray
+    types: np.ndarray
+
+    @property
+    def n_equilibria(self) -> int:
+        return int(self.alpha.size)
+
+    @property
+    def max_pole_rel_error(self) -> float:
+        return float(np.max(self.pole_rel_error))
+
+    @property
+    def max_gain_rel_error(self) -> float:
+        return float(np.max(self.gain_rel_error))
+
+    def rows(self) -> list[dict]:
+        return [{"alpha_deg": float(np.rad2deg(a)), "pitch_deg": float(np.rad2deg(p)), "type": str(t),
+                 "poles": [[float(z.real), float(z.imag)] for z in P],
+                 "eigenvalues": [[float(z.real), float(z.imag)] for z in E],
+                 "pole_rel_error": float(pe), "static_gain": float(g), "pitch_sensitivity": float(s),
+                 "gain_rel_error": float(ge)}
+                for a, p, t, P, E, pe, g, s, ge in zip(self.alpha, self.pitch, self.types, self.poles,
+                                                       self.eigenvalues, self.pole_rel_error, self.gain,
+                                                       self.sensitivity, self.gain_rel_error)]
+
+    def as_dict(self) -> dict:
+        """JSON-ready (``glide linearize --json``): counts, largest errors and one row per equilibrium."""
+        return {"n_equilibria": self.n_equilibria, "max_pole_rel_error": self.max_pole_rel_error,
+                "max_gain_rel_error": self.max_gain_rel_error, "rows": self.rows()}
+
+
+def _pair_error(poles, eig):
+    """Relative error of the closer pairing of two poles with two eigenvalues."""
+    e1 = max(abs(poles[0] - eig[0]), abs(poles[1] - eig[1]))
+    e2 = max(abs(poles[0] - eig[1]), abs(poles[1] - eig[0]))
+    return min(e1, e2) / max(abs(eig[0]), abs(eig[1]))
+
+
+def verify_linearization(species, n: int = 600, h: float = H_DEFAULT,
+                         progress: bool = False) -> LinearizationCheck:
+    """Linearise with python-control at ``n`` equilibria spread along the branch and compare.
+
+    Gain relative error is |G - S| / max(|S|, 1): relative for sensitivities of
+    order one and larger, absolute where the sensitivity is near zero.
+    Equilibria within 1e-6 (relative) of a fold (Delta = 0), where the gain
+    is infinite and A singular, are skipped. ``species``: an id, a Species or a coefficient model.
+    """
+    coeffs = coefficients_of(species)
+    sys = glide_iosys(coeffs)
+    ivs = branch_intervals(coeffs)
+    total = sum(hi - lo for lo, hi, *_ in ivs)
+    knots = _knots(coeffs)
+    alphas = []
+    for lo, hi, *_ in ivs:
+        m = max(2, int(np.ceil(n * (hi - lo) / total)))
+        a = np.linspace(lo, hi, m + 2)[1:-1]
+        if knots.size:  # move samples off the knots by a few steps
+            for i, x in enumerate(a):
+                d = np.min(np.abs(knots - x))
+                if d < 8 * h:
+                    k = knots[np.argmin(np.abs(knots - x))]
+                    a[i] = k + np.copysign(8 * h, x - k if x != k else 1.0)
+        alphas.extend(a[(a > lo) & (a < hi)])
+    it = alphas
+    if progress:
+        from tqdm import tqdm
+
+        it = tqdm(alphas, desc="linearize", unit="eq")
+    rows = []
+    for a in it:
+        eq = equilibrium_at(coeffs, float(a))
+        if abs(eq.delta) < 1e-6:
+            continue
+        # alpha moves by up to h / v when a state moves by h: keep the stencil inside one spline piece
+        hh = h * min(1.0, eq.v)
+        lin = linearize_accurate(sys, [eq.vx, eq.vz], [eq.pitch], hh)
+        poles = np.linalg.eigvals(np.asarray(lin.A))
+        pe = _pair_error(poles, eq.eigenvalues)
+        A, B, C, D = (np.asarray(M) for M in (lin.A, lin.B, lin.C, lin.D))
+        gain = float((D - C @ np.linalg.solve(A, B))[0, 0])
+        s = eq.sensitivity
+        rows.append((eq.alpha, eq.pitch, poles, eq.eigenvalues, pe, gain, s, abs(gain - s) / max(abs(s), 1.0),
+                     eq.type))
+    cols = list(zip(*rows))
+    return LinearizationCheck(np.array(cols[0]), np.array(cols[1]), np.array(cols[2]), np.array(cols[3]),
+                              np.array(cols[4]), np.array(cols[5]), np.array(cols[6]), np.array(cols[7]),
+                              np.array(cols[8]))

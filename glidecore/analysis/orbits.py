@@ -1,0 +1,300 @@
+"""Periodic orbits born at Hopf points: shooting with Newton, continued along the branch.
+
+An orbit around the focus with angle of attack alpha_e (the continuation
+parameter; pitch theta(alpha_e) = alpha_e - gamma*(alpha_e) is monotonic
+between Hopf points) is found on the section gamma = gamma*, v = v* + s
+(s > 0). Unknowns (s, T); equations Phi_T(x0(s)) - x0(s) = 0, with the
+state-transition matrix M from the variational equations (analytic Jacobian
+of :meth:`glidecore.system.GlideSystem.linearization`) and DOP853 at rtol 1e-11. The
+branch is followed by pseudo-arclength continuation in (s, T, alpha_e),
+so folds of the orbit branch are passed, until the amplitude returns to zero
+(another Hopf point), the orbit leaves the data range, or the period grows
+past ``t_max`` (approach to a homoclinic loop).
+
+Floquet multipliers are the eigenvalues of M; one is 1 (up to the solver
+tolerance), the other exp(int trace J dt); the orbit is stable when the other
+has modulus < 1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ..aero.coefficients import CoefficientModel
+from ..errors import ParameterError
+from ..species import coefficients_of
+from ..system import GlideSystem, angle_of_attack, glide_angle
+from .equilibria import branch_slopes, equilibrium_state
+from .hopf import HopfPoint
+
+RTOL = 1e-11
+ATOL = 1e-13
+
+
+#: a trial orbit whose angle of attack goes this far (rad) past the data range is abandoned (Newton overshoot)
+ABANDON_MARGIN = 0.2
+
+
+class _Diverged(Exception):
+    pass
+
+
+def _flow(coeffs, pitch, x0, T):
+    """Integrate the state, its state-transition matrix Phi and w = dx/d theta together (8 states).
+
+    Raises _Diverged when the trajectory strays ABANDON_MARGIN past the data range or the speed leaves
+    [0.05, 20] (a Newton overshoot: the spline's continued end pieces are meaningless out there).
+    """
+    system = GlideSystem(coeffs)
+
+    def rhs(t, y):
+        f, J, f_th = system.linearization(y[0], y[1], pitch)
+        Phi = y[2:6].reshape(2, 2)
+        return np.concatenate([f, (J @ Phi).ravel(), J @ y[6:8] + f_th])
+
+    def stray(t, y):
+        v = np.hypot(y[0], y[1])
+        return min(system.range_margin(y[0], y[1], pitch) + ABANDON_MARGIN, v - 0.05, 20.0 - v)
+
+    stray.terminal = True
+    y0 = np.concatenate([x0, np.eye(2).ravel(), [0.0, 0.0]])
+    sol = solve_ivp(rhs, (0.0, T), y0, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=True,
+                    events=stray)
+    if sol.status != 0:
+        raise _Diverged(sol.message)
+    return sol
+
+
+def _section(coeffs, alpha_e):
+    """Pitch, v* and the unit vector u from the origin through the focus at alpha_e (rad)."""
+    g, th, v, vx, vz = (float(x) for x in equilibrium_state(coeffs, alpha_e))
+    return th, v, np.array([np.cos(g), -np.sin(g)])
+
+
+def _section_derivatives(coeffs, alpha_e, s):
+    """d x0/d alpha_e and d theta/d alpha_e for x0 = (v* + s) u(gamma*), analytic (SI eq 1.2)."""
+    g, _, v, *_ = (float(x) for x in equilibrium_state(coeffs, alpha_e))
+    dg, dth, dv = (float(x) for x in branch_slopes(coeffs, alpha_e))
+    u = np.array([np.cos(g), -np.sin(g)])
+    du = np.array([-np.sin(g), -np.cos(g)]) * dg
+    return dv * u + (v + s) * du, dth
+
+
+def _residual(coeffs, s, T, alpha_e):
+    """R = Phi_T(x0) - x0, dR/d(s, T, alpha_e) (2x3), and the solution (dense) of the flow."""
+    th, v, u = _section(coeffs, alpha_e)
+    x0 = (v + s) * u
+    sol = _flow(coeffs, th, x0, T)
+    y = sol.y[:, -1]
+    R = y[:2] - x0
+    M = y[2:6].reshape(2, 2)
+    f = GlideSystem(coeffs).rhs(0.0, y[:2], th)
+    dx0, dth = _section_derivatives(coeffs, alpha_e, s)
+    d_alpha = M @ dx0 + y[6:8] * dth - dx0
+    return R, np.column_stack([(M - np.eye(2)) @ u, f, d_alpha]), sol
+
+
+@dataclass
+class PeriodicOrbit:
+    """One periodic orbit (angles in rad, rescaled time).
+
+    Attributes: pitch, alpha_e (angle of attack of the enclosed focus), s (offset from the focus on the
+    section), period, gamma_min, gamma_max, alpha_min, alpha_max (along the orbit), multipliers (Floquet),
+    stable, x0 (the orbit's point on the section, (vx, vz) rescaled), outside_data (True when the orbit
+    reaches angles of attack outside the data range; only with ``continue_orbits(extrapolate=True)``).
+    """
+
+    pitch: float
+    alpha_e: float
+    s: float
+    period: float
+    gamma_min: float
+    gamma_max: float
+    alpha_min: float
+    alpha_max: float
+    multipliers: np.ndarray
+    stable: bool
+    x0: np.ndarray
+    outside_data: bool = False
+
+    def as_dict(self) -> dict:
+        return {"pitch_deg": float(np.rad2deg(self.pitch)), "period": self.period,
+                "gamma_min_deg": float(np.rad2deg(self.gamma_min)),
+                "gamma_max_deg": float(np.rad2deg(self.gamma_max)),
+                "floquet_multipliers": [[float(z.real), float(z.imag)] for z in self.multipliers],
+                "stable": bool(self.stable), "outside_data": bool(self.outside_data)}
+
+
+def _orbit(coeffs, s, T, alpha_e, sol, n=400) -> PeriodicOrbit:
+    """The orbit record from a converged (s, T, alpha_e) and the flow solution of its last residual."""
+    th, v, u = _section(coeffs, alpha_e)
+    tt = np.linspace(0, min(T, sol.t[-1]), n)
+    y = sol.sol(tt)
+    g = glide_angle(y[0], y[1])
+    a = angle_of_attack(y[0], y[1], th)
+    M = sol.y[2:6, -1].reshape(2, 2)
+    mu = np.linalg.eigvals(M)
+    other = mu[np.argmax(np.abs(mu - 1.0))]
+    inside = GlideSystem(coeffs).in_range(y[0], y[1], th)
+    return PeriodicOrbit(float(th), float(alpha_e), float(s), float(T), float(g.min()), float(g.max()),
+                         float(a.min()), float(a.max()), mu, bool(abs(other) < 1.0), (v + s) * u,
+                         not bool(np.all(inside)))
+
+
+def shoot(coeffs: CoefficientModel, alpha_e: float, s0: float, T0: float, tol: float = 1e-10,
+          max_iter: int = 12) -> PeriodicOrbit:
+    """Newton shooting for the orbit around the focus at ``alpha_e`` (rad) from a guess (s0, T0).
+
+    Converged when |R| < ``tol`` and the last Newton step is below 1e3 ``tol``.
+    """
+    s, T = float(s0), float(T0)
+    for _ in range(max_iter):
+        try:
+            R, J, sol = _residual(coeffs, s, T, alpha_e)
+            step = np.linalg.solve(J[:, :2], -R)
+        except (_Diverged, np.linalg.LinAlgError) as exc:
+            raise ParameterError(f"shooting diverged at alpha_e = {np.rad2deg(alpha_e):.4f} deg: {exc}") from None
+        if np.max(np.abs(R)) < tol and np.max(np.abs(step)) < 1e3 * tol:
+            return _orbit(coeffs, s, T, alpha_e, sol)
+        s, T = s + step[0], T + step[1]
+    raise ParameterError(f"shooting did not converge at alpha_e = {np.rad2deg(alpha_e):.4f} deg "
+                         f"(|R| = {np.max(np.abs(R)):.2e})")
+
+
+@dataclass
+class OrbitBranch:
+    """Periodic orbits continued from one Hopf point, in continuation order, and why it ended."""
+
+    hopf: HopfPoint
+    orbits: list[PeriodicOrbit] = field(default_factory=list)
+    end: str = ""
+
+    def as_dict(self) -> dict:
+        """JSON-ready (one item of ``glide orbits --json``): the Hopf point, why the branch ended, the
+        orbits, and beside each the prediction of SI eq 6.42-6.43 (period, glide-angle amplitude)."""
+        return {"hopf_pitch_deg": float(np.rad2deg(self.hopf.pitch)), "end": self.end,
+                "hopf": self.hopf.as_dict(), "samples": [o.as_dict() for o in self.orbits],
+                "predicted": [{"pitch_deg": float(np.rad2deg(o.pitch)), "period": self.hopf.period,
+                               "gamma_amplitude_deg": float(np.rad2deg(self.hopf.amplitude(o.pitch)))}
+                              for o in self.orbits]}
+
+
+def continue_orbits(species, hopf: HopfPoint, ds: float = 0.01, max_steps: int = 400,
+                    t_max: float = 200.0, start_amplitude: float = np.deg2rad(0.2),
+                    extrapolate: bool = False) -> OrbitBranch:
+    """Continue the periodic orbits from a Hopf point by pseudo-arclength in (s, T, alpha_e).
+
+    Parameters
+    ----------
+    species : str, Species or CoefficientModel
+    hopf : HopfPoint
+        Where the branch starts (:func:`glidecore.analysis.hopf.hopf_point`).
+    ds : float
+        Base arclength step in the weighted (s, T, alpha_e) norm; steps adapt between ds/64 and 2 ds.
+    max_steps : int
+        Hard limit on continuation steps (each is a few shooting integrations).
+    t_max : float
+        Stop when the period (rescaled time) exceeds this (approach to a homoclinic loop).
+    start_amplitude : float
+        Predicted glide-angle amplitude (rad, eq 6.43) of the first orbit shot.
+    extrapolate : bool
+        Keep following orbits that reach angles of attack outside the data range
+        (the spline's end pieces are continued). Off by default; such orbits have
+        ``outside_data`` set and are not backed by data.
+
+    The first orbit is shot from the Hopf prediction (period 2 pi/omega, radius
+    of eq 6.42) on the side where the cycle exists. The branch ends when the
+    amplitude falls back below that of the first orbit (another Hopf point),
+    when an orbit leaves the data range, when the period exceeds ``t_max``, or
+    when Newton fails at the smallest step.
+    """
+    coeffs = coefficients_of(species)
+    out = OrbitBranch(hopf)
+    # which way in alpha is "towards the cycle side" in pitch: d theta / d alpha at the Hopf point
+    dth = float(branch_slopes(coeffs, hopf.alpha)[1])
+    sgn = np.sign(dth) * hopf.cycle_side
+    if sgn == 0:
+        out.end = "degenerate Hopf point"
+        return out
+    lo, hi = coeffs.alpha_range
+    # eq 6.43: amplitude 2 CL sqrt(-d/a dtheta)  ->  dtheta for the requested starting amplitude
+    dtheta_start = (start_amplitude / (2 * hopf.cl)) ** 2 * abs(hopf.lyapunov / hopf.d)
+    start_offset = min(dtheta_start / abs(dth), 0.02)
+    a1 = hopf.alpha + sgn * start_offset
+    th1 = float(equilibrium_state(coeffs, a1)[1])
+    s_guess = hopf.omega * float(np.sqrt(abs(-hopf.d / hopf.lyapunov * (th1 - hopf.pitch))))
+    try:
+        o = shoot(coeffs, a1, s_guess, 2 * np.pi / hopf.omega)
+    except (ParameterError, np.linalg.LinAlgError):
+        out.end = "no orbit found near the Hopf point"
+        return out
+    out.orbits.append(o)
+    X = np.array([o.s, o.period, a1])
+    tangent = np.array([s_guess, 0.0, sgn * start_offset])
+    tangent /= np.linalg.norm(tangent)
+    W = np.array([1.0, 0.05, 1.0])  # weights: period varies on a larger scale than s and alpha
+    step = ds
+    for _ in range(max_steps):
+        Xp = X + step * tangent / W
+        if not lo < Xp[2] < hi:
+            out.end = "the enclosed equilibrium reached the end of the data range"
+            return out
+        ok = False
+        r_prev = np.inf
+        for _it in range(10):
+            s, T, a = Xp
+            if not (lo < a < hi) or T <= 0 or T > t_max:
+                break
+            try:
+                R, J, sol = _residual(coeffs, s, T, a)
+            except _Diverged:
+                break
+            r_now = np.max(np.abs(R))
+            if r_now > 2 * r_prev:  # Newton is diverging: retry with a smaller step
+                break
+            r_prev = r_now
+            F = np.concatenate([R, [np.dot(W * (Xp - X), tangent) - step]])
+            JJ = np.vstack([J, W * tangent])
+            try:
+                dX = np.linalg.solve(JJ, -F)
+            except np.linalg.LinAlgError:
+                break
+            if r_now < 1e-10:  # Newton converges quadratically: the step would be ~|R| too
+                ok = True
+                break
+            Xp = Xp + dX
+        if not ok:
+            if step > ds / 64:
+                step /= 2
+                continue
+            out.end = "continuation failed to converge"
+            return out
+        s, T, a = Xp
+        if s < 1e-3 * out.orbits[0].s:
+            # converged onto the trivial solution (the equilibrium, any T): the step jumped across
+            # the end of the branch; retry smaller
+            if step > ds / 64:
+                step /= 2
+                continue
+            out.end = "amplitude returned to zero (another Hopf point)"
+            return out
+        if s < 0.5 * out.orbits[0].s:
+            out.end = "amplitude returned to zero (another Hopf point)"
+            return out
+        o = _orbit(coeffs, s, T, a, sol)
+        if not extrapolate and o.outside_data:
+            out.end = "orbit left the data range of the coefficients"
+            return out
+        new_t = (Xp - X) * W
+        tangent = new_t / np.linalg.norm(new_t)
+        X = Xp
+        out.orbits.append(o)
+        if T > t_max:
+            out.end = "period exceeded t_max (homoclinic approach)"
+            return out
+        step = min(step * 1.5, 2 * ds)
+    out.end = "step limit reached"
+    return out

@@ -1,0 +1,82 @@
+"""Pieces every ``glide`` subcommand shares: the parser class, JSON/CSV output, and argument conversions.
+
+The command modules import this one and nothing of each other.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import re
+import sys
+
+import numpy as np
+
+from ..errors import ParameterError
+
+#: a negative number as argparse should take it: -1, -1.5, -.5, -1e9, -2.5E-3, -inf, -nan
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
+
+UNITS = ("Angles in degrees, velocities and times rescaled (eq 2.5-2.8); eigenvalues are [re, im] in "
+         "1/(rescaled time).")
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with values like ``-1e9`` and ``-inf`` taken as numbers, not as options."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", argparse.RawDescriptionHelpFormatter)
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
+
+
+def data_argument(parser, top: bool = False) -> None:
+    """``--data DIR``: on the top-level parser it sets the default; on a subcommand it overrides it only
+    when given (so ``glide --data DIR CMD`` and ``glide CMD --data DIR`` both work)."""
+    parser.add_argument("--data", metavar="DIR", default=None if top else argparse.SUPPRESS,
+                        help="data folder with the layout of the published data (default: $GLIDE_DATA, else "
+                             "the data installed with glide)")
+
+
+def dump(obj) -> str:
+    """JSON text of ``obj`` (numpy scalars and arrays become plain numbers and lists; no NaN)."""
+    def default(o):
+        if isinstance(o, np.generic):
+            return o.item()
+        if isinstance(o, np.ndarray):
+            return o.tolist()
+        raise TypeError(type(o))
+
+    return json.dumps(obj, indent=2, default=default, allow_nan=False)
+
+
+def write_csv(columns: dict, out=None) -> None:
+    """Columns as CSV with a header row, numbers to 10 significant digits."""
+    out = out or sys.stdout
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(list(columns))
+    for row in zip(*columns.values()):
+        w.writerow([f"{float(v):.10g}" for v in row])
+
+
+def pitch_rad(deg: float, flag: str = "--pitch") -> float:
+    """Pitch in degrees from the command line -> radians, with a clear error for impossible values."""
+    if not np.isfinite(deg) or abs(deg) > 90.0:
+        raise ParameterError(f"{flag} {deg:g} is not a pitch angle: give degrees in [-90, 90]")
+    return float(np.deg2rad(deg))
+
+
+def whole(value: int, flag: str, least: int = 1) -> int:
+    """A count from the command line, or a clear error."""
+    if value < least:
+        raise ParameterError(f"{flag} {value}: give a whole number >= {least}")
+    return value
+
+
+def model_of(args):
+    """(Species, coefficient model) of ``args.species`` in ``args.data``."""
+    from ..species import get_species
+
+    sp = get_species(args.species)
+    return sp, sp.coefficients(args.data)

@@ -1,0 +1,168 @@
+"""Readers for the coefficient data files, with strict validation.
+
+Every reader returns plain float arrays with angles in **degrees** as stored
+(conversion to radians happens in :mod:`glidecore.fitting`), and raises
+:class:`~glidecore.errors.DataFileError` naming the file, the row and the
+problem for anything malformed: a non-numeric cell, a missing column, NaN or
+infinite values, unsorted or duplicate angles.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import DataFileError
+
+
+def _cell(path, row_no: int, col_name: str, text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise DataFileError(
+            path, f"row {row_no}, column {col_name!r}: {text.strip()!r} is not a number"
+        ) from None
+    if not np.isfinite(value):
+        raise DataFileError(
+            path, f"row {row_no}, column {col_name!r}: {text.strip()!r} is not finite (NaN or infinite values are not allowed)"
+        )
+    return value
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _read_rows(path: Path) -> list[list[str]]:
+    if not path.is_file():
+        raise DataFileError(path, "file does not exist")
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            rows = [r for r in csv.reader(fh) if any(c.strip() for c in r)]
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise DataFileError(path, f"not a readable CSV text file ({exc})") from None
+    if not rows:
+        raise DataFileError(path, "file is empty")
+    return rows
+
+
+def check_angles(path, alpha_deg: np.ndarray, what: str = "angle of attack") -> None:
+    """Raise DataFileError unless ``alpha_deg`` is strictly increasing."""
+    d = np.diff(alpha_deg)
+    if np.any(d == 0):
+        i = int(np.flatnonzero(d == 0)[0])
+        raise DataFileError(path, f"duplicate {what} {alpha_deg[i]:g} deg (data rows {i + 1} and {i + 2}); remove one")
+    if np.any(d < 0):
+        i = int(np.flatnonzero(d < 0)[0])
+        raise DataFileError(
+            path, f"{what} not sorted: {alpha_deg[i]:g} deg is followed by {alpha_deg[i + 1]:g} deg (data rows {i + 1}-{i + 2}); sort the file by angle"
+        )
+
+
+def read_xy_csv(path) -> tuple[np.ndarray, np.ndarray]:
+    """Read a two-column CSV without header: angle of attack (deg), coefficient.
+
+    Returns
+    -------
+    alpha_deg, value : ndarray
+        Strictly increasing angles in degrees and the coefficient at each.
+    """
+    path = Path(path)
+    rows = _read_rows(path)
+    if not _is_number(rows[0][0]):
+        raise DataFileError(
+            path, f"expected two numeric columns (alpha_deg, coefficient) without header, first row is {rows[0]!r}"
+        )
+    a, y = [], []
+    for i, r in enumerate(rows, start=1):
+        if len(r) != 2:
+            raise DataFileError(path, f"row {i}: expected 2 columns (alpha_deg, coefficient), found {len(r)}: {r!r}")
+        a.append(_cell(path, i, "alpha_deg", r[0]))
+        y.append(_cell(path, i, "coefficient", r[1]))
+    alpha, value = np.array(a), np.array(y)
+    check_angles(path, alpha)
+    return alpha, value
+
+
+def read_table_csv(path, columns: dict[str, tuple[str, ...]]) -> dict[str, np.ndarray]:
+    """Read a CSV with a header row and pick columns by name.
+
+    Parameters
+    ----------
+    path : path-like
+    columns : dict
+        Output key -> accepted header names (case-insensitive, first match
+        wins), e.g. ``{"alpha_deg": ("aoa",), "cd": ("cw", "cw1")}``.
+
+    Returns
+    -------
+    dict of ndarray
+        The requested columns; the first requested column is taken to be the
+        angle of attack in degrees and must be strictly increasing.
+    """
+    path = Path(path)
+    rows = _read_rows(path)
+    header = [h.strip().lower() for h in rows[0]]
+    if _is_number(header[0]):
+        raise DataFileError(path, f"expected a header row naming the columns, first row is {rows[0]!r}")
+    index = {}
+    for key, names in columns.items():
+        for n in names:
+            if n.lower() in header:
+                index[key] = header.index(n.lower())
+                break
+        else:
+            raise DataFileError(
+                path, f"missing column {key!r}: expected a header named one of {list(names)}, found {rows[0]!r}"
+            )
+    if len(rows) < 2:
+        raise DataFileError(path, "no data rows after the header")
+    out = {k: [] for k in columns}
+    for i, r in enumerate(rows[1:], start=2):
+        if len(r) < len(header):
+            raise DataFileError(path, f"row {i}: expected {len(header)} columns, found {len(r)}: {r!r}")
+        for key, j in index.items():
+            out[key].append(_cell(path, i, rows[0][j].strip(), r[j]))
+    arrays = {k: np.array(v) for k, v in out.items()}
+    check_angles(path, arrays[next(iter(columns))])
+    return arrays
+
+
+def read_mat(path, keys: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """Read row or column vectors from a MATLAB .mat file.
+
+    Raises DataFileError if the file is not a .mat file, an expected array is
+    missing, the arrays differ in length, or any value is not finite.
+    """
+    from scipy.io import loadmat
+
+    path = Path(path)
+    if not path.is_file():
+        raise DataFileError(path, "file does not exist")
+    try:
+        mat = loadmat(path)
+    except Exception as exc:  # scipy raises several unrelated types for a bad file
+        raise DataFileError(path, f"not a readable MATLAB .mat file ({exc})") from None
+    found = sorted(k for k in mat if not k.startswith("__"))
+    out = {}
+    for k in keys:
+        if k not in mat:
+            raise DataFileError(path, f"missing array {k!r}: expected arrays {list(keys)}, found {found}")
+        try:
+            arr = np.asarray(mat[k], dtype=float).ravel()
+        except (TypeError, ValueError):
+            raise DataFileError(path, f"array {k!r} is not numeric") from None
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            raise DataFileError(path, f"array {k!r} has a non-finite value at index {int(np.flatnonzero(bad)[0])}")
+        out[k] = arr
+    sizes = {k: v.size for k, v in out.items()}
+    if len(set(sizes.values())) != 1:
+        raise DataFileError(path, f"arrays differ in length: {sizes}")
+    return out

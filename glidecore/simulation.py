@@ -1,0 +1,277 @@
+"""One glide, integrated in time: :func:`simulate` and its :class:`GlideResult`.
+
+The integrator is scipy's adaptive Dormand-Prince RK5(4) (``solve_ivp``
+method 'RK45') with rtol = 1e-10 and atol = 1e-12 by default, on the
+equations of :class:`glidecore.system.GlideSystem`. A glide stops at the
+first of these, located by event root finding to the integrator's
+tolerance:
+
+``alpha_range``
+    the angle of attack leaves the valid range of the coefficient data;
+``ground``
+    z reaches 0 (only when a launch height is given);
+``velocity_box``
+    the velocity leaves an optional box (the velocity polar diagram's);
+``time_limit``
+    t reaches ``t_max`` (rescaled t = 30 by default, as in the paper);
+``step_limit``
+    the integrator took ``max_steps`` steps (a guard against a ``t_max`` far
+    beyond any glide: the result holds the glide up to there).
+
+Rescaled units integrate eq 2.5-2.6. Physical units (``physical=True``)
+integrate the dimensional eq 2.3-2.4 directly, in seconds and metres with
+rho S / (2 m) = eps / c, so that the two paths check each other.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .aero.coefficients import CoefficientModel
+from .checks import finite, positive
+from .errors import OutOfRangeError, ParameterError
+from .scaling import Scales
+from .species import coefficients_of, get_species, species_name
+from .system import GlideSystem, glide_angle
+
+RTOL = 1e-10
+ATOL = 1e-12
+T_MAX_RESCALED = 30.0
+#: default bound on the integrator's steps: a glide to t = 30 takes a few hundred; 50000 take about 10 s here
+MAX_STEPS = 50_000
+#: why a glide stopped, in words
+STOP_REASONS = {
+    "alpha_range": "the angle of attack left the valid range of the coefficient data",
+    "ground": "the glider reached the ground (z = 0)",
+    "velocity_box": "the velocity left the box",
+    "time_limit": "the time limit was reached",
+    "step_limit": "the step limit was reached (raise max_steps / --max-steps, or lower t_max)",
+}
+
+
+@dataclass
+class GlideResult:
+    """A simulated glide.
+
+    Attributes
+    ----------
+    t : ndarray
+        Time (rescaled, or s when ``units == 'physical'``).
+    x, z : ndarray
+        Position, z up (rescaled lengths, or m).
+    vx, vz : ndarray
+        Velocity (rescaled, or m/s).
+    gamma, alpha, pitch : ndarray
+        Glide angle, angle of attack and pitch in radians.
+    status : str
+        Why it stopped: a key of :data:`STOP_REASONS`.
+    message : str
+        The same in words, with the time.
+    units : str
+        'rescaled' or 'physical'.
+    species : str
+    scales : Scales or None
+        The unit conversions used in physical mode.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    z: np.ndarray
+    vx: np.ndarray
+    vz: np.ndarray
+    gamma: np.ndarray
+    alpha: np.ndarray
+    pitch: np.ndarray
+    status: str
+    message: str
+    units: str = "rescaled"
+    species: str = ""
+    scales: Scales | None = field(default=None, repr=False)
+
+    @property
+    def v(self) -> np.ndarray:
+        """Airspeed sqrt(vx^2 + vz^2)."""
+        return np.hypot(self.vx, self.vz)
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """CSV columns t, x, z, vx, vz, gamma_deg, alpha_deg."""
+        return {"t": self.t, "x": self.x, "z": self.z, "vx": self.vx, "vz": self.vz,
+                "gamma_deg": np.rad2deg(self.gamma), "alpha_deg": np.rad2deg(self.alpha)}
+
+    def as_dict(self) -> dict:
+        """JSON-ready (``glide simulate --json``): stop reason, units, and the columns as lists."""
+        return {"species": self.species, "units": self.units, "status": self.status, "message": self.message,
+                "n": int(self.t.size), **{k: v.tolist() for k, v in self.columns().items()}}
+
+
+def _launch_velocity(v0) -> np.ndarray:
+    v0 = finite("v0", v0)
+    if v0.shape != (2,):
+        raise ParameterError(f"v0 must be two numbers (vx, vz), got {v0.tolist()!r}")
+    if np.hypot(*v0) == 0.0:
+        raise ParameterError(f"v0 = ({v0[0]:g}, {v0[1]:g}) has zero speed: the glide angle and the angle of "
+                             "attack are undefined there; give a launch velocity with speed > 0")
+    return v0
+
+
+def simulate(
+    species,
+    v0,
+    pitch=0.0,
+    *,
+    t_max: float | None = None,
+    physical: bool = False,
+    height: float | None = None,
+    x0: float = 0.0,
+    scales: Scales | None = None,
+    box: tuple | None = None,
+    dt: float | None = None,
+    data_dir=None,
+    rtol: float = RTOL,
+    atol: float = ATOL,
+    max_steps: int = MAX_STEPS,
+    progress: bool = False,
+) -> GlideResult:
+    """Integrate one glide.
+
+    Parameters
+    ----------
+    species : str, Species or CoefficientModel
+        Species id (or .csv/.toml path), a Species, or a coefficient model.
+    v0 : (float, float)
+        Initial velocity (vx, vz): rescaled, or m/s when ``physical``; its speed must be > 0.
+    pitch : float or callable
+        Pitch angle theta in **radians** (within +-pi/2), constant or a function of time
+        (time in the result's units).
+    t_max : float, optional
+        Time limit; default rescaled t = 30 (converted to s when physical).
+    physical : bool
+        Integrate in SI units (eq 2.3-2.4) with the species' physical sizes or ``scales``.
+    height : float, optional
+        Launch height (rescaled length, or m); the glide stops at z = 0.
+        Without it z starts at 0 and there is no ground.
+    x0 : float
+        Initial horizontal position.
+    scales : Scales, optional
+        Physical sizes; default the species' (see :meth:`Species.physical_defaults`).
+    box : ((vx_lo, vx_hi), (vz_lo, vz_hi)), optional
+        Stop when the velocity leaves this box (same units as v0).
+    dt : float, optional
+        Output on a uniform time grid with this spacing (plus the final
+        point); default the integrator's own steps.
+    rtol, atol : float
+        Integrator tolerances.
+    max_steps : int
+        Stop (status 'step_limit') after this many integrator steps.
+    progress : bool
+        Show a progress bar (on stderr, after half a second) over the time span.
+
+    Returns
+    -------
+    GlideResult
+    """
+    coeffs = coefficients_of(species, data_dir)
+    if physical and scales is None and not isinstance(species, CoefficientModel):
+        scales = get_species(species).physical_defaults(data_dir).scales()
+    if physical and scales is None:
+        raise ParameterError("physical=True needs scales= (or a species with physical sizes)")
+    system = GlideSystem(coeffs, "physical" if physical else "rescaled", scales, pitch=pitch)
+
+    v0 = _launch_velocity(v0)
+    x0 = float(finite("x0", x0))
+    if t_max is None:
+        t_max = T_MAX_RESCALED * (scales.time if physical else 1.0)
+    t_max = positive("t_max", t_max)
+    positive("rtol", rtol)
+    positive("atol", atol)
+    if not (isinstance(max_steps, (int, np.integer)) and max_steps >= 1):
+        raise ParameterError(f"max_steps must be a whole number >= 1, got {max_steps!r}")
+    z0 = 0.0 if height is None else positive("height", height)
+    if dt is not None:
+        positive("dt", dt)
+
+    theta = system.pitch_at
+    alpha0 = float(glide_angle(v0[0], v0[1]) + theta(0.0))
+    if not system.in_range(v0[0], v0[1], theta(0.0)):
+        lo, hi = coeffs.alpha_range
+        raise OutOfRangeError(
+            f"initial angle of attack {np.rad2deg(alpha0):.6g} deg (glide angle + pitch) is outside the valid "
+            f"range [{np.rad2deg(lo):.6g}, {np.rad2deg(hi):.6g}] deg; change v0 or pitch"
+        )
+
+    events, names = [], []
+
+    def add(fn, name, direction=-1.0):
+        fn.terminal = True
+        fn.direction = direction
+        events.append(fn)
+        names.append(name)
+
+    if np.any(np.isfinite(system.alpha_range)):
+        add(lambda t, y: system.range_margin(y[2], y[3], theta(t)), "alpha_range")
+    if height is not None:
+        add(lambda t, y: system.ground_margin(y), "ground")
+    if box is not None:
+        (vxl, vxh), (vzl, vzh) = finite("box", box)
+        if not (v0[0] >= vxl and v0[0] <= vxh and v0[1] >= vzl and v0[1] <= vzh):
+            raise ParameterError(f"v0 = {v0.tolist()} lies outside the velocity box {np.asarray(box).tolist()}")
+        add(lambda t, y: y[2] - vxl, "velocity_box")
+        add(lambda t, y: vxh - y[2], "velocity_box")
+        add(lambda t, y: y[3] - vzl, "velocity_box")
+        add(lambda t, y: vzh - y[3], "velocity_box")
+
+    from tqdm import tqdm
+
+    bar = tqdm(total=t_max, desc="simulate", unit="time", delay=0.5, disable=not progress, leave=False,
+               bar_format="{l_bar}{bar}| t = {n:.4g} of {total:.4g} [{elapsed}<{remaining}]")
+    count = {"steps": 0, "t_limit": None}
+
+    def step_limit(t, y):
+        # called once per accepted step (and during root finding only after it has fired)
+        if count["t_limit"] is None:
+            count["steps"] += 1
+            if not bar.disable and t > bar.n:
+                bar.update(t - bar.n)
+            if count["steps"] <= max_steps:
+                return 1.0
+            count["t_limit"] = t
+        return count["t_limit"] - t
+
+    add(step_limit, "step_limit")
+
+    t_eval = None
+    if dt is not None:
+        t_eval = np.append(np.arange(0.0, t_max, dt), t_max)  # the grid, and the end when no event comes first
+    try:
+        sol = solve_ivp(system.rhs, (0.0, t_max), [x0, z0, v0[0], v0[1]], method="RK45", rtol=rtol, atol=atol,
+                        events=events, t_eval=t_eval)
+    finally:
+        bar.close()
+    if sol.status == -1:
+        raise ParameterError(f"integration failed: {sol.message}")
+
+    status, t_end, y_end = "time_limit", t_max, sol.y[:, -1]
+    if sol.status == 1:
+        first = min((te[0], i) for i, te in enumerate(sol.t_events) if te.size)
+        t_end, i = first
+        status = names[i]
+        y_end = sol.y_events[i][0]
+    t, y = sol.t, sol.y
+    if dt is not None:
+        keep = t < t_end
+        t, y = t[keep], y[:, keep]
+    if t.size == 0 or t[-1] != t_end:
+        t = np.append(t, t_end)
+        y = np.column_stack([y, y_end])
+    else:
+        y[:, -1] = y_end
+    pitch_arr = np.array([theta(ti) for ti in t])
+    gam = glide_angle(y[2], y[3])
+    msg = f"{STOP_REASONS[status]} at t = {t_end:.6g}"
+    if status == "step_limit":
+        msg = f"{STOP_REASONS[status]}: {max_steps} steps took the glide to t = {t_end:.6g} of t_max = {t_max:.6g}"
+    return GlideResult(t, y[0], y[1], y[2], y[3], gam, gam + pitch_arr, pitch_arr, status, msg,
+                       system.units, species_name(species), scales)

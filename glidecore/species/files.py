@@ -1,0 +1,214 @@
+"""Species definitions as data: the TOML tables of the built-ins and of users' own species files.
+
+A species table (the built-ins' ``[[species]]`` entries in ``builtin.toml``,
+or the top level of a user's ``.toml`` file) has these keys::
+
+    id = "my_glider"            # optional in a user file: default the file stem
+    name = "My glider"
+    latin = "Glaucus exemplaris"
+    source = "Me et al. 2026"
+    kind = "airfoil"            # optional: airfoil | whole animal | kinematics | constant | user data
+    note = "..."                # optional
+    [data]                      # exactly one of:
+    table = "coeffs.csv"        #   CSV with header alpha_deg,cl,cd (aoa/ca/cw and other names accepted)
+    lift = "cl.csv"             #   two header-less CSVs alpha_deg,value: lift = ... and drag = ...
+    drag = "cd.csv"
+    mat = "coeffs.mat"          #   MATLAB file with alpha (rad), C_lift, C_drag
+    constant = [0.54, 0.29]     #   constant CL, CD
+    [fit]                       # optional (spline recipe; defaults degree 3, s = 1e-4, the data's span)
+    degree = 3
+    smoothing = 1e-4
+    range_deg = [-10, 60]
+    keep_deg = [-12, 61]
+    resample_deg = [-10, 0, 10, 20, 30, 40, 50, 60]
+    [physical]                  # optional; chord_cm plus one of epsilon | mass_g + area_cm2 | wing_loading,
+    chord_cm = 10.0             #   or epsilon_table = { common_name = "...", notes = "..." } (a row of
+    epsilon = 0.02              #   scaling/epsilon.csv in the data folder)
+
+Relative file names are relative to the TOML file for a user species and to
+the data folder for a built-in one. A CSV file alone (header ``alpha_deg,cl,cd``)
+is a species too: spline degree 3, s = 1e-4 over the span of its data.
+Unknown keys, wrong types and impossible values raise
+:class:`~glidecore.errors.DataFileError` naming the file and the key.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from ..aero.fitting import Recipe
+from ..errors import DataFileError, ParameterError
+from ..scaling import RHO_AIR, Scales
+from .species import DATA_KINDS, PhysicalDefaults, Species, TableRow
+
+_TOP_KEYS = {"id", "name", "latin", "source", "kind", "note", "data", "fit", "physical", "trial_species"}
+_DATA_KEYS = {"table", "lift", "drag", "mat", "constant", "kinematics"}
+_FIT_KEYS = {"degree", "smoothing", "range_deg", "keep_deg", "resample_deg"}
+_PHYSICAL_KEYS = {"chord_cm", "epsilon", "mass_g", "area_cm2", "wing_loading", "rho", "epsilon_table"}
+
+
+def _check_keys(where, section: str, table, known: set) -> dict:
+    if not isinstance(table, dict):
+        raise DataFileError(where, f"{section} must be a table, got {table!r}")
+    unknown = sorted(set(table) - known)
+    if unknown:
+        raise DataFileError(where, f"{section} has unknown key(s) {unknown}; known keys are {sorted(known)}")
+    return table
+
+
+def _text(where, key: str, value) -> str:
+    if not isinstance(value, str):
+        raise DataFileError(where, f"{key} must be a string, got {value!r}")
+    return value
+
+
+def _number(where, key: str, value, positive: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise DataFileError(where, f"{key} must be a number, got {value!r}")
+    if not np.isfinite(value) or (positive and value <= 0):
+        raise DataFileError(where, f"{key} must be finite{' and positive' if positive else ''}, got {value!r}")
+    return float(value)
+
+
+def _angles(where, key: str, value) -> tuple:
+    if not isinstance(value, list):
+        raise DataFileError(where, f"{key} must be a list of angles in degrees, got {value!r}")
+    return tuple(_number(where, f"{key}[{i}]", v) for i, v in enumerate(value))
+
+
+def _recipe(where, data: dict, fit: dict) -> Recipe:
+    if "table" in data:
+        kind, files = "table", (_text(where, "[data] table", data["table"]),)
+    elif "mat" in data:
+        kind, files = "mat", (_text(where, "[data] mat", data["mat"]),)
+    else:
+        kind, files = "xy", (_text(where, "[data] lift", data["lift"]), _text(where, "[data] drag", data["drag"]))
+    degree = fit.get("degree", 3)
+    if isinstance(degree, bool) or not isinstance(degree, int):
+        raise DataFileError(where, f"[fit] degree must be a whole number from 1 to 5, got {degree!r}")
+    try:
+        return Recipe(kind, files, degree=degree,
+                      smoothing=_number(where, "[fit] smoothing", fit.get("smoothing", 1e-4)),
+                      range_deg=_angles(where, "[fit] range_deg", fit["range_deg"]) if "range_deg" in fit else None,
+                      keep_deg=_angles(where, "[fit] keep_deg", fit["keep_deg"]) if "keep_deg" in fit else None,
+                      resample_deg=(_angles(where, "[fit] resample_deg", fit["resample_deg"])
+                                    if "resample_deg" in fit else None))
+    except ParameterError as exc:
+        raise DataFileError(where, f"[fit]: {exc}") from None
+
+
+def _physical(where, t: dict) -> tuple[PhysicalDefaults | None, TableRow | None]:
+    if "epsilon_table" in t:
+        row = _check_keys(where, "[physical] epsilon_table", t["epsilon_table"], {"common_name", "notes"})
+        if "common_name" not in row:
+            raise DataFileError(where, "[physical] epsilon_table needs common_name")
+        others = sorted(set(t) - {"epsilon_table"})
+        if others:
+            raise DataFileError(where, f"[physical] epsilon_table excludes the other keys {others}")
+        notes = row.get("notes")
+        return None, TableRow(_text(where, "common_name", row["common_name"]),
+                              None if notes is None else _text(where, "notes", notes))
+
+    def num(key):
+        return None if key not in t else _number(where, f"[physical] {key}", t[key], positive=True)
+
+    chord_cm, eps = num("chord_cm"), num("epsilon")
+    mass_g, area_cm2, ws = num("mass_g"), num("area_cm2"), num("wing_loading")
+    rho = num("rho") or RHO_AIR
+    if chord_cm is None:
+        raise DataFileError(where, "[physical] needs chord_cm (or epsilon_table)")
+    c = chord_cm / 100.0
+    if eps is None:
+        if mass_g is not None and area_cm2 is not None:
+            eps = Scales.from_mass_area(mass_g / 1000.0, c, area_cm2 / 1e4, rho).epsilon
+        elif ws is not None:
+            eps = Scales.from_wing_loading(ws, c, rho).epsilon
+        else:
+            raise DataFileError(where, "[physical] needs epsilon, or mass_g and area_cm2, or wing_loading (N/m^2)")
+    return PhysicalDefaults(eps, c, None if mass_g is None else mass_g / 1000.0,
+                            None if area_cm2 is None else area_cm2 / 1e4, ws,
+                            source=f"[physical] of {Path(str(where)).name}"), None
+
+
+def species_from_table(t: dict, where, base_dir: Path | None, default_id: str | None = None) -> Species:
+    """One :class:`Species` from a parsed TOML table (see the module docstring for the keys).
+
+    ``where`` names the file in error messages; ``base_dir`` is where relative files live (None: the
+    data folder, for built-ins).
+    """
+    _check_keys(where, "the species table", t, _TOP_KEYS)
+    data = _check_keys(where, "[data]", t.get("data", {}), _DATA_KEYS)
+    given = [k for k in ("table", "mat", "constant", "kinematics") if k in data]
+    if ("lift" in data) != ("drag" in data):
+        raise DataFileError(where, "[data] needs both 'lift = FILE' and 'drag = FILE'")
+    if "lift" in data:
+        given.append("lift/drag")
+    if len(given) != 1:
+        raise DataFileError(where, "[data] needs exactly one of 'table = FILE', 'lift = FILE' with 'drag = FILE', "
+                                   f"'mat = FILE', 'constant = [CL, CD]' or 'kinematics = FILE'; found {given or 'none'}")
+    fit = _check_keys(where, "[fit]", t.get("fit", {}), _FIT_KEYS)
+    sid = t.get("id", default_id)
+    if sid is None:
+        raise DataFileError(where, "a species needs an id")
+    sid = _text(where, "id", sid)
+    kind = _text(where, "kind", t.get("kind", "user data"))
+    if kind not in DATA_KINDS:
+        raise DataFileError(where, f"kind must be one of {list(DATA_KINDS)}, got {kind!r}")
+    fields = dict(id=sid, name=_text(where, "name", t.get("name", sid)),
+                  latin=_text(where, "latin", t.get("latin", "")),
+                  citation=_text(where, "source", t.get("source", Path(str(where)).name)),
+                  kind=kind, note=_text(where, "note", t.get("note", "")), base_dir=base_dir)
+    if "constant" in data:
+        c = data["constant"]
+        if not (isinstance(c, list) and len(c) == 2):
+            raise DataFileError(where, f"[data] constant must be [CL, CD], got {c!r}")
+        cl, cd = (_number(where, f"[data] constant[{i}]", v) for i, v in enumerate(c))
+        if cd <= 0:
+            raise DataFileError(where, f"[data] constant: the drag coefficient must be positive, got {cd!r}")
+        fields["constant"] = (cl, cd)
+    elif "kinematics" in data:
+        fields["kinematics"] = _text(where, "[data] kinematics", data["kinematics"])
+    else:
+        fields["recipe"] = _recipe(where, data, fit)
+    if fit and "recipe" not in fields:
+        raise DataFileError(where, "[fit] applies only to data files (table, lift/drag or mat)")
+    if "physical" in t:
+        fields["physical"], fields["size_row"] = _physical(where, _check_keys(where, "[physical]", t["physical"],
+                                                                               _PHYSICAL_KEYS))
+    return Species(**fields)
+
+
+def load_species_file(path) -> Species:
+    """Define a species from a file, without editing the package.
+
+    ``*.csv``
+        One table with header ``alpha_deg,cl,cd``; spline degree 3, s = 1e-4;
+        valid range = the span of the data.
+    ``*.toml``
+        A species table (see :mod:`glidecore.species.files`); relative file
+        names are relative to the TOML file.
+
+    The coefficients are fitted at once, so that a bad file fails here, with the file named.
+    """
+    p = Path(path).expanduser().resolve()
+    if not p.is_file():
+        raise DataFileError(p, "species file does not exist")
+    if p.suffix == ".csv":
+        sp = Species(p.stem, p.stem, "", p.name, recipe=Recipe("table", (p.name,)), base_dir=p.parent)
+    elif p.suffix == ".toml":
+        try:
+            t = tomllib.loads(p.read_text(encoding="utf-8"))
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise DataFileError(p, f"not valid TOML ({exc})") from None
+        if "data" not in t:
+            raise DataFileError(p, "missing [data] table with 'table = FILE' or 'lift = FILE' and 'drag = FILE'")
+        if "trial_species" in t:
+            raise DataFileError(p, "trial_species is for the built-in kinematic species only")
+        sp = species_from_table(t, p, p.parent, default_id=p.stem)
+    else:
+        raise DataFileError(p, "a species file must be a .csv (alpha_deg,cl,cd) or a .toml file")
+    sp.coefficients()
+    return sp

@@ -1,0 +1,97 @@
+"""The registry of species: the built-ins read from ``builtin.toml``, lookup by id or file, and one resolver.
+
+Every analysis accepts a species id, a path to a species file, a
+:class:`Species` or a coefficient model; :func:`coefficients_of` turns any of
+them into the coefficient model.
+"""
+
+from __future__ import annotations
+
+import difflib
+import os
+import tomllib
+from dataclasses import replace
+from importlib import resources
+
+from ..aero.coefficients import CoefficientModel
+from ..errors import ParameterError, UnknownSpeciesError
+from .files import load_species_file, species_from_table
+from .species import Species
+
+BUILTIN_FILE = "builtin.toml"
+
+
+def _load_builtins() -> dict[str, Species]:
+    src = resources.files("glidecore.species") / BUILTIN_FILE
+    table = tomllib.loads(src.read_text(encoding="utf-8"))
+    out: dict[str, Species] = {}
+
+    def add(sp: Species):
+        if sp.id in out:
+            raise ParameterError(f"{BUILTIN_FILE}: species id {sp.id!r} appears twice")
+        out[sp.id] = sp
+
+    for entry in table["species"]:
+        entry = dict(entry)
+        trials = entry.pop("trial_species", ())
+        sp = species_from_table(entry, BUILTIN_FILE, None)
+        add(sp)
+        for n in trials:  # one species per filmed trial, with that trial's curves alone
+            add(replace(sp, id=f"squirrel_trial_{n:02d}", name=f"Flying squirrel, trial {n}", trial=int(n),
+                        note=f"spline of glide-angle bin means of trial {n} alone, pitch 0", _models={}))
+    return out
+
+
+REGISTRY: dict[str, Species] = _load_builtins()
+#: trials kept by the recipe's start/end selection (data README); the tests check the selection gives these
+SELECTED_TRIALS = tuple(sp.trial for sp in REGISTRY.values() if sp.trial is not None)
+
+
+def species_ids() -> list[str]:
+    """The registered species ids, in the order of ``builtin.toml``."""
+    return list(REGISTRY)
+
+
+def _looks_like_path(name: str) -> bool:
+    return name.endswith((".csv", ".toml")) or os.sep in name
+
+
+def get_species(name) -> Species:
+    """Look up a species by id, or load it from a ``.csv`` / ``.toml`` path.
+
+    Raises
+    ------
+    UnknownSpeciesError
+        Naming the valid ids and the closest match.
+    """
+    if isinstance(name, Species):
+        return name
+    if not isinstance(name, (str, os.PathLike)):
+        raise UnknownSpeciesError(f"a species is an id, a file path or a Species, got {name!r}")
+    name = os.fspath(name)
+    if name in REGISTRY:
+        return REGISTRY[name]
+    if _looks_like_path(name):
+        return load_species_file(name)
+    close = difflib.get_close_matches(name, list(REGISTRY), n=1, cutoff=0.5)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    raise UnknownSpeciesError(
+        f"unknown species {name!r}: valid ids are {', '.join(REGISTRY)}{hint} "
+        "(or give a path to a .csv with columns alpha_deg,cl,cd or a species .toml file)"
+    )
+
+
+def coefficients_of(species, data_dir=None) -> CoefficientModel:
+    """The coefficient model of ``species``: an id, a species file path, a :class:`Species` or a model."""
+    if isinstance(species, CoefficientModel):
+        return species
+    return get_species(species).coefficients(data_dir)
+
+
+def species_name(species) -> str:
+    """A display name for whatever :func:`coefficients_of` accepts."""
+    if isinstance(species, CoefficientModel):
+        return species.name
+    if isinstance(species, Species):
+        return species.id
+    return os.fspath(species) if isinstance(species, (str, os.PathLike)) else ""

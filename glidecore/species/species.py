@@ -1,0 +1,224 @@
+"""One glider: where its coefficients come from, how they are fitted, and its physical size.
+
+A :class:`Species` is plain data (the built-ins are listed in
+``builtin.toml``; users write the same keys in their own ``.toml`` file). It
+builds its coefficient model on demand, from one of four sources:
+
+``recipe``
+    data files fitted by a :class:`~glidecore.aero.fitting.Recipe` (splines);
+``constant``
+    constant (CL, CD);
+``kinematics``
+    filmed glides (:mod:`glidecore.aero.kinematics`): all selected trials
+    pooled, or one trial alone (``trial``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..aero.coefficients import CoefficientModel, ConstantCoefficients
+from ..aero.fitting import Recipe, build_model
+from ..errors import DataDirectoryError, ParameterError
+from ..io.datadir import relative_name, resolve_data_dir
+from ..io.sizes import SizeRecord, read_sizes
+from ..scaling import Scales
+
+#: what the curves of a species were measured on (paper table 1)
+DATA_KINDS = ("airfoil", "whole animal", "kinematics", "constant", "user data")
+
+
+@dataclass(frozen=True)
+class PhysicalDefaults:
+    """Physical size of a glider. SI units: kg, m, m^2, N/m^2; epsilon dimensionless.
+
+    ``source`` says where the numbers come from (a row of scaling/epsilon.csv, a species file, a recipe).
+    """
+
+    epsilon: float
+    chord: float
+    mass: float | None = None
+    area: float | None = None
+    wing_loading: float | None = None
+    source: str = ""
+
+    def scales(self) -> Scales:
+        """The unit conversions these sizes imply."""
+        return Scales(self.epsilon, self.chord)
+
+    @classmethod
+    def from_record(cls, rec: SizeRecord) -> "PhysicalDefaults":
+        if rec.epsilon is None or rec.chord_cm is None:
+            raise ParameterError(f"epsilon.csv row {rec.row} ({rec.common_name}) lacks epsilon or chord")
+        return cls(
+            epsilon=rec.epsilon,
+            chord=rec.chord_cm / 100.0,
+            mass=None if rec.mass_g is None else rec.mass_g / 1000.0,
+            area=None if rec.area_cm2 is None else rec.area_cm2 / 1e4,
+            wing_loading=rec.wing_loading,
+            source=f"scaling/epsilon.csv row {rec.row}: {rec.common_name}, {rec.latin_name.strip()}, {rec.reference}"
+            + (f" ({rec.notes})" if rec.notes else ""),
+        )
+
+    def as_dict(self) -> dict:
+        """JSON-ready, SI units in the key names."""
+        return {"epsilon": self.epsilon, "chord_m": self.chord, "mass_kg": self.mass, "area_m2": self.area,
+                "wing_loading_N_m2": self.wing_loading, "source": self.source}
+
+
+@dataclass(frozen=True)
+class TableRow:
+    """Selects one row of ``scaling/epsilon.csv``: by common name (case-insensitive) and, if given, Notes."""
+
+    common_name: str
+    notes: str | None = None
+
+    def matches(self, rec: SizeRecord) -> bool:
+        return (rec.common_name.strip().lower() == self.common_name.strip().lower()
+                and (self.notes is None or rec.notes.strip() == self.notes))
+
+
+@dataclass
+class Species:
+    """One glider: its data, fitting recipe and physical defaults.
+
+    Attributes
+    ----------
+    id, name, latin, citation : str
+    kind : str
+        What the curves were measured on, one of :data:`DATA_KINDS`.
+    recipe : Recipe or None
+        Data files and spline fit (files relative to the data folder, or to ``base_dir``).
+    constant : (float, float) or None
+        (CL, CD) of a constant-coefficient species.
+    kinematics : str or None
+        The spreadsheet of filmed glides (relative to the data folder) of a kinematic species.
+    trial : int or None
+        For a kinematic species: one trial alone instead of the pooled selection.
+    physical : PhysicalDefaults or None
+        Sizes given directly.
+    size_row : TableRow or None
+        Sizes from this row of scaling/epsilon.csv in the data folder.
+    base_dir : Path or None
+        Where the relative files of a user species live (None: the data folder).
+    note : str
+    """
+
+    id: str
+    name: str
+    latin: str
+    citation: str
+    kind: str = "user data"
+    recipe: Recipe | None = None
+    constant: tuple | None = None
+    kinematics: str | None = None
+    trial: int | None = None
+    physical: PhysicalDefaults | None = None
+    size_row: TableRow | None = None
+    base_dir: Path | None = None
+    note: str = ""
+    _models: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self):
+        sources = [x is not None for x in (self.recipe, self.constant, self.kinematics)]
+        if sum(sources) != 1:
+            raise ParameterError(f"species {self.id!r} needs exactly one of recipe, constant or kinematics")
+        if self.kind not in DATA_KINDS:
+            raise ParameterError(f"species {self.id!r}: kind must be one of {DATA_KINDS}, got {self.kind!r}")
+
+    @property
+    def model_kind(self) -> str:
+        """How the coefficient model is built: 'spline', 'constant' or 'kinematic'."""
+        return "spline" if self.recipe is not None else "constant" if self.constant is not None else "kinematic"
+
+    def _base(self, data_dir=None) -> Path | None:
+        if self.constant is not None:
+            return None
+        return self.base_dir if self.base_dir is not None else resolve_data_dir(data_dir)
+
+    def data_files(self, data_dir=None) -> list[Path]:
+        """Absolute paths of the files the species reads (none for constant coefficients)."""
+        base = self._base(data_dir)
+        if self.kinematics is not None:
+            return [base / self.kinematics]
+        if self.recipe is None:
+            return []
+        return [Path(f) if Path(f).is_absolute() else base / f for f in self.recipe.files]
+
+    def coefficients(self, data_dir=None) -> CoefficientModel:
+        """The fitted coefficient model (cached per data folder)."""
+        key = self._base(data_dir)
+        if key not in self._models:
+            self._models[key] = self._build(key)
+        return self._models[key]
+
+    def _build(self, base: Path | None) -> CoefficientModel:
+        if self.constant is not None:
+            return ConstantCoefficients(*self.constant, name=self.name)
+        if self.recipe is not None:
+            return build_model(self.recipe, base, name=self.name)
+        from ..aero.kinematics import kinematic_squirrel_model, trial_model
+
+        path = base / self.kinematics
+        if self.trial is None:
+            return kinematic_squirrel_model(path=path)
+        return trial_model(self.trial, path=path)
+
+    def physical_defaults(self, data_dir=None) -> PhysicalDefaults:
+        """Physical sizes of this species, or ParameterError saying what to supply."""
+        if self.physical is not None:
+            return self.physical
+        if self.kinematics is not None:
+            from ..aero.kinematics import KinematicsRecipe
+
+            r = KinematicsRecipe()
+            return PhysicalDefaults(r.scales().epsilon, r.chord, r.mass, r.area, r.mass * r.g / r.area,
+                                    source="kinematics recipe of the data README (average squirrel, rho = 1.204)")
+        if self.size_row is not None:
+            folder = self.base_dir if self.base_dir is not None else resolve_data_dir(data_dir)
+            for rec in read_sizes(folder):
+                if self.size_row.matches(rec):
+                    return PhysicalDefaults.from_record(rec)
+            raise ParameterError(f"species {self.id!r}: no row of scaling/epsilon.csv has common name "
+                                 f"{self.size_row.common_name!r}" + (f" and notes {self.size_row.notes!r}"
+                                                                     if self.size_row.notes else ""))
+        raise ParameterError(
+            f"species {self.id!r} has no physical sizes in scaling/epsilon.csv; supply them: "
+            "epsilon and chord, or mass, chord and area, or wing loading and chord "
+            "(CLI: --epsilon E --chord M, or --mass KG --chord M --area M2)"
+        )
+
+    def recipe_dict(self) -> dict | None:
+        """The fit recipe as plain data (None for constant coefficients)."""
+        if self.recipe is not None:
+            return self.recipe.describe()
+        if self.kinematics is None:
+            return None
+        from ..aero.kinematics import KinematicsRecipe
+
+        r = KinematicsRecipe()
+        return {"kind": "kinematic", "files": [self.kinematics], "degree": r.degree, "smoothing": r.smoothing,
+                "window": r.window, "pitch_deg": r.pitch_deg, "bin_edges_deg": list(r.bin_edges_deg),
+                "trial": self.trial, "range_deg": None, "keep_deg": None, "resample_deg": None}
+
+    def as_dict(self, data_dir=None) -> dict:
+        """Plain-data description: sources, files (relative to the data folder), fitted range, physical sizes."""
+        out = {"id": self.id, "name": self.name, "latin": self.latin, "citation": self.citation,
+               "data_kind": self.kind, "kind": self.model_kind, "note": self.note}
+        if self.constant is not None:
+            out.update(cl=self.constant[0], cd=self.constant[1], files=[], recipe=None, alpha_range_deg=None)
+        else:
+            model = self.coefficients(data_dir)
+            base = self._base(data_dir)
+            out.update(files=[relative_name(p, base) for p in self.data_files(data_dir)],
+                       recipe=self.recipe_dict(), alpha_range_deg=list(model.alpha_range_deg),
+                       n_points=[int(model.lift.alpha.size), int(model.drag.alpha.size)])
+            if out["recipe"] is not None:
+                out["recipe"]["files"] = list(out["files"])
+        try:
+            out["physical"] = self.physical_defaults(data_dir).as_dict()
+        except (ParameterError, DataDirectoryError) as exc:
+            out["physical"] = None
+            out["physical_missing"] = str(exc)
+        return out

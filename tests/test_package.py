@@ -1,0 +1,223 @@
+"""The package as a user gets it: data and templates inside it, layers that depend one way, a wheel that works
+in any directory."""
+
+import ast
+import json
+import os
+import shutil
+import subprocess
+import sys
+import venv
+from pathlib import Path
+
+import pytest
+
+import glidecore
+from glidecore.io.datadir import PACKAGE_DATA_DIR
+
+PKG = Path(glidecore.__file__).resolve().parent
+REPO = PKG.parent
+SHARED = REPO.parent / "shared" / "data"
+
+#: rank of each layer: a module may import only modules of its own rank or below
+RANKS = {"errors": 0, "checks": 0, "scaling": 0, "io": 0, "aero": 1, "species": 2, "system": 3, "simulation": 3,
+         "trajectories": 3, "analysis": 4, "report": 5, "cli": 5, "fmu": 5}
+
+
+def _modules():
+    for p in sorted(PKG.rglob("*.py")):
+        rel = p.relative_to(PKG).with_suffix("")
+        parts = [x for x in rel.parts if x != "__init__"]
+        yield p, parts
+
+
+def _imports(path: Path, parts: list[str]):
+    """glidecore-internal modules imported by a file, as lists of name parts below glidecore."""
+    tree = ast.parse(path.read_text())
+    here = parts if path.name == "__init__.py" else parts[:-1]  # the package the file lives in
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = here[:len(here) - (node.level - 1)]
+            elif node.module and node.module.split(".")[0] == "glidecore":
+                base = []
+            else:
+                continue
+            mod = base + (node.module.split(".") if node.module else [])
+            if node.level and not node.module:  # from . import a, b
+                yield from (mod + [a.name] for a in node.names)
+            else:
+                yield mod[1:] if not node.level else mod
+        elif isinstance(node, ast.Import):
+            for a in node.names:
+                if a.name.split(".")[0] == "glidecore":
+                    yield a.name.split(".")[1:]
+
+
+def _rank(parts):
+    return RANKS.get(parts[0]) if parts else None
+
+
+def test_dependencies_point_one_way():
+    """cli, report, fmu -> analysis -> system -> species -> aero -> io: never upwards, and the command modules
+    of the CLI do not import each other."""
+    bad = []
+    for path, parts in _modules():
+        if not parts:
+            continue  # glidecore/__init__.py: the facade, which imports lazily from every layer
+        src = _rank(parts)
+        for target in _imports(path, parts):
+            t = _rank(target)
+            if t is not None and src is not None and t > src:
+                bad.append(f"{'.'.join(parts)} imports {'.'.join(target)}")
+            if parts[0] == "cli" and target[:1] == ["cli"] and len(parts) > 1 and parts[1] in ("commands", "dynamics") \
+                    and target[1:2] and target[1] in ("commands", "dynamics"):
+                bad.append(f"{'.'.join(parts)} imports {'.'.join(target)}")
+    assert not bad, bad
+    assert {p[0] for _, p in _modules() if p} <= set(RANKS) | {"data"}
+
+
+def test_system_module_runs_without_glidecore(tmp_path):
+    """An FMU carries a copy of system.py: it must import with numpy alone, outside the package."""
+    shutil.copy(PKG / "system.py", tmp_path / "system.py")
+    code = (f"import sys; sys.path.insert(0, {str(tmp_path)!r}); import system, numpy as np\n"
+            "class C:\n"
+            "    alpha_range = (-1.0, 1.0)\n"
+            "    def clcd(self, a, outside='raise'):\n"
+            "        return 0.5 + 0 * np.asarray(a), 0.1 + 0 * np.asarray(a)\n"
+            "s = system.GlideSystem(C())\n"
+            "print(s.rhs(0.0, [0.0, 0.0, 1.0, 0.0]).tolist())\n"
+            "try:\n"
+            "    s.set_pitch(3.0)\n"
+            "except ValueError as e:\n"
+            "    print(type(e).__name__, e)\n")
+    r = subprocess.run([sys.executable, "-I", "-c", code], cwd=tmp_path, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert json.loads(lines[0]) == [1.0, 0.0, -0.1, -0.5]  # x' = vx, z' = vz, vx' = -v (CL vz + CD vx), vz' = v (CL vx - CD vz) - 1
+    assert lines[1].startswith("ParameterError pitch = 171.887 deg is beyond +-90 deg")
+    imported = {n.names[0].name for n in ast.walk(ast.parse((PKG / "system.py").read_text()))
+                if isinstance(n, ast.Import)}
+    assert imported == {"numpy"}
+
+
+@pytest.mark.skipif(not SHARED.is_dir(), reason="no ../shared/data beside the repository to compare with")
+def test_packaged_data_are_the_published_files():
+    published = sorted(p.relative_to(SHARED) for p in SHARED.rglob("*") if p.is_file())
+    assert published
+    for rel in published:
+        if rel.name == "README.md":
+            continue  # the package's README adds the recipes of the species glide registers beyond the paper's
+        assert (PACKAGE_DATA_DIR / rel).read_bytes() == (SHARED / rel).read_bytes(), rel
+    packaged = sorted(p.relative_to(PACKAGE_DATA_DIR) for p in PACKAGE_DATA_DIR.rglob("*") if p.is_file())
+    assert packaged == published
+
+
+def test_every_data_file_is_used_or_documented():
+    readme = (PACKAGE_DATA_DIR / "README.md").read_text()
+    for p in PACKAGE_DATA_DIR.rglob("*"):
+        if p.is_file() and p.name != "README.md":
+            assert p.name.split("_")[0] in readme or p.parent.name in readme, p
+
+
+def test_json_and_reports_name_no_absolute_path(cli, tmp_path):
+    user = tmp_path / "glider.csv"
+    user.write_text("alpha_deg,cl,cd\n" + "\n".join(f"{a},{0.02 * a + 0.1},{0.1 + 0.0004 * a * a}"
+                                                     for a in range(-10, 41, 5)) + "\n")
+    forbidden = [str(REPO), str(PACKAGE_DATA_DIR), str(tmp_path), str(Path.home())]
+    r = cli("species", "--json")
+    assert r.returncode == 0
+    rows = json.loads(r.stdout)
+    assert rows[0]["files"] == ["coefficients/Song2008/cl_025mm.csv", "coefficients/Song2008/cd_025mm.csv"]
+    r2 = cli("coefficients", user, "--json")
+    out = tmp_path / "out"
+    r3 = cli("report", "--out", out, "--species", "snake", "kinematic_squirrel", user)
+    assert r2.returncode == 0 and r3.returncode == 0, r3.stderr
+    texts = [r.stdout, r2.stdout] + [p.read_text() for p in out.iterdir()]
+    for text in texts:
+        for f in forbidden:
+            assert f not in text
+    assert "glider.csv" in (out / "glider.html").read_text()
+
+
+def test_plotting_leaves_matplotlib_alone():
+    code = ("import sys, matplotlib\n"
+            "before = dict.__getitem__(matplotlib.rcParams, 'backend')  # without resolving it\n"
+            "from glidecore.report import plotting\n"
+            "from glidecore import get_species\n"
+            "png = plotting.figure_png(plotting.coefficient_figure(get_species('constant').coefficients()))\n"
+            "assert png[:4] == b'\\x89PNG'\n"
+            "assert 'matplotlib.pyplot' not in sys.modules, 'pyplot imported'  # (python-control would)\n"
+            "assert dict.__getitem__(matplotlib.rcParams, 'backend') == before\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+
+
+@pytest.mark.wheel
+def test_wheel_installs_and_runs_anywhere(tmp_path):
+    """pip wheel, install into a fresh virtual environment, run glide from another directory.
+
+    The fresh environment borrows the test environment's third-party packages through a .pth file (so the
+    test needs no network and takes seconds); glidecore itself comes from the wheel only.
+    """
+    dist = tmp_path / "dist"
+    r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w",
+                        str(dist), str(REPO)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    (whl,) = dist.glob("glide-*.whl")
+    import zipfile
+
+    names = zipfile.ZipFile(whl).namelist()
+    assert {n.split("/")[0] for n in names} == {"glidecore", f"{whl.name.split('-')[0]}-{whl.name.split('-')[1]}.dist-info"}
+    for needed in ("glidecore/data/scaling/epsilon.csv", "glidecore/data/README.md", "glidecore/species/builtin.toml",
+                   "glidecore/templates/species.html.j2", "glidecore/templates/index.html.j2",
+                   "glidecore/data/kinematics/Bahlman2013/bahlman2013_rsif20120794_supp2.xls"):
+        assert needed in names, needed
+
+    env_dir = tmp_path / "venv"
+    venv.create(env_dir, with_pip=False)
+    py = env_dir / "bin" / "python"
+    r = subprocess.run([sys.executable, "-m", "pip", "--python", str(py), "install", "--no-deps", "-q", str(whl)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    site = subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                          capture_output=True, text=True).stdout.strip()
+    outer = [p for p in sys.path if p.endswith("site-packages")]
+    Path(site, "_outer_deps.pth").write_text("\n".join(outer) + "\n")
+
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    env = {k: v for k, v in os.environ.items() if k not in ("GLIDE_DATA", "PYTHONPATH")}
+    glide = str(env_dir / "bin" / "glide")
+
+    def run(*args):
+        res = subprocess.run([glide, *map(str, args)], cwd=elsewhere, capture_output=True, text=True, env=env)
+        assert res.returncode == 0, (args, res.stderr)
+        return res.stdout
+
+    where = subprocess.run([str(py), "-c", "import glidecore; print(glidecore.__file__)"], cwd=elsewhere,
+                           capture_output=True, text=True, env=env).stdout
+    assert where.startswith(str(env_dir)), where  # the wheel's glidecore, not the repository's
+    assert run("--version").strip() == f"glide {glidecore.__version__}"
+    rows = json.loads(run("species", "--json"))
+    assert len(rows) == len(glidecore.species_ids()) and rows[1]["id"] == "snake"
+    assert "stopped:" in run("simulate", "snake", "--pitch", "5", "--v0", "1", "0")
+    run("report", "--out", "OUT", "--species", "snake", "constant")
+    for f in ("snake.html", "constant.html", "index.html", "species.json"):
+        assert (elsewhere / "OUT" / f).stat().st_size > 0
+
+
+def test_facade_names_are_the_functions_not_the_modules():
+    """A lazily exported name must not be shadowed by a submodule of the same name once that is imported."""
+    import importlib
+    import types
+
+    for sub in ("simulation", "trajectories", "system", "analysis.basins", "analysis.equilibria"):
+        importlib.import_module(f"glidecore.{sub}")
+    for name in glidecore.__all__:
+        assert not isinstance(getattr(glidecore, name), types.ModuleType), name
+    from glidecore import analysis
+
+    for name in analysis.__all__:
+        assert not isinstance(getattr(analysis, name), types.ModuleType), name
+    assert glidecore.simulate.__module__ == "glidecore.simulation"
