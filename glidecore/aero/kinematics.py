@@ -217,6 +217,10 @@ class KinematicsResult:
     recipe: KinematicsRecipe
     path: str
 
+    def as_dict(self) -> dict:
+        """JSON-ready (``glide kinematics --json``): the trial numbers and the bin table."""
+        return {"trials": [t.number for t in self.trials], "bins": [b.as_dict() for b in self.bins]}
+
     def trial(self, number: int) -> TrialKinematics:
         for t in self.trials:
             if t.number == number:

@@ -129,9 +129,10 @@ def cmd_kinematics(args) -> int:
     from ..io.datadir import relative_name, resolve_data_dir
 
     res = analyse(args.data, trials=_trial_list(args.trials))
-    bins = [b.as_dict() for b in res.bins]
+    d = res.as_dict()
+    bins = d["bins"]
     if args.json:
-        print(dump({"trials": [t.number for t in res.trials], "bins": bins}))
+        print(dump(d))
         return 0
     if args.csv:
         cols = {k: [b[k] if b[k] is not None else float("nan") for b in bins] for k in bins[0]}
