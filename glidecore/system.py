@@ -39,12 +39,16 @@ Polar form (eq 2.7-2.8)::
     v'     = -v^2 CD + sin(gamma)
 
 Every function is vectorised: pass arrays of any (broadcastable) shape to
-evaluate many states at once. A coefficient model is anything with
+evaluate many states at once. Plain Python floats take a scalar path (the
+``math`` module instead of numpy, the same formulas), which is what an
+FMU's integrator calls once per stage. A coefficient model is anything with
 ``alpha_range`` (radians) and ``clcd(alpha, outside=...)`` /
 ``derivatives(alpha, order, outside=...)`` (see :mod:`glidecore.aero.coefficients`).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -63,8 +67,15 @@ STATE_NAMES = ("x", "z", "vx", "vz")
 
 
 # --- kinematics of the velocity --------------------------------------------------------------------------
+def _floats(*xs) -> bool:
+    """True when every argument is a plain Python float: the scalar (math) path."""
+    return all(type(x) is float for x in xs)
+
+
 def glide_angle(vx, vz):
     """Glide angle gamma = -atan2(vz, vx) in radians (positive when descending)."""
+    if _floats(vx, vz):
+        return -math.atan2(vz, vx) + 0.0
     return -np.arctan2(vz, vx) + 0.0  # + 0.0 turns -0.0 into 0.0
 
 
@@ -115,9 +126,12 @@ def cartesian_rhs(vx, vz, pitch, coeffs, outside: str = "raise"):
     ax, az : ndarray
         vx' and vz' in rescaled units (g).
     """
-    vx = np.asarray(vx, dtype=float)
-    vz = np.asarray(vz, dtype=float)
-    v = np.hypot(vx, vz)
+    if _floats(vx, vz):
+        v = math.hypot(vx, vz)
+    else:
+        vx = np.asarray(vx, dtype=float)
+        vz = np.asarray(vz, dtype=float)
+        v = np.hypot(vx, vz)
     cl, cd = coeffs.clcd(angle_of_attack(vx, vz, pitch), outside=outside)
     return -v * (cl * vz + cd * vx), v * (cl * vx - cd * vz) - 1.0
 
@@ -128,13 +142,17 @@ def physical_rhs(vx, vz, pitch, coeffs, k: float, g: float, outside: str = "rais
     Written with the glide angle's sine and cosine as in the paper, an independent form of eq 2.5-2.6
     that the tests compare with the rescaled one.
     """
-    vx = np.asarray(vx, dtype=float)
-    vz = np.asarray(vz, dtype=float)
+    if _floats(vx, vz):
+        sin, cos = math.sin, math.cos
+    else:
+        vx = np.asarray(vx, dtype=float)
+        vz = np.asarray(vz, dtype=float)
+        sin, cos = np.sin, np.cos
     v2 = vx * vx + vz * vz
     gam = glide_angle(vx, vz)
     cl, cd = coeffs.clcd(gam + pitch, outside=outside)
-    return (k * v2 * (cl * np.sin(gam) - cd * np.cos(gam)),
-            k * v2 * (cl * np.cos(gam) + cd * np.sin(gam)) - g)
+    return (k * v2 * (cl * sin(gam) - cd * cos(gam)),
+            k * v2 * (cl * cos(gam) + cd * sin(gam)) - g)
 
 
 def polar_rhs(gamma, v, pitch, coeffs, outside: str = "raise"):

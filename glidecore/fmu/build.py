@@ -1,0 +1,180 @@
+"""Build the Python-based glide FMUs: FMI 2.0 co-simulation (pythonfmu) and FMI 3.0 CS + ME (pythonfmu3).
+
+An FMU holds, in ``resources/``:
+
+* the slave script (``fmu_src/slave_fmi2.py`` or ``slave_fmi3.py``) as a
+  module named ``glide_<species>[_fmi3]_<hash>``, with a class of the same
+  name (the modelIdentifier);
+* the runtime package ``glide_rt_<hash>``: copies of ``fmu_src/core.py`` and
+  of glidecore's ``system.py``, ``aero/tables.py`` and ``stepping.py`` (numpy
+  only). Both names carry a hash of the glide version and the content, so
+  that two FMUs in one process never load each other's code (Python caches
+  modules by name);
+* ``glide_model.json``: the species' coefficient tables, valid range,
+  physical defaults, provenance and variables (:func:`glidecore.fmu.spec.model_spec`).
+
+The modelDescription written by the builders is then completed
+(:mod:`glidecore.fmu.xml`): units with display units, descriptions, initial
+values and ModelStructure, so that ``fmpy.validate_fmu`` finds nothing.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+import shutil
+import sys
+import tempfile
+from importlib import resources
+from pathlib import Path
+
+from .. import __version__
+from ..errors import OutputError, ParameterError
+from ..species import get_species
+from .spec import model_spec
+from .xml import complete_model_description
+
+FMI_VERSIONS = (2, 3)
+#: glidecore modules copied into an FMU's runtime package (package path -> file name there)
+RUNTIME_MODULES = {"system.py": "system.py", "aero/tables.py": "tables.py", "stepping.py": "stepping.py"}
+
+
+def _glidecore_dir() -> Path:
+    return Path(str(resources.files("glidecore")))
+
+
+def _fmu_src_dir() -> Path:
+    return Path(str(resources.files("glidecore.fmu_src")))
+
+
+def runtime_sources() -> dict[str, str]:
+    """The runtime package's files (name -> text): core.py from fmu_src and the numpy-only glidecore modules."""
+    out = {"__init__.py": '"""The glide model inside an FMU (copied from glidecore by glide fmu build)."""\n',
+           "core.py": (_fmu_src_dir() / "core.py").read_text(encoding="utf-8")}
+    for src, name in RUNTIME_MODULES.items():
+        out[name] = (_glidecore_dir() / src).read_text(encoding="utf-8")
+    return out
+
+
+def _hash(*parts: str) -> str:
+    h = hashlib.sha256()
+    for p in parts:
+        h.update(p.encode("utf-8"))
+        h.update(b"\0")
+    return h.hexdigest()[:8]
+
+
+def runtime_name() -> str:
+    """Name of the runtime package of this glide version: ``glide_rt_<hash of version and sources>``."""
+    src = runtime_sources()
+    return f"glide_rt_{_hash(__version__, *(k + v for k, v in sorted(src.items())))}"
+
+
+def write_runtime_package(folder: Path) -> Path:
+    """Write the runtime package into ``folder`` and return its path (``folder / runtime_name()``)."""
+    pkg = Path(folder) / runtime_name()
+    pkg.mkdir(parents=True, exist_ok=True)
+    for name, text in runtime_sources().items():
+        (pkg / name).write_text(text, encoding="utf-8")
+    return pkg
+
+
+def _safe(text: str) -> str:
+    s = re.sub(r"[^A-Za-z0-9_]", "_", text)
+    return s if s[:1].isalpha() else f"s_{s}"
+
+
+def fmu_filename(species_id: str, fmi: int) -> str:
+    """``glide_<species>.fmu`` (FMI 2) or ``glide_<species>_fmi3.fmu`` (FMI 3)."""
+    return f"glide_{_safe(species_id)}.fmu" if fmi == 2 else f"glide_{_safe(species_id)}_fmi3.fmu"
+
+
+def build_fmu(species, fmi: int = 2, out_dir=".", data_dir=None) -> Path:
+    """Build the FMU of ``species`` and return its path.
+
+    Parameters
+    ----------
+    species : str or Species
+        A species id, or a species file (.csv / .toml) as accepted everywhere in glide.
+    fmi : {2, 3}
+        FMI 2.0 co-simulation (pythonfmu) or FMI 3.0 co-simulation and model exchange in one FMU
+        (pythonfmu3).
+    out_dir : path-like
+        Folder for ``glide_<species>.fmu`` / ``glide_<species>_fmi3.fmu`` (created if needed).
+    data_dir : path-like, optional
+        Data folder (default: the data installed with glide).
+    """
+    if fmi not in FMI_VERSIONS:
+        raise ParameterError(f"fmi must be 2 or 3, got {fmi!r}")
+    sp = get_species(species)
+    spec = model_spec(sp, data_dir)
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"output folder {str(out)!r} is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"cannot create the output folder {str(out)!r}: {exc.strerror or exc}") from None
+
+    template = (_fmu_src_dir() / f"slave_fmi{fmi}.py").read_text(encoding="utf-8")
+    rt = runtime_name()
+    spec_text = json.dumps(spec, indent=1, allow_nan=False)
+    tag = _hash(rt, template, spec_text)
+    model_id = f"glide_{_safe(sp.id)}{'_fmi3' if fmi == 3 else ''}_{tag}"
+    script = template.replace("GLIDE_RUNTIME", rt).replace("GlideSlave", model_id)
+    target = out / fmu_filename(sp.id, fmi)
+
+    with tempfile.TemporaryDirectory(prefix="glide_fmu_") as tmp:
+        tmp = Path(tmp)
+        src = tmp / "src"
+        src.mkdir()
+        (src / f"{model_id}.py").write_text(script, encoding="utf-8")
+        files = tmp / "files"
+        files.mkdir()
+        pkg = write_runtime_package(files)
+        (files / "glide_model.json").write_text(spec_text, encoding="utf-8")
+        built = tmp / f"{model_id}.fmu"
+        added = [str(src), str(files)]
+        sys.path[:0] = added
+        try:
+            if fmi == 2:
+                from pythonfmu import FmuBuilder
+
+                FmuBuilder.build_FMU(src / f"{model_id}.py", dest=built, project_files=[pkg, files / "glide_model.json"],
+                                     canGetAndSetFMUstate=True, canSerializeFMUstate=True,
+                                     canHandleVariableCommunicationStepSize=True, needsExecutionTool=True)
+            else:
+                from pythonfmu3 import FmuBuilder
+
+                FmuBuilder.build_FMU(src / f"{model_id}.py", dest=tmp, project_files=[pkg, files / "glide_model.json"],
+                                     canGetAndSetFMUState=True, canSerializeFMUState=True,
+                                     canHandleVariableCommunicationStepSize=True, needsExecutionTool=True)
+        finally:
+            for p in added:
+                while p in sys.path:
+                    sys.path.remove(p)
+            # the builders import the script and the runtime package from the build folder: forget them, so
+            # that an FMU loaded later in this process runs its own copy
+            for name in list(sys.modules):
+                if name == model_id or name == rt or name.startswith(rt + "."):
+                    del sys.modules[name]
+        complete_model_description(built, spec, fmi)
+        tmp_target = target.with_name(f".{target.name}.tmp")
+        shutil.move(str(built), tmp_target)
+        tmp_target.replace(target)
+    return target
+
+
+def build_all(fmi_versions=FMI_VERSIONS, out_dir=".", data_dir=None, species=None, progress: bool = False):
+    """Build the FMUs of every built-in species (or of ``species``) for each FMI version; returns the paths."""
+    from tqdm import tqdm
+
+    from ..species import species_ids
+
+    ids = list(species) if species else species_ids()
+    jobs = [(s, v) for s in ids for v in fmi_versions]
+    return [build_fmu(s, v, out_dir, data_dir) for s, v in tqdm(jobs, desc="FMUs", unit="FMU", disable=not progress)]
+
+
+__all__ = ["build_fmu", "build_all", "fmu_filename", "runtime_name", "write_runtime_package", "FMI_VERSIONS"]
