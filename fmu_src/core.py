@@ -291,7 +291,7 @@ class FmuModel:
             else:
                 y = [self.x, self.z, self.vx, self.vz]
                 o = {k: float(v) if k != "in_range" else bool(v)
-                     for k, v in self.system().outputs(y, float(self.pitch)).items()}
+                     for k, v in self.system().outputs(y, float(self.pitch), "hold").items()}
                 if self.landed:
                     o["ax"] = o["az"] = 0.0
             o["landed"] = self.landed

@@ -90,7 +90,7 @@ class Stepper:
             The time reached (``t_end``, or the event's time), the state there, whether the event stopped
             it, and ``f`` at the end (for the next call's ``k1`` when nothing changed in between).
         """
-        n = len(y)
+        self._f = f
         direction = 1.0
         f0 = f(t, y) if k1 is None else k1
         if k1 is None:
@@ -170,10 +170,15 @@ class Stepper:
                 for j in range(len(y))]
 
     def _locate(self, event, t, y, h, K, g0, g1):
-        """Root of ``event`` on the interpolant between x = 0 (g0 > 0) and x = 1 (g1 <= 0), Illinois method."""
+        """Where ``event`` crosses zero inside the step [t, t + h], and the state there.
+
+        The root is bracketed on the step's 4th-order interpolant (Illinois method), then refined by secant
+        iterations on full Runge-Kutta steps from ``t`` of the trial length: the state returned is a 5th-order
+        step of the integrator, not an interpolated one, so the event time is as accurate as the
+        integration itself (the interpolant alone would cost about 1e-8 of the step here).
+        """
         a, b, ga, gb = 0.0, 1.0, g0, g1
         side = 0
-        x = 1.0
         for _ in range(100):
             if b - a <= 1e-13:
                 break
@@ -191,5 +196,24 @@ class Stepper:
                 side = 1
                 if gx == 0.0:
                     break
-        x = b  # the first point at or past the root
-        return t + x * h, self._dense(y, h, K, x)
+        f0 = K[0]
+
+        def step_to(x):
+            (_, _, _, _, _, _, _), yx = self._stages(self._f, t, y, x * h, f0)
+            return yx, event(t + x * h, yx)
+
+        x0 = b
+        y0_, g_0 = step_to(x0)
+        x1 = x0 * (1.0 - 1e-7) if x0 > 0 else 1e-7
+        y1_, g_1 = step_to(x1)
+        for _ in range(20):
+            if g_1 == g_0:
+                break
+            x2 = x1 - g_1 * (x1 - x0) / (g_1 - g_0)
+            x2 = min(max(x2, 0.0), 1.0)
+            x0, g_0, y0_ = x1, g_1, y1_
+            x1 = x2
+            y1_, g_1 = step_to(x1)
+            if abs(x1 - x0) <= 4e-16 * max(1.0, x1) or g_1 == 0.0:
+                break
+        return t + x1 * h, y1_

@@ -344,21 +344,21 @@ class GlideSystem:
         return np.asarray(state, dtype=float)[1]
 
     # --- outputs -----------------------------------------------------------------------------------------
-    def outputs(self, state, pitch) -> dict:
+    def outputs(self, state, pitch, outside: str = "extend") -> dict:
         """Everything derived from a state at pitch ``pitch`` (rad); arrays if ``state`` holds many.
 
         Keys: ``gamma``, ``alpha`` (rad), ``v`` (speed), ``ax``, ``az`` (accelerations), ``cl``, ``cd``,
         ``lift``, ``drag`` (forces: N in physical units with a mass; otherwise in units of the weight
-        m g), ``in_range`` (bool). Coefficients outside the data range are those of the continued end
-        pieces; ``in_range`` says so.
+        m g), ``in_range`` (bool). Outside the data range the coefficients follow ``outside`` (the
+        continued end pieces by default, as :meth:`rhs`); ``in_range`` says so.
         """
         y = np.asarray(state, dtype=float)
         vx, vz = y[-2], y[-1]
         gam = glide_angle(vx, vz)
         alpha = gam + pitch
-        cl, cd = self.coefficients.clcd(alpha, outside="extend")
+        cl, cd = self.coefficients.clcd(alpha, outside=outside)
         v = np.hypot(vx, vz)
-        ax, az = self.accelerations(vx, vz, pitch)
+        ax, az = self.accelerations(vx, vz, pitch, outside)
         q = self.k * v * v  # force per unit mass per unit coefficient (units of g when rescaled)
         if self.units == "physical" and self.mass is not None:
             lift, drag = self.mass * q * cl, self.mass * q * cd

@@ -21,7 +21,7 @@ SHARED = REPO.parent / "shared" / "data"
 
 #: rank of each layer: a module may import only modules of its own rank or below
 RANKS = {"errors": 0, "checks": 0, "scaling": 0, "io": 0, "aero": 1, "species": 2, "system": 3, "simulation": 3,
-         "trajectories": 3, "analysis": 4, "report": 5, "cli": 5, "fmu": 5}
+         "trajectories": 3, "stepping": 3, "analysis": 4, "report": 5, "cli": 5, "fmu": 5}
 
 
 def _modules():
@@ -96,9 +96,12 @@ def test_system_module_runs_without_glidecore(tmp_path):
     lines = r.stdout.splitlines()
     assert json.loads(lines[0]) == [1.0, 0.0, -0.1, -0.5]  # x' = vx, z' = vz, vx' = -v (CL vz + CD vx), vz' = v (CL vx - CD vz) - 1
     assert lines[1].startswith("ParameterError pitch = 171.887 deg is beyond +-90 deg")
-    imported = {n.names[0].name for n in ast.walk(ast.parse((PKG / "system.py").read_text()))
-                if isinstance(n, ast.Import)}
-    assert imported == {"numpy"}
+    for module, allowed in (("system.py", {"math", "numpy"}), ("aero/tables.py", {"numpy"}), ("stepping.py", set())):
+        tree = ast.parse((PKG / module).read_text())
+        imported = {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+        imported |= {n.module.split(".")[0] for n in ast.walk(tree)
+                     if isinstance(n, ast.ImportFrom) and n.level == 0 and n.module != "__future__"}
+        assert imported <= allowed | {"bisect", "math"}, (module, imported)
 
 
 @pytest.mark.skipif(not SHARED.is_dir(), reason="no ../shared/data beside the repository to compare with")
@@ -205,6 +208,14 @@ def test_wheel_installs_and_runs_anywhere(tmp_path):
     run("report", "--out", "OUT", "--species", "snake", "constant")
     for f in ("snake.html", "constant.html", "index.html", "species.json"):
         assert (elsewhere / "OUT" / f).stat().st_size > 0
+    # the FMU sources come with the wheel: build one there, validate and run it with that environment's Python
+    run("fmu", "build", "snake", "--fmi", "2", "--out", "FMU")
+    code = ("from fmpy import simulate_fmu; from fmpy.validation import validate_fmu\n"
+            "assert validate_fmu('FMU/glide_snake.fmu') == []\n"
+            "r = simulate_fmu('FMU/glide_snake.fmu', stop_time=1.0, output_interval=0.1, output=['x'])\n"
+            "print(len(r), r['x'][-1] > 0)")
+    out = subprocess.run([str(py), "-c", code], cwd=elsewhere, capture_output=True, text=True, env=env)
+    assert out.returncode == 0 and out.stdout.split() == ["11", "True"], out.stderr
 
 
 def test_facade_names_are_the_functions_not_the_modules():

@@ -12,8 +12,8 @@ like any other model.
 
 This module depends on numpy alone: an FMU carries a copy of it and its
 tables (:meth:`CoefficientTables.as_dict`, JSON) and needs neither scipy nor
-glidecore at run time. :func:`tables_from_model` makes the tables from a
-fitted model (it needs scipy).
+glidecore at run time. :func:`glidecore.aero.tabulate.tables_from_model`
+makes the tables from a fitted model.
 
 Outside the valid range, ``outside`` chooses: ``'raise'``, ``'nan'``,
 ``'extend'`` (the end polynomial pieces continued, as scipy's splines do) or
@@ -189,26 +189,3 @@ class CoefficientTables:
         lo = -np.inf if d["alpha_min"] is None else d["alpha_min"]
         hi = np.inf if d["alpha_max"] is None else d["alpha_max"]
         return cls(Piecewise(**d["lift"]), Piecewise(**d["drag"]), lo, hi, d.get("name", ""), d.get("source", ""))
-
-
-def tables_from_model(model, source: str = "") -> CoefficientTables:
-    """The exact piecewise-polynomial form of a fitted model (splines; constants as degree-0 pieces).
-
-    Spline pieces come from ``scipy.interpolate.PPoly.from_spline`` on the spline's knots and B-spline
-    coefficients; knot intervals of zero length (repeated end knots) are dropped.
-    """
-    if hasattr(model, "lift") and hasattr(model.lift, "spline"):
-        from scipy.interpolate import PPoly
-
-        def piecewise(fit):
-            pp = PPoly.from_spline(fit.spline._eval_args)
-            x, c = pp.x, pp.c
-            keep = np.diff(x) > 0
-            return Piecewise(np.append(x[:-1][keep], x[1:][keep][-1]), c[:, keep].T)
-
-        return CoefficientTables(piecewise(model.lift), piecewise(model.drag), model.alpha_min, model.alpha_max,
-                                 model.name, source)
-    if hasattr(model, "cl0"):
-        return CoefficientTables(Piecewise([0.0, 1.0], [[model.cl0]]), Piecewise([0.0, 1.0], [[model.cd0]]),
-                                 model.alpha_min, model.alpha_max, model.name, source)
-    raise ParameterError(f"cannot tabulate a coefficient model of type {type(model).__name__}")

@@ -12,7 +12,7 @@ the status of ``doStep`` instead of raising, so that callers can test refusals.
 from __future__ import annotations
 
 import shutil
-from ctypes import byref, c_double
+from ctypes import c_double
 from pathlib import Path
 
 import fmpy
@@ -40,9 +40,9 @@ class FmuInstance:
     """
 
     def __init__(self, path, kind: str = "cs", name: str = "glide", logging: bool = True, start_values=None,
-                 start_time: float = 0.0, unzipdir=None):
+                 start_time: float = 0.0, unzipdir=None, model_description=None):
         self.path = Path(path)
-        self.md = read_model_description(str(self.path))
+        self.md = read_model_description(str(self.path)) if model_description is None else model_description
         self.fmi = int(self.md.fmiVersion[0])
         self.kind = kind
         self.messages: list[tuple[str, str]] = []  # (status, message)
@@ -61,13 +61,9 @@ class FmuInstance:
             cb.logger = fmi2CallbackLoggerTYPE(self._log2)
             cb.allocateMemory = fmpy.fmi2.defaultCallbacks.allocateMemory
             cb.freeMemory = fmpy.fmi2.defaultCallbacks.freeMemory
+            # fmpy's addLoggerProxy would format printf-style messages, but it keeps one logger for the whole
+            # process (the last instance's); without it each instance gets its own messages, unformatted
             self._callbacks = cb
-            try:
-                from fmpy.logging import addLoggerProxy
-
-                addLoggerProxy(byref(cb))
-            except Exception:  # pragma: no cover - the proxy only formats variadic messages
-                pass
             self.fmu.instantiate(callbacks=cb, loggingOn=logging)
             self.fmu.setupExperiment(startTime=start_time)
         else:

@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from .. import __version__
-from ..aero.tables import tables_from_model
+from ..aero.tabulate import tables_from_model
 from ..errors import DataDirectoryError, ParameterError
 from ..scaling import G, RHO_AIR
 from ..species import get_species
