@@ -13,6 +13,8 @@ the ratios, measured back to back, are what to compare.
    (:func:`glidecore.analysis.orbits.continue_orbits`) against backward-time integration from near the focus at every
    pitch of the branch until successive returns agree to 1e-9. Accuracy: the return error of each method's
    orbit under an independent integrator (LSODA, rtol 1e-12).
+3. FMU co-simulation steps: the glide FMUs (FMI 2 and FMI 3 CS) in fmpy at h = 0.01 s against
+   glidecore.simulate of the same glide and a trivial FMU of the same builder (:mod:`benchmarks.fmu_bench`).
 """
 
 from __future__ import annotations
@@ -143,15 +145,27 @@ def main(argv=None) -> int:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--quick", action="store_true", help="smaller baseline grid (400 x 100) and 3 orbits per branch")
     p.add_argument("--out", default=str(Path(__file__).with_name("results.json")), help="where to write JSON")
+    p.add_argument("--only", nargs="*", choices=("bifurcation", "orbits", "fmu"), default=None,
+                   help="run only these benchmarks (default: all)")
     args = p.parse_args(argv)
-    print("1. bifurcation diagram: exact branch vs 4000 x 1000 grid + Newton" if not args.quick else
-          "1. bifurcation diagram (quick: 400 x 100 grid)")
-    bif = bench_bifurcation(*((400, 100) if args.quick else (4000, 1000)))
-    print(f"   ratio baseline/exact = {bif['ratio']:.0f}x  (aim >= 100x)")
-    print("2. periodic-orbit branches: continuation vs backward integration per pitch")
-    orb = bench_orbits(max_orbits=3 if args.quick else None)
-    print(f"   ratio backward/continuation = {orb['ratio']:.1f}x  (aim >= 50x)")
-    Path(args.out).write_text(json.dumps({"bifurcation": bif, "orbits": orb}, indent=2))
+    only = set(args.only or ("bifurcation", "orbits", "fmu"))
+    results = {}
+    if "bifurcation" in only:
+        print("1. bifurcation diagram: exact branch vs 4000 x 1000 grid + Newton" if not args.quick else
+              "1. bifurcation diagram (quick: 400 x 100 grid)")
+        bif = results["bifurcation"] = bench_bifurcation(*((400, 100) if args.quick else (4000, 1000)))
+        print(f"   ratio baseline/exact = {bif['ratio']:.0f}x  (aim >= 100x)")
+    if "orbits" in only:
+        print("2. periodic-orbit branches: continuation vs backward integration per pitch")
+        orb = results["orbits"] = bench_orbits(max_orbits=3 if args.quick else None)
+        print(f"   ratio backward/continuation = {orb['ratio']:.1f}x  (aim >= 50x)")
+    if "fmu" in only:
+        from .fmu_bench import bench_fmu, report
+
+        print("3. FMU co-simulation steps (fmpy) vs glidecore.simulate and fmpy's bare per-step cost")
+        results["fmu"] = bench_fmu(repeats=2 if args.quick else 5)
+        report(results["fmu"])
+    Path(args.out).write_text(json.dumps(results, indent=2))
     print(f"wrote {args.out}")
     return 0
 

@@ -141,10 +141,18 @@ class FmuModel:
             out.append(f"input pitch = {p:g} rad ({math.degrees(p):g} deg) is beyond +-90 deg")
         return out
 
+    def valid(self) -> bool:
+        """The quick form of :meth:`problems` (every step calls it): True when nothing is wrong."""
+        inf = math.inf
+        p = self.pitch
+        return ((self.rescaled or (0.0 < self.mass < inf and 0.0 < self.area < inf and 0.0 < self.chord < inf
+                                   and 0.0 < self.rho < inf and 0.0 < self.g < inf))
+                and -inf < self.x0 < inf and -inf < self.z0 < inf and -inf < self.vx0 < inf and -inf < self.vz0 < inf
+                and -PITCH_LIMIT <= p <= PITCH_LIMIT)
+
     def check(self):
-        problems = self.problems()
-        if problems:
-            raise StepFailed("; ".join(problems))
+        if not self.valid():
+            raise StepFailed("; ".join(self.problems()))
 
     # --- the glide system ----------------------------------------------------------------------------------
     def system(self) -> GlideSystem:
@@ -283,7 +291,7 @@ class FmuModel:
         cd) are NaN and in_range is false: they never silently keep old values.
         """
         if self._outputs is None:
-            if self.problems():
+            if not self.valid():
                 nan = float("nan")
                 o = {k: nan for k in DERIVED}
                 o["v"], o["gamma"] = math.hypot(self.vx, self.vz), glide_angle(self.vx, self.vz)

@@ -67,9 +67,9 @@ STATE_NAMES = ("x", "z", "vx", "vz")
 
 
 # --- kinematics of the velocity --------------------------------------------------------------------------
-def _floats(*xs) -> bool:
-    """True when every argument is a plain Python float: the scalar (math) path."""
-    return all(type(x) is float for x in xs)
+def _floats(a, b) -> bool:
+    """True when both arguments are plain Python floats: the scalar (math) path."""
+    return type(a) is float and type(b) is float
 
 
 def glide_angle(vx, vz):
@@ -102,6 +102,8 @@ def range_margin(alpha, alpha_range):
     negative. Infinite limits give an infinite margin.
     """
     lo, hi = alpha_range
+    if type(alpha) is float:
+        return min(alpha - lo, hi - alpha)
     a = np.asarray(alpha, dtype=float)
     return np.minimum(a - lo, hi - a)
 
