@@ -12,46 +12,40 @@ are x, z, vx, vz with derivatives ``der(x)`` ...; three event indicators
 (``ground_indicator`` = z when ``z0 > 0``, ``alpha_above_min``,
 ``alpha_below_max``) locate touchdown and the data-range edges; at touchdown
 ``updateDiscreteStates`` asks the master to stop. Derivatives requested with
-an invalid parameter or pitch raise (fmi3Fatal), as does a Python without
-numpy.
+an invalid parameter or pitch, or in a Python without numpy, are NaN and the
+reason is logged (the slave never raises: pythonfmu3 would report fmi3Fatal
+and release its Python objects twice, crashing the host).
 """
-
-import sys
 
 from pythonfmu3 import (Boolean, CoSimulation, DefaultExperiment, Fmi3Causality, Fmi3SlaveBase, Fmi3Status,
                         Fmi3StepResult, Fmi3UpdateDiscreteStatesResult, Fmi3Variability, Float64, ModelExchange,
                         Unit)
 
+from GLIDE_RUNTIME import slave_common as common
+
 try:
     from GLIDE_RUNTIME import core
     _MISSING = None
-except ImportError as _exc:  # numpy (or the runtime package) is missing in the Python that runs the FMU
+except ImportError as _exc:  # numpy is missing in the Python that runs the FMU
     core = None
-    _MISSING = (f"glide FMU: the Python that runs this FMU ({sys.executable}, {sys.version.split()[0]}) cannot "
-                f"load the glide model: {_exc}. Install numpy into that Python (pip install numpy).")
+    _MISSING = common.missing_message(_exc)
 
 _CAUSALITY = {"input": Fmi3Causality.input, "parameter": Fmi3Causality.parameter, "output": Fmi3Causality.output,
               "local": Fmi3Causality.local}
 _VARIABILITY = {"continuous": Fmi3Variability.continuous, "discrete": Fmi3Variability.discrete,
                 "tunable": Fmi3Variability.tunable, "fixed": Fmi3Variability.fixed}
-_STATES = ("x", "z", "vx", "vz")
 
 
-def _load_spec(resources):
-    import json
-    import os
+class GlideSlave(common.SlaveHooks, Fmi3SlaveBase, ModelExchange, CoSimulation):  # hooks first: they override
+    missing = _MISSING
+    failure = core.StepFailed if core is not None else Exception
 
-    with open(os.path.join(resources, "glide_model.json"), encoding="utf-8") as fh:
-        return json.load(fh)
-
-
-class GlideSlave(Fmi3SlaveBase, ModelExchange, CoSimulation):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.author = "glide"
         self.description = ("glide: non-equilibrium glide of an animal glider (Yeaton, Socha & Ross 2017), "
                             "pitch as input")
-        spec = _load_spec(self.resources)
+        spec = common.load_spec(self.resources)
         de = spec["default_experiment"]
         self.default_experiment = DefaultExperiment(start_time=0.0, stop_time=de["stop_time"],
                                                     step_size=de["step_size"])
@@ -72,7 +66,7 @@ class GlideSlave(Fmi3SlaveBase, ModelExchange, CoSimulation):
                                            getter=lambda i=getter_name: self.get_event_indicators()[i]),
                                    has_event_indicator=True)
         units = {v["name"]: v["unit"] for v in spec["variables"]}
-        for i, name in enumerate(_STATES):
+        for i, name in enumerate(common.STATES):
             d_unit = {"x": "m/s", "z": "m/s", "vx": "m/s2", "vz": "m/s2"}[name]
             self.register_variable(Float64(f"der({name})", causality=Fmi3Causality.local,
                                            variability=Fmi3Variability.continuous, derivative=vr[name], unit=d_unit,
@@ -96,73 +90,29 @@ class GlideSlave(Fmi3SlaveBase, ModelExchange, CoSimulation):
         self.log(message, Fmi3Status.warning if level == "warning" else Fmi3Status.error)
 
     def _register(self, var):
-        name, kind = var["name"], var["type"]
-        m = self.model
-        if m is None:  # no model (missing numpy): the variables exist, their values are the start values
-            value = var["start"]
-            getter, setter = (lambda v=value: v), (lambda x: None)
-        elif var["causality"] == "output" and name not in _STATES:
-            getter, setter = (lambda n=name: m.outputs()[n]), None
+        getter, setter = common.accessors(self.model, var)  # states keep a setter: model exchange sets them
+        causality, variability = _CAUSALITY[var["causality"]], _VARIABILITY[var["variability"]]
+        if var["type"] == "Real":
+            extra = {"unit": var["unit"]} if var["unit"] else {}
+            v = Float64(var["name"], causality=causality, variability=variability, description=var["description"],
+                        getter=getter, setter=setter, **extra)
         else:
-            def setter(value, n=name, cast=float if kind == "Real" else bool):
-                setattr(m, n, cast(value))
-                m.changed()
-
-            getter = lambda n=name: getattr(m, n)  # noqa: E731
-            if var["causality"] == "output" and name not in _STATES:
-                setter = None
-        extra = {"unit": var["unit"]} if var["unit"] else {}
-        if kind == "Real":
-            v = Float64(name, causality=_CAUSALITY[var["causality"]], variability=_VARIABILITY[var["variability"]],
-                        description=var["description"], getter=getter, setter=setter, **extra)
-        else:
-            v = Boolean(name, causality=_CAUSALITY[var["causality"]], variability=_VARIABILITY[var["variability"]],
-                        description=var["description"], getter=getter, setter=setter)
+            v = Boolean(var["name"], causality=causality, variability=variability, description=var["description"],
+                        getter=getter, setter=setter)
         self.register_variable(v)
 
-    def _need_model(self):
-        if self.model is None:
-            raise RuntimeError(_MISSING)
-
-    def exit_initialization_mode(self):
-        self._need_model()
-        try:
-            self.model.start()
-        except core.StepFailed as exc:
-            raise ValueError(f"glide FMU: cannot initialize: {exc}") from None
-
     def do_step(self, current_time, step_size):
-        self._need_model()
-        try:
-            status = self.model.do_step(current_time, step_size)
-        except core.StepFailed as exc:
-            self.log(f"step at t = {current_time:g} refused: {exc}", Fmi3Status.error)
+        result = self._step(current_time, step_size)
+        if result == "refused":
             return Fmi3StepResult(status=Fmi3Status.error)
-        return Fmi3StepResult(status=Fmi3Status.ok, terminateSimulation=status == "stop")
+        return Fmi3StepResult(status=Fmi3Status.ok, terminateSimulation=result == "stop")
 
     # --- model exchange --------------------------------------------------------------------------------------
     def get_continuous_state_derivatives(self):
-        self._need_model()
-        try:
-            return self.model.derivatives()
-        except core.StepFailed as exc:
-            raise ValueError(f"glide FMU: {exc}") from None
+        return self._derivatives()
 
     def get_event_indicators(self):
-        self._need_model()
-        return self.model.event_indicators()
+        return self.model.event_indicators() if self.model is not None else [1.0, 1.0, 1.0]
 
     def update_discrete_states(self):
-        self._need_model()
-        try:
-            stop = self.model.update_discrete()
-        except core.StepFailed as exc:
-            raise ValueError(f"glide FMU: {exc}") from None
-        return Fmi3UpdateDiscreteStatesResult(terminateSimulation=stop)
-
-    def _get_fmu_state(self):
-        return {"model": self.model.state_dict()} if self.model is not None else {}
-
-    def _set_fmu_state(self, state):
-        if self.model is not None and "model" in state:
-            self.model.load_state(state["model"])
+        return Fmi3UpdateDiscreteStatesResult(terminateSimulation=self._update_discrete())

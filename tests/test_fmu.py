@@ -254,15 +254,11 @@ def test_bad_pitch_is_an_error_and_leaves_the_state_alone(fmus, bad):
 @pytest.mark.parametrize("name, value", [("mass", 0.0), ("area", -1.0), ("chord", 0.0), ("rho", -1.2),
                                          ("g", float("nan"))])
 def test_impossible_parameters_are_refused_naming_the_variable(fmus, name, value):
-    from fmpy.fmi1 import FMICallException
-
     for v in (2, 3):
-        with pytest.raises(FMICallException, match="fatal"):
-            FmuInstance(fmus["snake", v], start_values={name: value})
-        msgs = []
-        with pytest.raises(Exception):
-            simulate_fmu(str(fmus["snake", v]), stop_time=1.0, start_values={name: value}, debug_logging=True,
-                         logger=(lambda *a: msgs.append(a[-1])) if v == 2 else None)
+        # at initialization: logged, and every step refused
+        with FmuInstance(fmus["snake", v], start_values={name: value}) as f:
+            assert any(s == "error" and f"cannot initialize: parameter {name} = " in m for s, m in f.messages)
+            assert f.step(0.1) == (2 if v == 2 else 3)
         # during a run (tunable): the step is refused with the reason, the state stays
         with FmuInstance(fmus["snake", v], start_values=LAUNCH) as f:
             assert f.step(0.1) == 0
@@ -271,6 +267,20 @@ def test_impossible_parameters_are_refused_naming_the_variable(fmus, name, value
             assert f.step(0.1) == (2 if v == 2 else 3)
             assert any(f"parameter {name} = " in m for _, m in f.messages)
             assert f.values(("x", "z", "vx", "vz")) == before
+            assert math.isnan(f.get("lift"))
+
+
+def test_model_exchange_reports_bad_input_without_crashing(fmus):
+    with FmuInstance(fmus["snake", 3], kind="me", start_values=dict(LAUNCH, pitch=PITCH)) as f:
+        good = f.derivatives()
+        assert all(math.isfinite(d) for d in good)
+        f.set("pitch", float("nan"))
+        assert all(math.isnan(d) for d in f.derivatives())
+        f.derivatives()
+        errors = [m for s, m in f.messages if s == "error"]
+        assert len(errors) == 1 and "input pitch = nan" in errors[0]  # logged once, not at every call
+        f.set("pitch", PITCH)
+        assert f.derivatives() == good
 
 
 def test_state_rollback_serialisation_reset_and_instances(fmus):
@@ -327,28 +337,22 @@ def test_two_species_in_one_process_run_their_own_code(fmus):
 
 
 def test_missing_numpy_is_reported_through_the_logger(fmus, tmp_path):
-    """A host Python without numpy: the FMU instantiates and says what is missing, instead of crashing."""
+    """A host Python without numpy: the FMU instantiates, says what is missing and refuses steps, no crash."""
     code = f"""
 import sys
 from fmpy import extract, read_model_description
 import fmpy.fmi2
-from fmpy.fmi1 import FMICallException
 from glidecore.fmu.host import FmuInstance
 path = {str(fmus["snake", 2])!r}
 md, folder = read_model_description(path), extract(path)  # fmpy needs numpy for these
 for name in [m for m in sys.modules if m == "numpy" or m.startswith("numpy.")]:
     sys.modules[name] = None  # from here on, "import numpy" fails: the FMU's own imports cannot find it
-messages = []
-class Host(FmuInstance):
-    def _log2(self, env, instance, status, category, message):
-        messages.append(message.decode())
-try:
-    Host(path, unzipdir=folder, model_description=md)
-except FMICallException as exc:
-    print("refused:", exc)
-print("logged:", messages)
+with FmuInstance(path, unzipdir=folder, model_description=md) as f:
+    print("step:", f.step(0.1))
+    print("logged:", f.messages)
 """
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    out = r.stdout + r.stderr
-    assert "refused:" in r.stdout and "fatal" in r.stdout, out
-    assert "logged:" in r.stdout and "Install numpy into that Python" in r.stdout.split("logged:")[1], out
+    assert r.returncode == 0, r.stderr
+    assert "step: 2" in r.stdout, r.stdout  # fmi2Discard
+    logged = r.stdout.split("logged:")[1]
+    assert "Install numpy into that Python" in logged and "cannot load the glide model" in logged

@@ -5,8 +5,8 @@ An FMU holds, in ``resources/``:
 * the slave script (``fmu_src/slave_fmi2.py`` or ``slave_fmi3.py``) as a
   module named ``glide_<species>[_fmi3]_<hash>``, with a class of the same
   name (the modelIdentifier);
-* the runtime package ``glide_rt_<hash>``: copies of ``fmu_src/core.py`` and
-  of glidecore's ``system.py``, ``aero/tables.py`` and ``stepping.py`` (numpy
+* the runtime package ``glide_rt_<hash>``: copies of ``fmu_src/core.py``,
+  ``fmu_src/slave_common.py`` and of glidecore's ``system.py``, ``aero/tables.py`` and ``stepping.py`` (numpy
   only). Both names carry a hash of the glide version and the content, so
   that two FMUs in one process never load each other's code (Python caches
   modules by name);
@@ -30,7 +30,8 @@ from importlib import resources
 from pathlib import Path
 
 from .. import __version__
-from ..errors import OutputError, ParameterError
+from ..errors import ParameterError
+from ..io.output import output_folder
 from ..species import get_species
 from .spec import model_spec
 from .xml import complete_model_description
@@ -50,8 +51,9 @@ def _fmu_src_dir() -> Path:
 
 def runtime_sources() -> dict[str, str]:
     """The runtime package's files (name -> text): core.py from fmu_src and the numpy-only glidecore modules."""
-    out = {"__init__.py": '"""The glide model inside an FMU (copied from glidecore by glide fmu build)."""\n',
-           "core.py": (_fmu_src_dir() / "core.py").read_text(encoding="utf-8")}
+    out = {"__init__.py": '"""The glide model inside an FMU (copied from glidecore by glide fmu build)."""\n'}
+    for name in ("core.py", "slave_common.py"):
+        out[name] = (_fmu_src_dir() / name).read_text(encoding="utf-8")
     for src, name in RUNTIME_MODULES.items():
         out[name] = (_glidecore_dir() / src).read_text(encoding="utf-8")
     return out
@@ -109,13 +111,7 @@ def build_fmu(species, fmi: int = 2, out_dir=".", data_dir=None) -> Path:
         raise ParameterError(f"fmi must be 2 or 3, got {fmi!r}")
     sp = get_species(species)
     spec = model_spec(sp, data_dir)
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise OutputError(f"output folder {str(out)!r} is a file, not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputError(f"cannot create the output folder {str(out)!r}: {exc.strerror or exc}") from None
+    out = output_folder(out_dir)
 
     template = (_fmu_src_dir() / f"slave_fmi{fmi}.py").read_text(encoding="utf-8")
     rt = runtime_name()

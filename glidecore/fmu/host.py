@@ -73,12 +73,22 @@ class FmuInstance:
             self.fmu = cls(guid=self.md.guid, unzipDirectory=self.unzipdir, instanceName=name,
                            modelIdentifier=info.modelIdentifier)
             self.fmu.instantiate(loggingOn=logging, logMessage=self._log3)
-        self.fmu.enterInitializationMode(startTime=start_time) if self.fmi == 3 else self.fmu.enterInitializationMode()
-        for k, v in (start_values or {}).items():
-            self.set(k, v)
-        self.fmu.exitInitializationMode()
-        if self.fmi == 3 and kind == "me":
-            self.fmu.enterContinuousTimeMode()
+        try:
+            if self.fmi == 3:
+                self.fmu.enterInitializationMode(startTime=start_time)
+            else:
+                self.fmu.enterInitializationMode()
+            for k, v in (start_values or {}).items():
+                self.set(k, v)
+            self.fmu.exitInitializationMode()
+            if self.fmi == 3 and kind == "me":
+                self.fmu.enterContinuousTimeMode()
+        except BaseException:
+            # a refused initialization: the instance is not freed, since pythonfmu's binaries free their Python
+            # objects twice after a fatal error (its exception handler and its destructor both release them)
+            if self._own_dir:
+                shutil.rmtree(self.unzipdir, ignore_errors=True)
+            raise
 
     # --- logging -------------------------------------------------------------------------------------------
     def _log2(self, env, instance, status, category, message):

@@ -14,15 +14,14 @@ from __future__ import annotations
 import base64
 import json
 import logging
-import os
-import tempfile
 from importlib import resources
 from pathlib import Path
 
 from jinja2 import Environment, FileSystemLoader, StrictUndefined, select_autoescape
 
 from ..analysis.bifurcation import critical_points
-from ..errors import GlideError, OutputError
+from ..errors import GlideError
+from ..io.output import output_folder, write_atomic
 from ..species import REGISTRY, get_species
 from .plotting import bifurcation_figure, coefficient_figure, figure_png
 
@@ -41,38 +40,6 @@ def _env() -> Environment:
 
 def _png_uri(png: bytes) -> str:
     return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
-
-
-def output_folder(out_dir) -> Path:
-    """Create (if needed) and return the output folder, or raise OutputError saying why it cannot be used."""
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise OutputError(f"output folder {str(out)!r} is a file, not a folder: give a folder with --out DIR")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputError(f"cannot create the output folder {str(out)!r}: {exc.strerror or exc}") from None
-    if not os.access(out, os.W_OK | os.X_OK):
-        raise OutputError(f"output folder {str(out)!r} is not writable: give another folder with --out DIR")
-    return out
-
-
-def write_atomic(path: Path, data: str | bytes) -> Path:
-    """Write ``data`` to a temporary file beside ``path`` and rename it into place."""
-    path = Path(path)
-    mode = "wb" if isinstance(data, bytes) else "w"
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, mode, **({} if mode == "wb" else {"encoding": "utf-8"})) as fh:
-                fh.write(data)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-    except OSError as exc:
-        raise OutputError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
-    return path
 
 
 def species_context(sp, data_dir=None) -> dict:
