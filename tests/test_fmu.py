@@ -356,3 +356,21 @@ with FmuInstance(path, unzipdir=folder, model_description=md) as f:
     assert "step: 2" in r.stdout, r.stdout  # fmi2Discard
     logged = r.stdout.split("logged:")[1]
     assert "Install numpy into that Python" in logged and "cannot load the glide model" in logged
+
+
+def test_building_after_running_fmus_in_the_same_process(fmus, tmp_path):
+    """An FMU that ran here put its own copy of pythonfmu(3) on sys.path; a later build still gets binaries."""
+    import sys as _sys
+
+    for v in (2, 3):
+        with FmuInstance(fmus["snake", v]) as f:
+            f.step(0.1)
+        name = "pythonfmu" if v == 2 else "pythonfmu3"
+        for k in [k for k in _sys.modules if k == name or k.startswith(name + ".")]:
+            del _sys.modules[k]  # as if the FMU's embedded copy had been the first one imported
+        with FmuInstance(fmus["snake", v]) as f:
+            f.step(0.1)
+        p = build_fmu("constant", v, tmp_path)
+        with zipfile.ZipFile(p) as z:
+            assert any(n.startswith("binaries/") and n.endswith(".so") for n in z.namelist())
+        assert validate_fmu(str(p)) == []

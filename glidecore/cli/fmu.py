@@ -26,6 +26,42 @@ def cmd_fmu_build(args) -> int:
     return 0
 
 
+def cmd_fmu_controller(args) -> int:
+    import math
+
+    from ..fmu.controller import build_controller, design_pi
+    from .common import pitch_rad
+
+    d = design_pi(args.species, pitch_rad(args.pitch), args.equilibrium, args.units, args.step)
+    path = build_controller(d, args.out)
+    if args.json:
+        print(dump({"fmu": str(path), "design": d.as_dict()}))
+        return 0
+    print(f"{path}: PI controller holding the {d.equilibrium_type} of {d.species} at glide angle "
+          f"{math.degrees(d.gamma_ref):.4f} deg, pitch trim {math.degrees(d.pitch_trim):g} deg")
+    print(f"  kp = {d.kp:.6g}, ki = {d.ki:.6g} ({d.units} units, step {d.step:g})")
+    print("  open-loop poles:   " + ", ".join(f"{z.real:.4g}{z.imag:+.4g}j" for z in d.open_loop_poles))
+    print("  closed-loop poles: " + ", ".join(f"{z.real:.4g}{z.imag:+.4g}j" for z in d.closed_loop_poles))
+    print(f"  co-simulated (sampled, one step delay): largest |z| = {max(d.discrete_poles_abs):.6f} < 1")
+    return 0
+
+
+def cmd_fmu_crosscheck(args) -> int:
+    from ..fmu.crosscheck import write_crosscheck
+    from ..species import get_species
+
+    folders = write_crosscheck(get_species(args.species).id, args.out)
+    if args.json:
+        print(dump([str(f) for f in folders]))
+    else:
+        for f in folders:
+            print(f)
+        if not folders:
+            print(f"no library scenario of {args.species} fits the cross-check rules (FMI 2 CS, one launch, "
+                  "constant or stepped pitch)")
+    return 0
+
+
 def add_parsers(sub) -> None:
     """Register ``glide fmu`` and its subcommands."""
     f = sub.add_parser("fmu", help="build the glide model as FMUs",
@@ -47,3 +83,34 @@ def add_parsers(sub) -> None:
     s.add_argument("--out", default=".", metavar="DIR", help="output folder (default: the current folder)")
     s.add_argument("--json", action="store_true", help="print the written paths as JSON")
     s.set_defaults(func=cmd_fmu_build)
+
+    s = fsub.add_parser("build-controller", help="a PI pitch controller FMU designed with python-control",
+                        description="Design a PI controller of the glide angle (pitch = trim + kp e + ki "
+                                    "integral e, e = gamma - gamma_ref) that holds an equilibrium of SPECIES at "
+                                    "--pitch, with python-control on the linearised glide system, checked in "
+                                    "discrete time at --step with the one-step delay of a co-simulation; write "
+                                    "glide_pi_controller.fmu (FMI 2 CS: input gamma, output pitch, parameters kp, "
+                                    "ki, gamma_ref, pitch_trim, pitch_min, pitch_max).\n\nJSON: {fmu, design: "
+                                    "{kp, ki, gamma_ref_deg, pitch_trim_deg, open_loop_poles, closed_loop_poles, "
+                                    "discrete_poles_abs, ...}}.")
+    s.add_argument("species", metavar="SPECIES")
+    data_argument(s)
+    s.add_argument("--pitch", type=float, required=True, metavar="DEG", help="trim pitch in degrees")
+    s.add_argument("--equilibrium", choices=("saddle", "stable"), default="saddle", help="which to hold")
+    s.add_argument("--units", choices=("physical", "rescaled"), default="physical")
+    s.add_argument("--step", type=float, default=0.01, help="communication step (s, or rescaled)")
+    s.add_argument("--out", default=".", metavar="DIR")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=cmd_fmu_controller)
+
+    s = fsub.add_parser("crosscheck", help="FMI cross-check files of a species' scenarios",
+                        description="Write, per library scenario of SPECIES that fits (FMI 2 CS, one launch, "
+                                    "constant or stepped pitch), the files of the FMI Cross-Check rules: "
+                                    "<Model>.fmu (the scenario's start values built in), <Model>_in.csv (pitch), "
+                                    "<Model>_ref.csv (glidecore.simulate), <Model>_ref.opt, in "
+                                    "fmus/2.0/cs/<platform>/glide/<version>/<Model>/.\n\nJSON: the folders.")
+    s.add_argument("species", metavar="SPECIES")
+    data_argument(s)
+    s.add_argument("--out", required=True, metavar="DIR")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=cmd_fmu_crosscheck)

@@ -10,7 +10,7 @@ import sys
 
 from .. import __version__
 from ..errors import GlideError
-from . import commands, dynamics, fmu
+from . import commands, dynamics, fmu, scenarios
 from .common import Parser, data_argument
 
 DESCRIPTION = """\
@@ -33,6 +33,7 @@ def build_parser() -> Parser:
     commands.add_parsers(sub)
     dynamics.add_parsers(sub)
     fmu.add_parsers(sub)
+    scenarios.add_parsers(sub)
     return p
 
 

@@ -26,11 +26,13 @@ import re
 import shutil
 import sys
 import tempfile
+import zipfile
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
 from .. import __version__
-from ..errors import ParameterError
+from ..errors import OutputError, ParameterError
 from ..io.output import output_folder
 from ..species import get_species
 from .spec import model_spec
@@ -92,7 +94,41 @@ def fmu_filename(species_id: str, fmi: int) -> str:
     return f"glide_{_safe(species_id)}.fmu" if fmi == 2 else f"glide_{_safe(species_id)}_fmi3.fmu"
 
 
-def build_fmu(species, fmi: int = 2, out_dir=".", data_dir=None) -> Path:
+@dataclass(frozen=True)
+class BuildPlan:
+    """What an FMU of a species will contain: its spec, slave script and names (decided before building)."""
+
+    species_id: str
+    fmi: int
+    spec: dict
+    spec_text: str
+    runtime: str
+    model_id: str
+    script: str
+
+    @property
+    def filename(self) -> str:
+        return fmu_filename(self.species_id, self.fmi)
+
+
+def plan_fmu(species, fmi: int = 2, data_dir=None, overrides: dict | None = None) -> BuildPlan:
+    """The FMU of ``species`` as it would be built: the model identifier hashes version, code and data, so a
+    cache keyed on it is rebuilt exactly when the source or the data change."""
+    if fmi not in FMI_VERSIONS:
+        raise ParameterError(f"fmi must be 2 or 3, got {fmi!r}")
+    sp = get_species(species)
+    spec = model_spec(sp, data_dir, overrides)
+    template = (_fmu_src_dir() / f"slave_fmi{fmi}.py").read_text(encoding="utf-8")
+    rt = runtime_name()
+    spec_text = json.dumps(spec, indent=1, allow_nan=False)
+    tag = _hash(rt, template, spec_text)
+    model_id = f"glide_{_safe(sp.id)}{'_fmi3' if fmi == 3 else ''}_{tag}"
+    script = template.replace("GLIDE_RUNTIME", rt).replace("GlideSlave", model_id)
+    return BuildPlan(sp.id, fmi, spec, spec_text, rt, model_id, script)
+
+
+def build_fmu(species, fmi: int = 2, out_dir=".", data_dir=None, overrides: dict | None = None,
+              filename: str | None = None) -> Path:
     """Build the FMU of ``species`` and return its path.
 
     Parameters
@@ -106,43 +142,67 @@ def build_fmu(species, fmi: int = 2, out_dir=".", data_dir=None) -> Path:
         Folder for ``glide_<species>.fmu`` / ``glide_<species>_fmi3.fmu`` (created if needed).
     data_dir : path-like, optional
         Data folder (default: the data installed with glide).
+    overrides : dict, optional
+        Start values of parameters to build in (names as in the FMU: vx0, z0, rescaled, ...).
+    filename : str, optional
+        Name of the FMU file (default ``glide_<species>[_fmi3].fmu``).
     """
-    if fmi not in FMI_VERSIONS:
-        raise ParameterError(f"fmi must be 2 or 3, got {fmi!r}")
-    sp = get_species(species)
-    spec = model_spec(sp, data_dir)
+    plan = plan_fmu(species, fmi, data_dir, overrides)
     out = output_folder(out_dir)
+    return _build(plan, out / (filename or plan.filename))
 
-    template = (_fmu_src_dir() / f"slave_fmi{fmi}.py").read_text(encoding="utf-8")
-    rt = runtime_name()
-    spec_text = json.dumps(spec, indent=1, allow_nan=False)
-    tag = _hash(rt, template, spec_text)
-    model_id = f"glide_{_safe(sp.id)}{'_fmi3' if fmi == 3 else ''}_{tag}"
-    script = template.replace("GLIDE_RUNTIME", rt).replace("GlideSlave", model_id)
-    target = out / fmu_filename(sp.id, fmi)
 
+def _builder(fmi: int):
+    """pythonfmu's or pythonfmu3's FmuBuilder, from the installed package.
+
+    Every FMU that runs in this process carries its own copy of pythonfmu(3) and puts it on ``sys.path``; if
+    that copy was imported first, its builder finds no binaries (its folder is a deleted temporary one) and
+    writes FMUs without them. Such copies are dropped and the installed package imported instead.
+    """
+    import importlib
+
+    name = "pythonfmu" if fmi == 2 else "pythonfmu3"
+
+    def usable(mod):
+        return (Path(mod.__file__).parent / "resources" / "binaries").is_dir()
+
+    mod = sys.modules.get(name)
+    if mod is not None and not usable(mod):
+        for key in [k for k in sys.modules if k == name or k.startswith(name + ".")]:
+            del sys.modules[key]
+        saved = list(sys.path)
+        sys.path[:] = [p for p in sys.path if not (Path(p) / name).is_dir() or "site-packages" in p]
+        try:
+            mod = importlib.import_module(name)
+        finally:
+            sys.path[:] = saved
+    mod = importlib.import_module(name)
+    if not usable(mod):
+        raise OutputError(f"{name} at {mod.__file__} has no prebuilt binaries; reinstall {name}")
+    return importlib.import_module(f"{name}.builder").FmuBuilder
+
+
+def _build(plan: BuildPlan, target: Path) -> Path:
+    model_id, rt, fmi, spec = plan.model_id, plan.runtime, plan.fmi, plan.spec
     with tempfile.TemporaryDirectory(prefix="glide_fmu_") as tmp:
         tmp = Path(tmp)
         src = tmp / "src"
         src.mkdir()
-        (src / f"{model_id}.py").write_text(script, encoding="utf-8")
+        (src / f"{model_id}.py").write_text(plan.script, encoding="utf-8")
         files = tmp / "files"
         files.mkdir()
         pkg = write_runtime_package(files)
-        (files / "glide_model.json").write_text(spec_text, encoding="utf-8")
+        (files / "glide_model.json").write_text(plan.spec_text, encoding="utf-8")
         built = tmp / f"{model_id}.fmu"
         added = [str(src), str(files)]
         sys.path[:0] = added
         try:
+            FmuBuilder = _builder(fmi)
             if fmi == 2:
-                from pythonfmu import FmuBuilder
-
                 FmuBuilder.build_FMU(src / f"{model_id}.py", dest=built, project_files=[pkg, files / "glide_model.json"],
                                      canGetAndSetFMUstate=True, canSerializeFMUstate=True,
                                      canHandleVariableCommunicationStepSize=True, needsExecutionTool=True)
             else:
-                from pythonfmu3 import FmuBuilder
-
                 FmuBuilder.build_FMU(src / f"{model_id}.py", dest=tmp, project_files=[pkg, files / "glide_model.json"],
                                      canGetAndSetFMUState=True, canSerializeFMUState=True,
                                      canHandleVariableCommunicationStepSize=True, needsExecutionTool=True)
@@ -156,6 +216,10 @@ def build_fmu(species, fmi: int = 2, out_dir=".", data_dir=None) -> Path:
                 if name == model_id or name == rt or name.startswith(rt + "."):
                     del sys.modules[name]
         complete_model_description(built, spec, fmi)
+        with zipfile.ZipFile(built) as z:
+            if not any(n.startswith("binaries/") for n in z.namelist()):
+                raise OutputError(f"the FMU built for {plan.species_id} has no binaries: pythonfmu's builder did "
+                                  "not find its own; reinstall pythonfmu / pythonfmu3")
         tmp_target = target.with_name(f".{target.name}.tmp")
         shutil.move(str(built), tmp_target)
         tmp_target.replace(target)
@@ -173,4 +237,27 @@ def build_all(fmi_versions=FMI_VERSIONS, out_dir=".", data_dir=None, species=Non
     return [build_fmu(s, v, out_dir, data_dir) for s, v in tqdm(jobs, desc="FMUs", unit="FMU", disable=not progress)]
 
 
-__all__ = ["build_fmu", "build_all", "fmu_filename", "runtime_name", "write_runtime_package", "FMI_VERSIONS"]
+def cache_dir() -> Path:
+    """Where built FMUs are kept for reuse: ``$GLIDE_CACHE``, else ``~/.cache/glide`` (``$XDG_CACHE_HOME``)."""
+    import os
+
+    env = os.environ.get("GLIDE_CACHE")
+    if env:
+        return Path(env).expanduser()
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "glide"
+
+
+def cached_fmu(species, fmi: int = 2, data_dir=None, folder=None) -> Path:
+    """The FMU of ``species``, built once per content (glide version, code, species data) and then reused."""
+    plan = plan_fmu(species, fmi, data_dir)
+    where = output_folder(Path(folder) if folder is not None else cache_dir() / "fmus") / plan.model_id
+    target = where / plan.filename
+    if not target.is_file():
+        output_folder(where)
+        _build(plan, target)
+    return target
+
+
+__all__ = ["build_fmu", "build_all", "cached_fmu", "plan_fmu", "fmu_filename", "runtime_name",
+           "write_runtime_package", "FMI_VERSIONS"]

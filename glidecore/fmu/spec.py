@@ -85,8 +85,12 @@ def default_launch(tables, speed: float) -> tuple[float, float]:
     return speed * math.cos(gamma), -speed * math.sin(gamma)
 
 
-def model_spec(species, data_dir=None) -> dict:
-    """Everything the FMU of ``species`` (id, species file or Species) carries besides code, JSON-ready."""
+def model_spec(species, data_dir=None, overrides: dict | None = None) -> dict:
+    """Everything the FMU of ``species`` (id, species file or Species) carries besides code, JSON-ready.
+
+    ``overrides`` replaces start values of parameters (e.g. an initial state for a cross-check FMU that
+    must run as it is, without start values from the host).
+    """
     sp = get_species(species)
     model = sp.coefficients(data_dir)
     summary = sp.as_dict(data_dir)
@@ -109,6 +113,11 @@ def model_spec(species, data_dir=None) -> dict:
         experiment = {"stop_time": 30.0, "step_size": 0.01}
     defaults = {"mass": mass, "area": area, "chord": chord, "rho": RHO_AIR, "g": G, "x0": 0.0, "z0": 0.0,
                 "vx0": vx0, "vz0": vz0, "rescaled": not sized, "strict": False}
+    parameters = [v[0] for v in VARIABLES if v[2] == "parameter"]
+    unknown = sorted(set(overrides or {}) - set(parameters))
+    if unknown:
+        raise ParameterError(f"no parameter named {unknown}; the parameters are {parameters}")
+    defaults.update(overrides or {})
     variables = []
     for name, kind, causality, variability, unit, display, description in VARIABLES:
         start = defaults.get(name, 0.0 if kind == "Real" else False)

@@ -1,0 +1,154 @@
+"""Run scenarios on the glide FMUs in fmpy and libcosim, compare with the analysis, write CSVs and plots."""
+
+from __future__ import annotations
+
+import csv
+import io
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..fmu.build import cached_fmu
+from ..io.output import output_folder, write_atomic
+from .checks import CHECKS, Outcome
+from .hosts import HOST_RUNNERS, Run
+from .spec import Scenario, library, load_scenario
+
+
+@dataclass
+class ScenarioResult:
+    """One scenario on one host: passed or not, expected vs measured, and the files written."""
+
+    name: str
+    species: str
+    host: str
+    fmi: str
+    passed: bool
+    expected: dict
+    measured: dict
+    tolerance: dict
+    csv: list = field(default_factory=list)
+    plot: list = field(default_factory=list)
+    note: str = ""
+
+    def as_dict(self) -> dict:
+        """JSON-ready (one item of ``glide scenarios run --json``)."""
+        return {"name": self.name, "species": self.species, "host": self.host, "fmi": self.fmi,
+                "passed": self.passed, "expected": _plain(self.expected), "measured": _plain(self.measured),
+                "tolerance": _plain(self.tolerance), "csv": self.csv, "plot": self.plot, "note": self.note}
+
+
+def _plain(d):
+    if isinstance(d, dict):
+        return {k: _plain(v) for k, v in d.items()}
+    if isinstance(d, (list, tuple)):
+        return [_plain(v) for v in d]
+    if isinstance(d, (np.floating, np.integer, np.bool_)):
+        return d.item()
+    if isinstance(d, float) and not np.isfinite(d):
+        return None
+    return d
+
+
+class _Launcher:
+    """What a check calls to run one launch: the FMU, the host, and the scenario's units for the launch."""
+
+    def __init__(self, scenario: Scenario, host: str, fmu: Path):
+        self.scenario, self.host, self.fmu = scenario, host, fmu
+        self.runs: list[Run] = []
+
+    def __call__(self, launch: dict, stop_time=None) -> Run:
+        run = HOST_RUNNERS[self.host](self.fmu, self.scenario, launch, stop_time)
+        self.runs.append(run)
+        return run
+
+
+def _csv_text(run: Run) -> str:
+    buf = io.StringIO()
+    cols = run.columns()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(list(cols))
+    for row in zip(*cols.values()):
+        w.writerow([f"{float(v):.12g}" for v in row])
+    return buf.getvalue()
+
+
+def _plot_png(scenario: Scenario, runs: list[Run], outcome: Outcome) -> bytes:
+    from matplotlib.figure import Figure
+
+    from ..report.plotting import figure_png
+
+    units = "rescaled" if scenario.units == "rescaled" else "s"
+    vunit = "rescaled" if scenario.units == "rescaled" else "m/s"
+    fig = Figure(figsize=(10, 3.6))
+    a1, a2, a3 = fig.subplots(1, 3)
+    for k, r in enumerate(runs):
+        lab = r.label or (f"run {chr(97 + k)}" if len(runs) > 1 else "FMU")
+        line, = a1.plot(r.t, np.degrees(r["gamma"]), lw=1.2, label=f"glide angle, {lab}")
+        a1.plot(r.t, np.degrees(r["pitch"]), "--", lw=1, color=line.get_color(), label=f"pitch, {lab}")
+        a2.plot(r.t, r["v"], lw=1.2, color=line.get_color(), label=lab)
+        a3.plot(r["vx"], r["vz"], lw=1.2, color=line.get_color(), label=lab)
+        a3.plot(r["vx"][0], r["vz"][0], "o", ms=4, color=line.get_color())
+    for key in ("gamma_deg", "final_gamma_deg", "end_gamma_deg"):
+        if isinstance(outcome.expected.get(key), float):
+            a1.axhline(outcome.expected[key], color="0.3", lw=0.8, ls=":", label=f"expected ({key})")
+    a1.set_xlabel(f"time ({units})")
+    a1.set_ylabel("angle (deg)")
+    a2.set_xlabel(f"time ({units})")
+    a2.set_ylabel(f"speed ({vunit})")
+    a3.set_xlabel(f"horizontal velocity vx ({vunit})")
+    a3.set_ylabel(f"vertical velocity vz ({vunit})")
+    a3.set_title("velocity polar diagram (o: launch)", fontsize=9)
+    for a in (a1, a2, a3):
+        a.grid(alpha=0.3)
+        a.legend(fontsize=7, frameon=False)
+    fig.suptitle(f"{scenario.name}: {'passed' if outcome.passed else 'FAILED'}", fontsize=10)
+    fig.tight_layout()
+    return figure_png(fig)
+
+
+def run_scenario(scenario: Scenario, host: str, out_dir=None, fmu_folder=None) -> ScenarioResult:
+    """Build (or reuse) the FMU, run the scenario's check on ``host``, write its CSVs and plot into ``out_dir``."""
+    fmu = cached_fmu(scenario.species, scenario.fmi, folder=fmu_folder)
+    launcher = _Launcher(scenario, host, fmu)
+    outcome = CHECKS[scenario.expect["kind"]](scenario, launcher)
+    res = ScenarioResult(scenario.name, scenario.species, host, scenario.fmu, outcome.passed, outcome.expected,
+                         outcome.measured, outcome.tolerance, note=outcome.note)
+    if out_dir is not None and launcher.runs:
+        out = output_folder(out_dir)
+        for k, r in enumerate(launcher.runs):
+            suffix = "" if len(launcher.runs) == 1 else f"_{chr(97 + k)}"
+            p = write_atomic(out / f"{scenario.name}__{host}{suffix}.csv", _csv_text(r))
+            res.csv.append(p.name)
+        p = write_atomic(out / f"{scenario.name}__{host}.png", _plot_png(scenario, launcher.runs, outcome))
+        res.plot.append(p.name)
+    return res
+
+
+def select(names=None) -> list[Scenario]:
+    """Scenarios by name from the library, or from .toml paths; all of the library by default."""
+    lib = library()
+    if not names:
+        return list(lib.values())
+    out = []
+    for n in names:
+        if n in lib:
+            out.append(lib[n])
+        elif str(n).endswith(".toml"):
+            out.append(load_scenario(n))
+        else:
+            from ..errors import ParameterError
+
+            raise ParameterError(f"unknown scenario {n!r}: see `glide scenarios list` (or give a .toml file)")
+    return out
+
+
+def run_scenarios(names=None, hosts=("fmpy", "libcosim"), out_dir=None, progress: bool = False,
+                  fmu_folder=None) -> list[ScenarioResult]:
+    """Every selected scenario on every requested host it names."""
+    from tqdm import tqdm
+
+    jobs = [(s, h) for s in select(names) for h in s.hosts if h in hosts]
+    return [run_scenario(s, h, out_dir, fmu_folder)
+            for s, h in tqdm(jobs, desc="scenarios", unit="run", disable=not progress)]
