@@ -76,3 +76,18 @@ def model(sid):
     if sid not in _MODELS:
         _MODELS[sid] = get_species(sid).coefficients()
     return _MODELS[sid]
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_sessionfinish(session, exitstatus):
+    session.config._glide_exitstatus = int(exitstatus)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    """End the test process around pythonfmu's exit-time use-after-free (glidecore/fmu/process_exit.py): the
+    summary is printed by now; with an FMU binary loaded, leave with os._exit and the session's status."""
+    from glidecore.fmu.process_exit import exit_process, fmu_binaries_loaded
+
+    if fmu_binaries_loaded() and hasattr(config, "_glide_exitstatus"):
+        exit_process(config._glide_exitstatus)

@@ -5,6 +5,6 @@ report) and :mod:`.dynamics` (equilibria, bifurcation, linearize, orbits, basins
 only :mod:`.common`.
 """
 
-from .main import build_parser, main
+from .main import build_parser, console, main
 
-__all__ = ["build_parser", "main"]
+__all__ = ["build_parser", "console", "main"]

@@ -1,7 +1,5 @@
 """``python -m glidecore.cli``: the same as the ``glide`` command."""
 
-import sys
+from .main import console
 
-from .main import main
-
-sys.exit(main())
+console()

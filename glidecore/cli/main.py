@@ -48,3 +48,12 @@ def main(argv=None) -> int:
         return 2
     except BrokenPipeError:  # e.g. `glide simulate ... --csv | head`
         return 0
+
+
+def console() -> None:
+    """The ``glide`` console script: :func:`main`, then exit around pythonfmu's teardown bug when an FMU ran
+    (:mod:`glidecore.fmu.process_exit`)."""
+    code = main()
+    from ..fmu.process_exit import exit_process
+
+    exit_process(code)
