@@ -108,23 +108,32 @@ def test_rescaled_units(fmus):
     assert r["lift"][-1] == pytest.approx((r["vx"][-1] ** 2 + r["vz"][-1] ** 2) * r["cl"][-1], rel=1e-12)
 
 
-def test_libcosim_runs_the_fmu_with_the_same_results(fmus):
+NS = 1_000_000_000  # libcosim's time unit: ns
+
+
+def _libcosim(fmu, step):
+    """One instance of ``fmu`` in a libcosim execution with a last-value observer: (execution, index,
+    value references by name, observer)."""
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
     from libcosimpy.CosimSlave import CosimLocalSlave
 
     log_output_level(CosimLogLevel.ERROR)
-    ns = 1_000_000_000
-    ex = CosimExecution.from_step_size(step_size=int(0.01 * ns))
-    idx = ex.add_local_slave(CosimLocalSlave(fmu_path=str(fmus["snake", 2]), instance_name="glider"))
+    ex = CosimExecution.from_step_size(step_size=int(step * NS))
+    idx = ex.add_local_slave(CosimLocalSlave(fmu_path=str(fmu), instance_name="glider"))
     vr = {v.name.decode(): v.reference for v in ex.slave_variables(idx)}
     last = CosimObserver.create_last_value()
     ex.add_observer(observer=last)
+    return ex, idx, vr, last
+
+
+def test_libcosim_runs_the_fmu_with_the_same_results(fmus):
+    ex, idx, vr, last = _libcosim(fmus["snake", 2], 0.01)
     ex.real_initial_value(idx, vr["vx0"], 4.0)
     ex.real_initial_value(idx, vr["vz0"], -1.0)
     ex.real_initial_value(idx, vr["pitch"], PITCH)
-    assert ex.simulate_until(target_time=10 * ns)
+    assert ex.simulate_until(target_time=10 * NS)
     got = last.last_real_values(idx, [vr["x"], vr["z"], vr["vx"], vr["vz"]])
     ref = g.simulate(SNAKE, (4.0, -1.0), PITCH, physical=True, t_max=10.0)
     assert _rel(got, [ref.x[-1], ref.z[-1], ref.vx[-1], ref.vz[-1]]) < 1e-6
@@ -181,21 +190,10 @@ def test_landing_in_model_exchange(fmus):
 
 
 def test_libcosim_survives_a_landing(fmus):
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy.CosimSlave import CosimLocalSlave
-
-    log_output_level(CosimLogLevel.ERROR)
-    ns = 1_000_000_000
-    ex = CosimExecution.from_step_size(step_size=int(0.05 * ns))
-    idx = ex.add_local_slave(CosimLocalSlave(fmu_path=str(fmus["snake", 2]), instance_name="glider"))
-    vr = {v.name.decode(): v.reference for v in ex.slave_variables(idx)}
-    last = CosimObserver.create_last_value()
-    ex.add_observer(observer=last)
+    ex, idx, vr, last = _libcosim(fmus["snake", 2], 0.05)
     for k, val in dict(LAUNCH, z0=10.0, pitch=PITCH).items():
         ex.real_initial_value(idx, vr[k], val)
-    ex.simulate_until(target_time=60 * ns)  # stops (returns False) at the step after touchdown: no crash
+    ex.simulate_until(target_time=60 * NS)  # stops (returns False) at the step after touchdown: no crash
     t_true, y_true = _exact_touchdown()
     x, t_land = last.last_real_values(idx, [vr["x"], vr["landing_time"]])
     assert last.last_boolean_values(idx, [vr["landed"]]) == [True]

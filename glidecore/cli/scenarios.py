@@ -61,8 +61,7 @@ def cmd_run(args) -> int:
             e, m, t = summary(kinds.get(r.name, "settle"), r)
             print(f"{r.name:<36} {r.host:<9} {'pass' if r.passed else 'FAIL':<7} {e} | {m} | {t}")
         failed = [r for r in results if not r.passed]
-        print(f"{len(results) - len(failed)} of {len(results)} runs passed" + (f"; output in {args.out}" if args.out
-                                                                                else ""))
+        print(f"{len(results) - len(failed)} of {len(results)} runs passed; CSVs and plots in {args.out}")
     return 0 if all(r.passed for r in results) else 1
 
 
@@ -93,6 +92,7 @@ def add_parsers(sub) -> None:
     data_argument(s)
     s.add_argument("--host", choices=("fmpy", "libcosim", "all"), default="all",
                    help="only this host (default: every host a scenario names)")
-    s.add_argument("--out", default=None, metavar="DIR", help="folder for the CSVs and plots")
+    s.add_argument("--out", default="scenario_runs", metavar="DIR",
+                   help="folder for the CSVs and plots (default: scenario_runs)")
     s.add_argument("--json", action="store_true", help="machine-readable output (keys in the description)")
     s.set_defaults(func=cmd_run)
