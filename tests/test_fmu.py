@@ -372,3 +372,17 @@ def test_building_after_running_fmus_in_the_same_process(fmus, tmp_path):
         with zipfile.ZipFile(p) as z:
             assert any(n.startswith("binaries/") and n.endswith(".so") for n in z.namelist())
         assert validate_fmu(str(p)) == []
+
+
+def test_rebuilding_an_fmu_that_ran_in_this_process(tmp_path):
+    """The same model id built again after an instance of it ran here: the builder must see the new script,
+    not the slave module the running FMU left in sys.modules (bound to the FMU's own pythonfmu copy)."""
+    for v in (2, 3):
+        first = build_fmu("constant", v, tmp_path / f"a{v}")
+        name = "pythonfmu" if v == 2 else "pythonfmu3"
+        for key in [k for k in sys.modules if k == name or k.startswith(name + ".")]:
+            del sys.modules[key]  # as in a process that runs an FMU before it builds one: the FMU's copy loads
+        with FmuInstance(first, start_values={"vx0": 1.0, "vz0": 0.0}) as f:
+            assert f.step(0.1) == 0
+        again = build_fmu("constant", v, tmp_path / f"b{v}")
+        assert validate_fmu(str(again)) == [] and again.name == first.name

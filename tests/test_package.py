@@ -21,7 +21,8 @@ SHARED = REPO.parent / "shared" / "data"
 
 #: rank of each layer: a module may import only modules of its own rank or below
 RANKS = {"errors": 0, "checks": 0, "scaling": 0, "io": 0, "aero": 1, "species": 2, "system": 3, "simulation": 3,
-         "trajectories": 3, "stepping": 3, "analysis": 4, "report": 5, "cli": 5, "fmu": 5}
+         "trajectories": 3, "stepping": 3, "analysis": 4, "report": 5, "fmu": 5,
+         "scenarios": 6, "cli": 7}
 
 
 def _modules():
@@ -59,7 +60,7 @@ def _rank(parts):
 
 
 def test_dependencies_point_one_way():
-    """cli, report, fmu -> analysis -> system -> species -> aero -> io: never upwards, and the command modules
+    """cli -> scenarios -> report, fmu -> analysis -> system -> species -> aero -> io: never upwards, and the command modules
     of the CLI do not import each other."""
     bad = []
     for path, parts in _modules():

@@ -56,7 +56,7 @@ def test_closed_loop_gives_the_same_result_in_libcosim_and_fmpy(fmu_cache, tmp_p
 
 
 def test_crosscheck_files_reproduce_with_fmpy_simulate(tmp_path):
-    from glidecore.fmu.crosscheck import compare, write_crosscheck
+    from glidecore.scenarios.crosscheck import compare, write_crosscheck
 
     folders = write_crosscheck("snake", tmp_path)
     assert {f.name for f in folders} == {"glide_settle_snake", "glide_step_snake", "glide_landing_snake"}

@@ -47,7 +47,7 @@ def cmd_fmu_controller(args) -> int:
 
 
 def cmd_fmu_crosscheck(args) -> int:
-    from ..fmu.crosscheck import write_crosscheck
+    from ..scenarios.crosscheck import write_crosscheck
     from ..species import get_species
 
     folders = write_crosscheck(get_species(args.species).id, args.out)

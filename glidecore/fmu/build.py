@@ -182,6 +182,13 @@ def _builder(fmi: int):
     return importlib.import_module(f"{name}.builder").FmuBuilder
 
 
+def _forget_modules(model_id: str, runtime: str) -> None:
+    """Drop an FMU's slave module and runtime package from ``sys.modules`` (instances keep their objects)."""
+    for name in list(sys.modules):
+        if name == model_id or name == runtime or name.startswith(runtime + "."):
+            del sys.modules[name]
+
+
 def _build(plan: BuildPlan, target: Path) -> Path:
     model_id, rt, fmi, spec = plan.model_id, plan.runtime, plan.fmi, plan.spec
     with tempfile.TemporaryDirectory(prefix="glide_fmu_") as tmp:
@@ -195,6 +202,9 @@ def _build(plan: BuildPlan, target: Path) -> Path:
         (files / "glide_model.json").write_text(plan.spec_text, encoding="utf-8")
         built = tmp / f"{model_id}.fmu"
         added = [str(src), str(files)]
+        # an FMU with this model id that ran in this process left its slave module (bound to the FMU's own
+        # pythonfmu copy) in sys.modules; the builder would inspect that one and find no slave class of its own
+        _forget_modules(model_id, rt)
         sys.path[:0] = added
         try:
             FmuBuilder = _builder(fmi)
@@ -212,9 +222,7 @@ def _build(plan: BuildPlan, target: Path) -> Path:
                     sys.path.remove(p)
             # the builders import the script and the runtime package from the build folder: forget them, so
             # that an FMU loaded later in this process runs its own copy
-            for name in list(sys.modules):
-                if name == model_id or name == rt or name.startswith(rt + "."):
-                    del sys.modules[name]
+            _forget_modules(model_id, rt)
         complete_model_description(built, spec, fmi)
         with zipfile.ZipFile(built) as z:
             if not any(n.startswith("binaries/") for n in z.namelist()):

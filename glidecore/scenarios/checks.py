@@ -49,7 +49,7 @@ class Units:
 
 
 @lru_cache(maxsize=64)
-def _spec_defaults(species: str) -> dict:
+def spec_defaults(species: str) -> dict:
     from ..fmu.spec import model_spec
 
     return model_spec(species)["defaults"]
@@ -59,7 +59,7 @@ def units_of(scenario) -> Units:
     """The FMU's own scales for the scenario: eps = rho c S / (2 m) from its default and given parameters."""
     if scenario.units == "rescaled":
         return Units()
-    p = dict(_spec_defaults(scenario.species))
+    p = dict(spec_defaults(scenario.species))
     p.update({k: v for k, v in scenario.parameters.items() if k != "strict"})
     eps = p["rho"] * p["chord"] * p["area"] / (2.0 * p["mass"])
     return Units(V=math.sqrt(p["chord"] * p["g"] / eps), T=math.sqrt(p["chord"] / (p["g"] * eps)))
@@ -352,7 +352,7 @@ def check_landing(scenario, run_launch) -> Outcome:
         raise ValueError("a landing scenario needs a constant pitch")
     if scenario.units != "physical" or scenario.initial.get("z", 0.0) <= 0:
         raise ValueError("a landing scenario needs units = 'physical' and a launch height z > 0")
-    p = dict(_spec_defaults(scenario.species))
+    p = dict(spec_defaults(scenario.species))
     p.update({k: v for k, v in scenario.parameters.items() if k != "strict"})
     sc = Scales(p["rho"] * p["chord"] * p["area"] / (2 * p["mass"]), p["chord"], p["g"])
     init = scenario.initial

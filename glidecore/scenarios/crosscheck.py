@@ -53,7 +53,7 @@ def _csv(header, rows) -> str:
 def reference(scenario) -> dict:
     """glidecore.simulate of the scenario at its communication points, in the scenario's units."""
     from ..scaling import Scales
-    from ..scenarios.checks import _spec_defaults
+    from .checks import spec_defaults
     from ..simulation import simulate
 
     init = scenario.initial
@@ -65,7 +65,7 @@ def reference(scenario) -> dict:
             raise ValueError(f"{scenario.name}: a pitch step at t = {t:g} is not on a communication point")
     kw = {}
     if scenario.units == "physical":
-        p = dict(_spec_defaults(scenario.species))
+        p = dict(spec_defaults(scenario.species))
         p.update({k: v for k, v in scenario.parameters.items() if k != "strict"})
         kw = {"physical": True, "scales": Scales(p["rho"] * p["chord"] * p["area"] / (2 * p["mass"]), p["chord"],
                                                  p["g"])}
@@ -82,9 +82,9 @@ def reference(scenario) -> dict:
 
 def write_crosscheck(species, out_dir, scenarios=None) -> list[Path]:
     """Write the cross-check folders of ``species`` (an id) for its fitting library scenarios; returns them."""
-    from ..scenarios.hosts import pitch_signal, start_values
-    from ..scenarios.spec import library
-    from .build import build_fmu
+    from .hosts import pitch_signal, start_values
+    from .spec import library
+    from ..fmu.build import build_fmu
 
     chosen = scenarios or [s for s in library().values() if s.species == species and fits(s)]
     root = output_folder(out_dir)
