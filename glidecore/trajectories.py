@@ -1,7 +1,11 @@
-"""Many trajectories at once: one vectorised right-hand side, fixed-step RK4 with per-trajectory stopping.
+"""Many trajectories at once: one vectorised right-hand side for all of them.
 
-Used for launch-velocity basins and for the trajectories of velocity polar
-diagrams, where thousands of glides are integrated together. The equations
+Two integrators. :func:`integrate_paths` is adaptive and accurate (DOP853 at
+rtol 1e-12 per trajectory, error below 1e-9, :mod:`glidecore.dop853`) and returns whole paths
+with exact ends on the edge of a velocity box or of the data range: the
+trajectories of velocity polar diagrams. :func:`integrate_many` is fixed-step
+RK4 sampled on a common time grid, for launch-velocity basins, where
+thousands of glides are classified by where they end. The equations
 and the data-range rule are those of :class:`glidecore.system.GlideSystem`
 (rescaled units). Each trajectory stops (is frozen) when its angle of attack
 leaves the data range, or when it comes within ``capture`` of a stable
@@ -20,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import dop853
 from .errors import ParameterError
 from .species import coefficients_of
 from .system import GlideSystem, check_pitch
@@ -52,6 +57,119 @@ class Ensemble:
     vz_end: np.ndarray
 
 
+@dataclass
+class Paths:
+    """Result of :func:`integrate_paths` (rescaled units; angles in rad).
+
+    Attributes: pitch, box ((vx_min, vx_max, vz_min, vz_max) or None), rtol, atol, t, vx, vz (per path:
+    the accepted integrator steps, from the launch to the end), ax, az (the accelerations there), status
+    (per path: 't_max', 'box' (left the box), 'alpha_range' (the angle of attack left the data range) or
+    'step_limit'), steps (accepted steps per path).
+    """
+
+    pitch: float
+    box: tuple | None
+    rtol: float
+    atol: float
+    t: list
+    vx: list
+    vz: list
+    ax: list
+    az: list
+    status: np.ndarray
+    steps: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def drawn(self, k: int, max_gap: float = 0.005):
+        """Path ``k`` as points for drawing: (t, vx, vz) with cubic Hermite points between the steps, at most
+        ``max_gap`` apart (rescaled velocity); the steps themselves, and so both ends, are exact."""
+        t, y = dop853.hermite(self.t[k], np.vstack([self.vx[k], self.vz[k]]),
+                              np.vstack([self.ax[k], self.az[k]]), max_gap)
+        return t, y[0], y[1]
+
+
+def integrate_paths(species, vx0, vz0, pitch: float, t_max: float = 30.0, box=None, rtol: float = 1e-12,
+                    atol: float = 1e-14, max_steps: int = 20_000) -> Paths:
+    """Integrate eq 2.5-2.6 from every (vx0[i], vz0[i]) at pitch ``pitch`` (rad), adaptively, together.
+
+    Each path is a DOP853 solution with its own step control (rtol, atol as in solve_ivp; the default
+    rtol 1e-12 keeps the error below 1e-9 where a path crosses a knot of the coefficient splines, see
+    :mod:`glidecore.dop853`), stopped at ``t_max`` (rescaled), where the angle of attack leaves the
+    data range, or where it leaves ``box`` = (vx_min, vx_max, vz_min, vz_max) (rescaled velocities). A
+    stop at an edge is located on the edge to 1e-13 of the step.
+
+    Parameters
+    ----------
+    species : str, Species or CoefficientModel
+    vx0, vz0 : array_like
+        Launch velocities (rescaled), the same size.
+    pitch : float
+        Pitch angle (rad).
+    t_max : float
+        Integration time (rescaled; the paper's diagrams use 30).
+    box : tuple of 4 floats, optional
+        The velocity box; paths stop on its edge.
+    rtol, atol : float
+    max_steps : int
+        Accepted steps per path before it stops ('step_limit').
+
+    Returns
+    -------
+    Paths
+    """
+    system = GlideSystem(coefficients_of(species), pitch=pitch)
+    pitch = check_pitch(pitch)
+    vx_all, vz_all = _launches(vx0, vz0)
+    if not (np.isfinite(t_max) and t_max > 0):
+        raise ParameterError(f"t_max must be positive and finite, got {t_max}")
+    if not (0 < rtol < 1 and atol > 0):
+        raise ParameterError(f"rtol must be in (0, 1) and atol positive, got rtol={rtol}, atol={atol}")
+    if box is not None:
+        box = tuple(float(b) for b in box)
+        if len(box) != 4 or not all(np.isfinite(box)) or not (box[0] < box[1] and box[2] < box[3]):
+            raise ParameterError(f"box must be (vx_min, vx_max, vz_min, vz_max) with min < max, got {box}")
+
+    def fun(y):
+        return np.asarray(system.accelerations(y[0], y[1], pitch, outside="extend"))
+
+    def data_margin(y):
+        return system.range_margin(y[0], y[1], pitch)
+
+    def margin(y):
+        m = data_margin(y)
+        if box is not None:
+            m = np.minimum(m, np.minimum(np.minimum(y[0] - box[0], box[1] - y[0]),
+                                         np.minimum(y[1] - box[2], box[3] - y[1])))
+        return m
+
+    sol = dop853.solve_many(fun, np.vstack([vx_all, vz_all]), t_max, rtol, atol, margin, max_steps)
+    status = np.array(sol.status, dtype=object)
+    status[status == "end"] = "t_max"
+    for k in np.flatnonzero(status == "margin"):
+        y_end = sol.y[k][:, -1:]
+        status[k] = "alpha_range" if data_margin(y_end)[0] <= 1e-12 or not np.isfinite(data_margin(y_end)[0]) \
+            else "box"
+    return Paths(pitch, box, rtol, atol, sol.t, [y[0] for y in sol.y], [y[1] for y in sol.y],
+                 [f[0] for f in sol.f], [f[1] for f in sol.f], status, sol.steps)
+
+
+def _launches(vx0, vz0):
+    vx_all = np.array(vx0, float).ravel()
+    vz_all = np.array(vz0, float).ravel()
+    if vx_all.shape != vz_all.shape:
+        raise ParameterError(f"vx0 and vz0 must have the same size, got {vx_all.size} and {vz_all.size}")
+    if not (np.all(np.isfinite(vx_all)) and np.all(np.isfinite(vz_all))):
+        raise ParameterError("initial velocities must be finite")
+    if np.any(np.hypot(vx_all, vz_all) == 0):
+        raise ParameterError("an initial velocity is zero: the angle of attack is undefined there")
+    if vx_all.size > MAX_TRAJECTORIES:
+        raise ParameterError(f"{vx_all.size} launches exceed the limit of {MAX_TRAJECTORIES} per call: use a "
+                             "coarser grid (or several calls)")
+    return vx_all, vz_all
+
+
 def integrate_many(species, vx0, vz0, pitch: float, t_max: float = 30.0, dt: float = 0.01, targets=(),
                    capture: float = 1e-4, n_out: int = 301, chunk: int = CHUNK,
                    progress: bool = False) -> Ensemble:
@@ -63,20 +181,10 @@ def integrate_many(species, vx0, vz0, pitch: float, t_max: float = 30.0, dt: flo
     """
     system = GlideSystem(coefficients_of(species), pitch=pitch)
     pitch = check_pitch(pitch)
-    vx_all = np.array(vx0, float).ravel()
-    vz_all = np.array(vz0, float).ravel()
-    if vx_all.shape != vz_all.shape:
-        raise ParameterError(f"vx0 and vz0 must have the same size, got {vx_all.size} and {vz_all.size}")
-    if not (np.all(np.isfinite(vx_all)) and np.all(np.isfinite(vz_all))):
-        raise ParameterError("initial velocities must be finite")
-    if np.any(np.hypot(vx_all, vz_all) == 0):
-        raise ParameterError("an initial velocity is zero: the angle of attack is undefined there")
+    vx_all, vz_all = _launches(vx0, vz0)
     if not (dt > 0 and t_max > 0):
         raise ParameterError(f"dt and t_max must be positive, got dt={dt}, t_max={t_max}")
     n = vx_all.size
-    if n > MAX_TRAJECTORIES:
-        raise ParameterError(f"{n} launches exceed the limit of {MAX_TRAJECTORIES} per call: use a coarser grid "
-                             "(or several calls)")
     if not (isinstance(chunk, (int, np.integer)) and chunk >= 1):
         raise ParameterError(f"chunk must be a whole number >= 1, got {chunk!r}")
     steps = int(np.ceil(t_max / dt))

@@ -1,0 +1,283 @@
+"""Dormand-Prince 8(5,3) on many copies of an autonomous system at once, each copy with its own step.
+
+:func:`solve_many` integrates y' = f(y) from many initial states together:
+every copy keeps its own time, step size and error control, exactly as
+``scipy.integrate.solve_ivp(method="DOP853")`` does for one copy (the same
+tableau from scipy, the same initial-step rule, error norm and step-size
+factors), so a copy follows solve_ivp's step sequence to rounding. The
+right-hand side is evaluated once per stage for all running copies, which
+is what makes it fast: a velocity polar diagram's two hundred glides cost
+about as many numpy calls as one.
+
+A copy stops at ``t_end``, or where ``margin(y)`` (for example the distance
+to the edge of a box, or to the edge of the data range) becomes negative:
+the crossing is estimated on the step's cubic Hermite interpolant and then
+located by the Illinois method on fresh DOP853 steps from the start of the
+step that crossed, to 1e-13 of the step, so the last point is on the edge
+at the integrator's accuracy, not at the end of the step.
+
+Accuracy: the glide equations inherit the smoothness of the coefficient
+splines, which are only C2 at their knots. There DOP853's error estimate
+is too optimistic: at rtol 1e-10 it lets errors of up to 5e-7 through
+(scipy's DOP853 alike, snake at 5 deg); at rtol 1e-12 the error stays below
+1e-9 (against RK45 at rtol 1e-13), so the callers use rtol 1e-12.
+
+Shapes: states are (d, n) arrays (d components, n copies); times, steps and
+margins are (n,). ``fun`` maps a (d, m) array to a (d, m) array for any m.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate._ivp import dop853_coefficients as _tableau
+
+N_STAGES = _tableau.N_STAGES
+A = _tableau.A[:N_STAGES, :N_STAGES]
+B = _tableau.B
+C = _tableau.C[:N_STAGES]
+E3 = _tableau.E3
+E5 = _tableau.E5
+#: scipy's step-size controller: safety factor, bounds on the change of a step, exponent 1/(order + 1)
+SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
+EXPONENT = -1.0 / 8.0
+
+
+def _rms(x):
+    """Root mean square over the components (axis 0), per copy, as scipy's ``norm``."""
+    return np.sqrt(np.mean(x * x, axis=0))
+
+
+def initial_step(fun, y0, f0, interval, rtol, atol):
+    """scipy's ``select_initial_step`` (Hairer, Norsett & Wanner II.4) for every copy; (n,) array."""
+    scale = atol + np.abs(y0) * rtol
+    d0, d1 = _rms(y0 / scale), _rms(f0 / scale)
+    h0 = np.where((d0 < 1e-5) | (d1 < 1e-5), 1e-6, 0.01 * d0 / np.where(d1 > 0, d1, 1.0))
+    h0 = np.minimum(h0, interval)
+    f1 = fun(y0 + h0 * f0)
+    d2 = _rms((f1 - f0) / scale) / h0
+    small = (d1 <= 1e-15) & (d2 <= 1e-15)
+    h1 = np.where(small, np.maximum(1e-6, h0 * 1e-3),
+                  (0.01 / np.maximum(np.maximum(d1, d2), 1e-300)) ** (1.0 / 8.0))
+    return np.minimum(np.minimum(100 * h0, h1), interval)
+
+
+def step(fun, y, f, h):
+    """One DOP853 step of length ``h`` (n,) from ``y`` with f(y) = ``f``: (y_new, f_new, K)."""
+    K = np.empty((N_STAGES + 1,) + y.shape)
+    flat = K.reshape(N_STAGES + 1, -1)  # a view: stage combinations as matrix-vector products
+    K[0] = f
+    for s in range(1, N_STAGES):
+        K[s] = fun(y + (A[s, :s] @ flat[:s]).reshape(y.shape) * h)
+    y_new = y + h * (B @ flat[:N_STAGES]).reshape(y.shape)
+    f_new = fun(y_new)
+    K[N_STAGES] = f_new
+    return y_new, f_new, K
+
+
+def error_norm(K, h, scale):
+    """scipy's DOP853 error estimate (the 5th- and 3rd-order estimates combined), per copy."""
+    flat = K.reshape(K.shape[0], -1)
+    err5 = (E5 @ flat).reshape(K.shape[1:]) / scale
+    err3 = (E3 @ flat).reshape(K.shape[1:]) / scale
+    e5, e3 = np.sum(err5 * err5, axis=0), np.sum(err3 * err3, axis=0)
+    denom = e5 + 0.01 * e3
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.abs(h) * e5 / np.sqrt(denom * K.shape[1])
+    return np.where(denom > 0, out, 0.0)
+
+
+@dataclass
+class ManySolution:
+    """Result of :func:`solve_many`.
+
+    Attributes: t, y, f (per copy: accepted times (k,), states (d, k) and derivatives (d, k), the first
+    at t = 0 and the last at the copy's end), status (per copy: 'end' at t_end, 'margin' where the margin
+    crossed zero, 'step_limit'), t_end (per copy), steps (accepted steps per copy).
+    """
+
+    t: list
+    y: list
+    f: list
+    status: np.ndarray
+    t_end: np.ndarray
+    steps: np.ndarray
+
+
+def _illinois(g, lo, hi, g_lo, g_hi, tol, iterations, g_tol=0.0):
+    """Illinois iterations on a bracket [lo, hi] with g(lo) >= 0 > g(hi), per copy, until the bracket is
+    narrower than ``tol`` or |g(hi)| <= ``g_tol``; ``g`` maps (s, open copies, payload) to (values,
+    payload)."""
+    side = np.zeros(lo.size, int)
+    payload = None
+    for _ in range(iterations):
+        open_ = (hi - lo > tol) & (np.abs(g_hi) > g_tol)
+        if not open_.any():
+            break
+        s = np.clip((lo * g_hi - hi * g_lo) / (g_hi - g_lo), lo, hi)
+        s = np.where((s <= lo) | (s >= hi) | ~np.isfinite(s), 0.5 * (lo + hi), s)
+        gs, payload = g(s, open_, payload)
+        neg = open_ & (gs < 0)
+        pos = open_ & ~(gs < 0)
+        g_lo = np.where(neg & (side == -1), 0.5 * g_lo, np.where(pos, gs, g_lo))
+        g_hi = np.where(pos & (side == 1), 0.5 * g_hi, np.where(neg, gs, g_hi))
+        hi, lo = np.where(neg, s, hi), np.where(pos, s, lo)
+        side = np.where(neg, -1, np.where(pos, 1, side))
+    return lo, hi, payload
+
+
+def _locate(fun, margin, t, y, f, h, y_end, f_end):
+    """The first zero of margin along the steps from (t, y) of length h that ended outside (y_end, f_end).
+
+    First on the step's cubic Hermite interpolant (no evaluations of ``fun``), then on a narrow bracket
+    around that estimate refined with fresh DOP853 steps from (t, y) to 1e-13 of the step or until the
+    margin is within 1e-14 of zero on the outside; the returned state is such a step's end, so it carries the integrator's accuracy. Returns (t_cross, y, f).
+    """
+    def hermite_at(s):
+        u = s / h
+        h00, h10, h01, h11 = 2 * u ** 3 - 3 * u ** 2 + 1, u ** 3 - 2 * u ** 2 + u, -2 * u ** 3 + 3 * u ** 2, u ** 3 - u ** 2
+        return h00 * y + h10 * h * f + h01 * y_end + h11 * h * f_end
+
+    m0, m1 = margin(y), margin(y_end)
+    zero = np.zeros_like(h)
+    lo, hi, _ = _illinois(lambda s, k, p: (margin(hermite_at(s)), None), zero, h.copy(), m0, m1, 1e-10 * h, 60)
+    guess = 0.5 * (lo + hi)
+    # a narrow bracket around the estimate, widened until the real solution changes sign across it
+    a, b, ga, gb, yb, fb = zero.copy(), h.copy(), m0.copy(), m1.copy(), y_end.copy(), f_end.copy()
+    todo = np.ones(h.size, bool)
+    for rel in (1e-6, 1e-4, 1e-2):
+        if not todo.any():
+            break
+        aa, bb = np.maximum(guess - rel * h, 0.0), np.minimum(guess + rel * h, h)
+        ya_, fa_, _ = step(fun, y, f, aa)
+        yb_, fb_, _ = step(fun, y, f, bb)
+        ga_, gb_ = margin(ya_), margin(yb_)
+        take = todo & (ga_ >= 0) & (gb_ < 0)
+        a, ga = np.where(take, aa, a), np.where(take, ga_, ga)
+        b, gb = np.where(take, bb, b), np.where(take, gb_, gb)
+        yb, fb = np.where(take, yb_, yb), np.where(take, fb_, fb)
+        todo &= ~take
+    best = [yb, fb]
+
+    def real(s, k, payload):
+        ys, fs, _ = step(fun, y, f, s)
+        gs = margin(ys)
+        neg = k & (gs < 0)
+        best[0], best[1] = np.where(neg, ys, best[0]), np.where(neg, fs, best[1])
+        return gs, None
+
+    _, hi, _ = _illinois(real, a, b, ga, gb, 1e-13 * np.maximum(1.0, h), 40, g_tol=1e-14)
+    return t + hi, best[0], best[1]
+
+
+def solve_many(fun, y0, t_end: float, rtol: float = 1e-10, atol: float = 1e-12, margin=None,
+               max_steps: int = 100_000) -> ManySolution:
+    """Integrate y' = fun(y) from each column of ``y0`` (d, n) over [0, t_end] with DOP853.
+
+    Parameters
+    ----------
+    fun : callable
+        (d, m) -> (d, m), autonomous right-hand side.
+    y0 : array, shape (d, n)
+        Initial states.
+    t_end : float
+        Final time (> 0).
+    rtol, atol : float
+        Tolerances, as in solve_ivp.
+    margin : callable, optional
+        (d, m) -> (m,); a copy stops where it becomes negative (located to 1e-13 of the step).
+    max_steps : int
+        Accepted steps per copy before it stops with status 'step_limit'.
+
+    Returns
+    -------
+    ManySolution
+    """
+    y = np.array(y0, float)
+    d, n = y.shape
+    f = fun(y)
+    t = np.zeros(n)
+    h = initial_step(fun, y, f, np.full(n, float(t_end)), rtol, atol)
+    rejected = np.zeros(n, bool)
+    status = np.full(n, "end", dtype=object)
+    steps = np.zeros(n, int)
+    active = np.ones(n, bool)
+    if margin is not None:
+        out = margin(y) < 0
+        status[out] = "margin"
+        active[out] = False
+    log_i, log_t, log_y, log_f = [np.arange(n)], [t.copy()], [y.copy()], [f.copy()]
+    while active.any():
+        i = np.flatnonzero(active)
+        ti, yi, fi, hi = t[i], y[:, i], f[:, i], h[i]
+        h_try = np.minimum(hi, t_end - ti)
+        last = h_try >= t_end - ti
+        y_new, f_new, K = step(fun, yi, fi, h_try)
+        scale = atol + np.maximum(np.abs(yi), np.abs(y_new)) * rtol
+        err = error_norm(K, h_try, scale)
+        ok = err < 1
+        with np.errstate(divide="ignore"):
+            grow = np.where(err == 0, MAX_FACTOR, np.minimum(MAX_FACTOR, SAFETY * err ** EXPONENT))
+            shrink = np.maximum(MIN_FACTOR, SAFETY * err ** EXPONENT)
+        grow = np.where(rejected[i], np.minimum(1.0, grow), grow)
+        h[i] = np.where(ok, h_try * grow, h_try * shrink)
+        rejected[i] = ~ok
+        acc = i[ok]
+        if acc.size:
+            t_acc = np.where(last[ok], t_end, ti[ok] + h_try[ok])
+            ya, fa = y_new[:, ok], f_new[:, ok]
+            if margin is not None:
+                cross = margin(ya) < 0
+                if cross.any():
+                    c = np.flatnonzero(cross)
+                    tc, yc, fc = _locate(fun, margin, ti[ok][c], yi[:, ok][:, c], fi[:, ok][:, c], h_try[ok][c],
+                                          ya[:, c], fa[:, c])
+                    t_acc[c], ya[:, c], fa[:, c] = tc, yc, fc
+                    status[acc[c]] = "margin"
+                    active[acc[c]] = False
+            t[acc], y[:, acc], f[:, acc] = t_acc, ya, fa
+            steps[acc] += 1
+            done = acc[last[ok] & active[acc]]
+            active[done] = False
+            limit = acc[(steps[acc] >= max_steps) & active[acc]]
+            status[limit] = "step_limit"
+            active[limit] = False
+            log_i.append(acc)
+            log_t.append(t_acc.copy())
+            log_y.append(ya.copy())
+            log_f.append(fa.copy())
+        small = active & (h < 10 * np.abs(np.nextafter(t, np.inf) - t))
+        status[small] = "step_limit"
+        active[small] = False
+    idx = np.concatenate(log_i)
+    order = np.argsort(idx, kind="stable")
+    T = np.concatenate(log_t)[order]
+    Y = np.concatenate(log_y, axis=1)[:, order]
+    F = np.concatenate(log_f, axis=1)[:, order]
+    bounds = np.searchsorted(idx[order], np.arange(n + 1))
+    ts = [T[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
+    ys = [Y[:, a:b] for a, b in zip(bounds[:-1], bounds[1:])]
+    fs = [F[:, a:b] for a, b in zip(bounds[:-1], bounds[1:])]
+    return ManySolution(ts, ys, fs, status, t.copy(), steps)
+
+
+def hermite(t, y, f, max_gap: float):
+    """Points along a solution for drawing: cubic Hermite between accepted steps (values and slopes exact
+    at the steps, error O(h^4) between), subdivided so that consecutive points are at most ``max_gap``
+    apart in the state space. Returns (t, y) with every accepted step among the points."""
+    if t.size < 2:
+        return t.copy(), y.copy()
+    ts, ys = [t[:1]], [y[:, :1]]
+    for k in range(t.size - 1):
+        h = t[k + 1] - t[k]
+        m = max(1, int(np.ceil(np.linalg.norm(y[:, k + 1] - y[:, k]) / max_gap)))
+        s = np.arange(1, m + 1) / m
+        h00, h10 = 2 * s ** 3 - 3 * s ** 2 + 1, s ** 3 - 2 * s ** 2 + s
+        h01, h11 = -2 * s ** 3 + 3 * s ** 2, s ** 3 - s ** 2
+        seg = (np.outer(y[:, k], h00) + np.outer(f[:, k], h10 * h) + np.outer(y[:, k + 1], h01)
+               + np.outer(f[:, k + 1], h11 * h))
+        seg[:, -1] = y[:, k + 1]
+        ts.append(t[k] + s * h)
+        ys.append(seg)
+    return np.concatenate(ts), np.concatenate(ys, axis=1)
