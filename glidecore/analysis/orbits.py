@@ -298,3 +298,52 @@ def continue_orbits(species, hopf: HopfPoint, ds: float = 0.01, max_steps: int =
         step = min(step * 1.5, 2 * ds)
     out.end = "step limit reached"
     return out
+
+
+_BRANCHES: dict = {}
+
+
+def orbit_branches(species) -> list[OrbitBranch]:
+    """The orbit branch of every Hopf point of ``species`` (:func:`continue_orbits`), computed once per
+    coefficient model in this process."""
+    from .bifurcation import critical_points
+
+    coeffs = coefficients_of(species)
+    key = id(coeffs)
+    if key not in _BRANCHES or _BRANCHES[key][0] is not coeffs:
+        _BRANCHES[key] = (coeffs, [continue_orbits(coeffs, h) for h in critical_points(coeffs).hopf])
+    return _BRANCHES[key][1]
+
+
+def orbits_at(species, pitch: float) -> list[PeriodicOrbit]:
+    """The periodic orbits at pitch ``pitch`` (rad): on every Hopf point's branch that reaches this pitch,
+    the continued orbit nearest in pitch, shot again at the exact pitch (:func:`shoot`). Empty if none."""
+    from scipy.optimize import brentq
+
+    coeffs = coefficients_of(species)
+    found = []
+    for br in orbit_branches(coeffs):
+        ps = [o.pitch for o in br.orbits]
+        if len(ps) < 2 or not min(ps) <= pitch <= max(ps):
+            continue
+        o = min(br.orbits, key=lambda q: abs(q.pitch - pitch))
+        nxt = min((q for q in br.orbits if q is not o), key=lambda q: abs(q.pitch - pitch))
+        lo, hi = sorted((o.alpha_e, nxt.alpha_e))
+
+        def th(a):
+            return float(equilibrium_state(coeffs, a)[1]) - pitch
+
+        while th(lo) * th(hi) > 0:  # widen until the bracket holds the focus at this pitch
+            lo, hi = lo - (hi - lo), hi + (hi - lo)
+        a = brentq(th, lo, hi, xtol=1e-14)
+        found.append(shoot(coeffs, a, o.s, o.period))
+    return found
+
+
+def orbit_curve(species, orbit: PeriodicOrbit, n: int = 400) -> tuple[np.ndarray, np.ndarray]:
+    """(vx, vz) at ``n`` times over one period of ``orbit``, from its section point (closed: the last point
+    returns to the first to the shooting tolerance)."""
+    coeffs = coefficients_of(species)
+    sol = _flow(coeffs, orbit.pitch, np.asarray(orbit.x0, float), orbit.period)
+    y = sol.sol(np.linspace(0.0, orbit.period, n))
+    return y[0], y[1]

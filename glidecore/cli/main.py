@@ -10,7 +10,7 @@ import sys
 
 from .. import __version__
 from ..errors import GlideError
-from . import commands, dynamics, fmu, scenarios
+from . import commands, dynamics, figures, fmu, scenarios
 from .common import Parser, data_argument
 
 DESCRIPTION = """\
@@ -32,6 +32,7 @@ def build_parser() -> Parser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True)
     commands.add_parsers(sub)
     dynamics.add_parsers(sub)
+    figures.add_parsers(sub)
     fmu.add_parsers(sub)
     scenarios.add_parsers(sub)
     return p

@@ -275,26 +275,12 @@ def check_separatrix(scenario, run_launch) -> Outcome:
 @lru_cache(maxsize=16)
 def orbit_at(species: str, pitch_deg: float):
     """The periodic orbit at ``pitch_deg`` from the Hopf point whose branch covers it (continued, then shot)."""
-    from scipy.optimize import brentq
+    from ..analysis.orbits import orbits_at
 
-    from ..analysis.orbits import continue_orbits, shoot
-
-    c = coefficients_of(species)
-    pitch = math.radians(pitch_deg)
-    for h in critical_points(c).hopf:
-        br = continue_orbits(c, h)
-        ps = [o.pitch for o in br.orbits]
-        if len(ps) < 2 or not min(ps) <= pitch <= max(ps):
-            continue
-        o = min(br.orbits, key=lambda o: abs(o.pitch - pitch))
-        nxt = min((q for q in br.orbits if q is not o), key=lambda q: abs(q.pitch - pitch))
-        lo, hi = sorted((o.alpha_e, nxt.alpha_e))
-        while not (min(equilibrium_state(c, lo)[1], equilibrium_state(c, hi)[1]) <= pitch
-                   <= max(equilibrium_state(c, lo)[1], equilibrium_state(c, hi)[1])):
-            lo, hi = lo - (hi - lo), hi + (hi - lo)
-        a = brentq(lambda x: float(equilibrium_state(c, x)[1]) - pitch, lo, hi, xtol=1e-14)
-        return shoot(c, a, o.s, o.period)
-    raise ValueError(f"no periodic orbit of {species} at pitch {pitch_deg:g} deg")
+    found = orbits_at(species, math.radians(pitch_deg))
+    if not found:
+        raise ValueError(f"no periodic orbit of {species} at pitch {pitch_deg:g} deg")
+    return found[0]
 
 
 def _cycle_measure(run, t_from):

@@ -1,0 +1,268 @@
+"""The velocity polar diagram (paper figures 1g, 5, 7c-e, SI figure 1) as one computed object.
+
+:func:`velocity_polar_diagram` gathers, for a species at a pitch, everything
+the paper draws in the plane of rescaled velocities (vx, vz):
+
+* trajectories from launch velocities on the border of the box (SI section 5)
+  and in the take-off region of low horizontal and near-zero vertical speed
+  (section 3.3), integrated to t = 30 or until they leave the box or the
+  data range (:func:`glidecore.trajectories.integrate_paths`: DOP853 per
+  trajectory at rtol 1e-12, error below 1e-9; the end on the edge);
+* the equilibria with their types (eq 2.9-2.12);
+* each saddle's stable and unstable manifolds, both branches, with the 2nd-
+  and 3rd-order approximations of the unstable one near the saddle (SI
+  6.4), and the terminal velocity manifold: the saddles' unstable branches
+  and the slow directions of the stable nodes;
+* the nullclines, the low-acceleration region |a| < 0.1 g and the wedge
+  outside the data (:mod:`glidecore.analysis.phaseplane`);
+* the periodic orbits at this pitch, for a species with Hopf points (figure
+  7ci), and for a one-trial kinematic species the measured trial's velocity
+  trajectory with marks every 0.08 s (figures 7d, 7e).
+
+Everything is in rescaled units; angles in radians (degrees in ``as_dict``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..species import coefficients_of, get_species
+from ..species.species import Species
+from ..system import check_pitch
+from ..trajectories import integrate_paths
+from .equilibria import Equilibrium, equilibria
+from .manifolds import SaddleManifolds, saddle_manifolds, slow_directions
+from .phaseplane import check_box, inside, low_acceleration, nullclines, out_of_data
+
+#: the paper's box (SI section 5): vx in [0, 1.25], vz in [-1.25, 0]
+BOX = (0.0, 1.25, -1.25, 0.0)
+#: the paper's threshold of the low-acceleration shading (units of g)
+LOW_ACCELERATION = 0.1
+#: time marks on a filmed trial's velocity trajectory (s; figures 7d, 7e)
+TRIAL_MARK_S = 0.08
+
+
+def launch_velocities(box=BOX, n_edge: int = 20, takeoff=((0.05, 0.45), (-0.1, 0.0)), n_takeoff=(5, 3)):
+    """Launch velocities (vx, vz) of a diagram: ``n_edge`` per side of the box and an ``n_takeoff`` grid in
+    the take-off region ((vx_min, vx_max), (vz_min, vz_max)); zero speed is left out. Rescaled."""
+    box = check_box(box)
+    if not (isinstance(n_edge, (int, np.integer)) and 0 <= n_edge <= 1000):
+        raise ParameterError(f"n_edge must be a whole number in [0, 1000], got {n_edge!r}")
+    try:
+        nx, nz = (int(k) for k in n_takeoff)
+        (tx0, tx1), (tz0, tz1) = ((float(a), float(b)) for a, b in takeoff)
+    except (TypeError, ValueError):
+        raise ParameterError(f"takeoff must be ((vx_min, vx_max), (vz_min, vz_max)) and n_takeoff two counts, "
+                             f"got {takeoff!r}, {n_takeoff!r}") from None
+    if not (0 <= nx <= 1000 and 0 <= nz <= 1000) or not all(map(math.isfinite, (tx0, tx1, tz0, tz1))):
+        raise ParameterError(f"n_takeoff must be counts in [0, 1000] and takeoff finite, got {n_takeoff!r}, "
+                             f"{takeoff!r}")
+    e = np.linspace(0.0, 1.0, n_edge, endpoint=False) if n_edge else np.zeros(0)
+    x0, x1, z0, z1 = box
+    sides = [(x0 + (x1 - x0) * e, np.full(e.size, z1)),          # top, left to right
+             (np.full(e.size, x1), z1 - (z1 - z0) * e),          # right, top to bottom
+             (x1 - (x1 - x0) * e, np.full(e.size, z0)),          # bottom, right to left
+             (np.full(e.size, x0), z0 + (z1 - z0) * e)]          # left, bottom to top
+    gx, gz = np.meshgrid(np.linspace(tx0, tx1, nx), np.linspace(tz0, tz1, nz))
+    vx = np.concatenate([s[0] for s in sides] + [gx.ravel()])
+    vz = np.concatenate([s[1] for s in sides] + [gz.ravel()])
+    keep = np.hypot(vx, vz) > 1e-12
+    return vx[keep], vz[keep]
+
+
+@dataclass
+class TrialTrack:
+    """A filmed trial's velocity trajectory in rescaled units (figures 7d, 7e).
+
+    Attributes: number, t (rescaled time), vx, vz, mark_t_s (the physical times of the marks, every
+    0.08 s from the first sample), mark_vx, mark_vz (the trajectory there, linearly interpolated).
+    """
+
+    number: int
+    t: np.ndarray
+    vx: np.ndarray
+    vz: np.ndarray
+    mark_t_s: np.ndarray
+    mark_vx: np.ndarray
+    mark_vz: np.ndarray
+
+    def as_dict(self) -> dict:
+        return {"number": self.number, "t": self.t.tolist(), "vx": self.vx.tolist(), "vz": self.vz.tolist(),
+                "marks": {"t_s": self.mark_t_s.tolist(), "vx": self.mark_vx.tolist(), "vz": self.mark_vz.tolist()}}
+
+
+def trial_track(species, data_dir=None) -> TrialTrack | None:
+    """The measured velocity trajectory of a one-trial kinematic species (``squirrel_trial_NN``), else None."""
+    sp = species if isinstance(species, Species) else None
+    if sp is None and isinstance(species, str):
+        sp = get_species(species)
+    if sp is None or sp.trial is None:
+        return None
+    from ..aero.kinematics import KinematicsRecipe, analyse
+
+    recipe = KinematicsRecipe()
+    res = analyse(path=sp.data_files(data_dir)[0], recipe=recipe)
+    k = res.trial(sp.trial)
+    t_hat, vx, vz = k.rescaled_velocity(recipe.scales())
+    marks = np.arange(k.t[0], k.t[-1] + 1e-12, TRIAL_MARK_S)
+    return TrialTrack(sp.trial, np.asarray(t_hat), np.asarray(vx), np.asarray(vz), marks - k.t[0],
+                      np.interp(marks, k.t, vx), np.interp(marks, k.t, vz))
+
+
+@dataclass
+class VelocityPolarDiagram:
+    """A velocity polar diagram (rescaled velocities; angles in rad).
+
+    Attributes
+    ----------
+    species : str
+        Display name.
+    pitch : float
+        Pitch angle (rad).
+    box : tuple
+        (vx_min, vx_max, vz_min, vz_max).
+    paths : Paths
+        The trajectories (:class:`glidecore.trajectories.Paths`), one per launch.
+    equilibria : list of Equilibrium
+    saddles : list of SaddleManifolds
+        Stable and unstable branches and the approximation of each saddle.
+    slow : list of ManifoldBranch
+        Slow directions of the stable nodes (with the saddles' unstable branches: the terminal velocity
+        manifold).
+    nullclines : dict
+        {'vx': [(m, 2) arrays], 'vz': [...]}.
+    low_acceleration : list
+        Polygons (lists of rings) of |a| < threshold.
+    out_of_data : list
+        The wedge outside the data range (zero or one polygon).
+    threshold : float
+        Of the low-acceleration region (units of g).
+    orbits : list
+        Periodic orbits at this pitch: (PeriodicOrbit, vx, vz) each.
+    trial : TrialTrack or None
+    """
+
+    species: str
+    pitch: float
+    box: tuple
+    paths: object
+    equilibria: list[Equilibrium]
+    saddles: list[SaddleManifolds]
+    slow: list
+    nullclines: dict
+    low_acceleration: list
+    out_of_data: list
+    threshold: float
+    orbits: list = field(default_factory=list)
+    trial: TrialTrack | None = None
+
+    def approximations(self, extent: float = 0.15, n: int = 61) -> list[dict]:
+        """2nd- and 3rd-order approximations of each saddle's unstable manifold (SI 6.4) as (vx, vz) curves
+        over manifold coordinates |x| <= ``extent`` (the unit eigen-coordinate along the manifold)."""
+        xs = np.linspace(-extent, extent, n)
+        out = []
+        for sm in self.saddles:
+            ap = sm.approximation
+            out.append({"order2": np.vstack(ap.cartesian(xs, 2)), "order3": np.vstack(ap.cartesian(xs, 3))})
+        return out
+
+    def as_dict(self, max_gap: float = 0.01) -> dict:
+        """JSON-ready (``glide vpd --json``); trajectories as drawn points at most ``max_gap`` apart, their
+        ends exact. Keys: pitch_deg, species, box, threshold, equilibria, trajectories, trajectory_ends,
+        manifolds, terminal, nullclines, low_acceleration, out_of_data, orbit, trial."""
+        def pts(a):
+            return np.asarray(a).T.tolist() if np.ndim(a) == 2 and np.shape(a)[0] == 2 else np.asarray(a).tolist()
+
+        trajectories, ends = [], []
+        for k in range(len(self.paths)):
+            _, vx, vz = self.paths.drawn(k, max_gap=max_gap)
+            trajectories.append(np.column_stack([vx, vz]).tolist())
+            ends.append({"status": str(self.paths.status[k]), "t": float(self.paths.t[k][-1])})
+        manifolds = []
+        for sm, ap in zip(self.saddles, self.approximations()):
+            manifolds.append({"saddle": sm.saddle.as_dict(), "a": sm.approximation.a, "b": sm.approximation.b,
+                              "stable": [np.column_stack([b.vx, b.vz]).tolist() for b in sm.stable],
+                              "unstable": [np.column_stack([b.vx, b.vz]).tolist() for b in sm.unstable],
+                              "approx2": pts(ap["order2"]), "approx3": pts(ap["order3"])})
+        terminal = [np.column_stack([b.vx, b.vz]).tolist() for sm in self.saddles for b in sm.unstable]
+        terminal += [np.column_stack([b.vx, b.vz]).tolist() for b in self.slow]
+        return {
+            "species": self.species, "pitch_deg": math.degrees(self.pitch), "box": list(self.box),
+            "threshold": self.threshold,
+            "equilibria": [dict(e.as_dict(), in_box=bool(self.contains(e.vx, e.vz))) for e in self.equilibria],
+            "trajectories": trajectories, "trajectory_ends": ends, "manifolds": manifolds, "terminal": terminal,
+            "nullclines": {k: [line.tolist() for line in v] for k, v in self.nullclines.items()},
+            "low_acceleration": [[ring.tolist() for ring in poly] for poly in self.low_acceleration],
+            "out_of_data": [ring.tolist() for poly in self.out_of_data for ring in poly],
+            "orbit": [dict(o.as_dict(), vx=vx.tolist(), vz=vz.tolist()) for o, vx, vz in self.orbits],
+            "trial": self.trial.as_dict() if self.trial is not None else None,
+        }
+
+    def contains(self, vx, vz):
+        """Whether (vx, vz) lies in the diagram's box (edges included)."""
+        x0, x1, z0, z1 = self.box
+        return (np.asarray(vx) >= x0) & (np.asarray(vx) <= x1) & (np.asarray(vz) >= z0) & (np.asarray(vz) <= z1)
+
+    def in_low_acceleration(self, vx, vz):
+        """Whether points lie in the low-acceleration polygons."""
+        return inside(self.low_acceleration, vx, vz)
+
+
+def velocity_polar_diagram(species, pitch: float, box=BOX, n_edge: int = 20, n_takeoff=(5, 3),
+                           t_max: float = 30.0, threshold: float = LOW_ACCELERATION, grid: int = 301,
+                           orbits: bool = True, trial: bool = True, data_dir=None) -> VelocityPolarDiagram:
+    """The velocity polar diagram of ``species`` at pitch ``pitch`` (rad): paper figures 1g, 5, 7c-e.
+
+    Parameters
+    ----------
+    species : str, Species or CoefficientModel
+    pitch : float
+        Pitch angle (rad), within +-90 deg.
+    box : tuple
+        (vx_min, vx_max, vz_min, vz_max), rescaled; default the paper's [0, 1.25] x [-1.25, 0].
+    n_edge, n_takeoff : int, (int, int)
+        Launches per side of the box, and the grid of the take-off region (:func:`launch_velocities`).
+        Launches outside the data range are left out (SI section 5).
+    t_max : float
+        Integration time (rescaled; 30 as in the paper).
+    threshold : float
+        Of the low-acceleration region (units of g; 0.1 as in the paper).
+    grid : int
+        Points per side of the grid for nullclines and regions.
+    orbits, trial : bool
+        Compute the periodic orbits at this pitch (species with Hopf points; takes a few seconds the first
+        time per species), and the filmed trial's velocity trajectory (one-trial kinematic species).
+
+    Returns
+    -------
+    VelocityPolarDiagram
+    """
+    from ..species import species_name
+    from .bifurcation import critical_points
+    from .orbits import orbit_curve, orbits_at
+
+    pitch = check_pitch(pitch)
+    box = check_box(box)
+    if not (math.isfinite(threshold) and threshold > 0):
+        raise ParameterError(f"threshold must be a positive acceleration (units of g), got {threshold}")
+    c = coefficients_of(species, data_dir)
+    vx0, vz0 = launch_velocities(box, n_edge, n_takeoff=n_takeoff)
+    from ..system import GlideSystem
+
+    ok = GlideSystem(c).range_margin(vx0, vz0, pitch) >= 0
+    paths = integrate_paths(c, vx0[ok], vz0[ok], pitch, t_max=t_max, box=box)
+    eqs = equilibria(c, pitch)
+    saddles = saddle_manifolds(c, pitch)
+    slow = slow_directions(c, pitch)
+    found = []
+    if orbits and critical_points(c).hopf:
+        found = [(o, *orbit_curve(c, o)) for o in orbits_at(c, pitch)]
+    track = trial_track(species, data_dir) if trial else None
+    return VelocityPolarDiagram(
+        species_name(species) or c.name, pitch, box, paths, eqs, saddles, slow,
+        nullclines(c, pitch, box, grid), low_acceleration(c, pitch, box, threshold, grid),
+        out_of_data(c, pitch, box), threshold, found, track)

@@ -1,0 +1,84 @@
+"""``glide vpd``: the velocity polar diagram of a species at a pitch, as JSON, a summary or a figure."""
+
+from __future__ import annotations
+
+import math
+
+from .common import data_argument, dump, model_of, pitch_rad, whole
+
+
+def cmd_vpd(args) -> int:
+    from ..analysis.vpd import velocity_polar_diagram
+
+    whole(args.n_edge, "--n-edge")
+    whole(args.grid, "--grid")
+    sp, _ = model_of(args)
+    d = velocity_polar_diagram(sp, pitch_rad(args.pitch), n_edge=args.n_edge, grid=args.grid,
+                               orbits=not args.no_orbits, data_dir=args.data)
+    written = None
+    if args.out:
+        from ..report.vpd_figure import save_figure, vpd_figure
+
+        written = save_figure(vpd_figure(d, nullclines=tuple(args.nullclines), inset=args.inset), args.out)
+    if args.json:
+        out = d.as_dict()
+        out["figure"] = str(written) if written else None
+        print(dump(out))
+        return 0
+    print(f"{sp.name}: velocity polar diagram at pitch {args.pitch:g} deg, box vx in [{d.box[0]:g}, {d.box[1]:g}],"
+          f" vz in [{d.box[2]:g}, {d.box[3]:g}] (rescaled)")
+    ends = {}
+    for s in d.paths.status:
+        ends[s] = ends.get(s, 0) + 1
+    print(f"  {len(d.paths)} trajectories (DOP853, rtol {d.paths.rtol:g}): "
+          + ", ".join(f"{n} {what}" for what, n in sorted(ends.items())))
+    for e in d.equilibria:
+        print(f"  {e.type:<15} glide angle {math.degrees(e.gamma):8.3f} deg, vx {e.vx:.5f}, vz {e.vz:.5f}"
+              + ("" if d.contains(e.vx, e.vz) else "  (outside the box)"))
+    for sm in d.saddles:
+        print(f"  saddle at {math.degrees(sm.saddle.gamma):.3f} deg: unstable branches "
+              + "; ".join(b.end for b in sm.unstable))
+    print(f"  nullclines: {len(d.nullclines['vx'])} vx, {len(d.nullclines['vz'])} vz line(s); "
+          f"{len(d.low_acceleration)} region(s) with |a| < {d.threshold:g} g; "
+          f"{'a wedge' if d.out_of_data else 'no wedge'} outside the data range")
+    for o, _, _ in d.orbits:
+        print(f"  {'stable' if o.stable else 'unstable'} periodic orbit: period {o.period:.4f}, glide angle "
+              f"{math.degrees(o.gamma_min):.3f} to {math.degrees(o.gamma_max):.3f} deg")
+    if d.trial is not None:
+        print(f"  trial {d.trial.number}: {d.trial.t.size} samples, {d.trial.mark_t_s.size} marks every 0.08 s")
+    if written:
+        print(f"wrote {written}")
+    return 0
+
+
+def add_parsers(sub) -> None:
+    s = sub.add_parser(
+        "vpd", help="velocity polar diagram at a pitch (JSON or a figure)",
+        description="The velocity polar diagram of SPECIES at --pitch (paper figures 1g, 5, 7c-e): trajectories "
+                    "from launches on the border of the box and in the take-off region (DOP853 per "
+                    "trajectory, rtol 1e-12, to t = 30 or the edge of the box or of the data range), equilibria "
+                    "and their types, saddle manifolds with their 2nd/3rd-order approximations, the terminal "
+                    "velocity manifold, the nullclines (on the curve to 1e-12), the low-acceleration region "
+                    "|a| < 0.1 g, the wedge outside the data, periodic orbits (species with Hopf points) and the "
+                    "filmed trial (squirrel_trial_NN). Velocities rescaled; angles in degrees.\n\n"
+                    "JSON: {species, pitch_deg, box: [vx_min, vx_max, vz_min, vz_max], threshold, equilibria: "
+                    "[{gamma_deg, vx, vz, type, eigenvalues, in_box, ...}], trajectories: [[[vx, vz], ...], ...], "
+                    "trajectory_ends: [{status, t}], manifolds: [{saddle, a, b, stable: [[[vx, vz], ...] x2], "
+                    "unstable: [...], approx2: [[vx, vz], ...], approx3: [...]}], terminal: [[[vx, vz], ...]], "
+                    "nullclines: {vx: [[[vx, vz], ...]], vz: [...]}, low_acceleration: [[ring, holes...]], "
+                    "out_of_data: [ring], orbit: [{period, stable, gamma_min_deg, gamma_max_deg, vx, vz}], "
+                    "trial: {number, t, vx, vz, marks: {t_s, vx, vz}} or null, figure}.")
+    s.add_argument("species", metavar="SPECIES")
+    data_argument(s)
+    s.add_argument("--pitch", type=float, required=True, metavar="DEG", help="pitch angle theta in degrees")
+    s.add_argument("--out", metavar="FILE", help="also draw it: FILE.svg, .pdf or .png (text stays text)")
+    s.add_argument("--n-edge", type=int, default=20, metavar="N", help="launches per side of the box (default 20)")
+    s.add_argument("--grid", type=int, default=301, metavar="N",
+                   help="grid points per side for nullclines and regions (default 301)")
+    s.add_argument("--nullclines", nargs="*", default=["vz"], choices=("vx", "vz"),
+                   help="nullclines to draw (default: vz, as the paper)")
+    s.add_argument("--inset", action="store_true",
+                   help="draw the 2nd/3rd-order approximations near the saddle in an inset (figure 5bii)")
+    s.add_argument("--no-orbits", action="store_true", help="skip the periodic orbits (they take seconds)")
+    s.add_argument("--json", action="store_true", help="machine-readable output (keys in the description)")
+    s.set_defaults(func=cmd_vpd)
