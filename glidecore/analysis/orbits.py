@@ -171,11 +171,15 @@ class OrbitBranch:
     hopf: HopfPoint
     orbits: list[PeriodicOrbit] = field(default_factory=list)
     end: str = ""
+    #: the Hopf point at the other end, when the branch runs from one Hopf point to another
+    other_hopf: HopfPoint | None = None
 
     def as_dict(self) -> dict:
         """JSON-ready (one item of ``glide orbits --json``): the Hopf point, why the branch ended, the
         orbits, and beside each the prediction of SI eq 6.42-6.43 (period, glide-angle amplitude)."""
         return {"hopf_pitch_deg": float(np.rad2deg(self.hopf.pitch)), "end": self.end,
+                "other_hopf_pitch_deg": (float(np.rad2deg(self.other_hopf.pitch)) if self.other_hopf is not None
+                                         else None),
                 "hopf": self.hopf.as_dict(), "samples": [o.as_dict() for o in self.orbits],
                 "predicted": [{"pitch_deg": float(np.rad2deg(o.pitch)), "period": self.hopf.period,
                                "gamma_amplitude_deg": float(np.rad2deg(self.hopf.amplitude(o.pitch)))}
@@ -304,14 +308,30 @@ _BRANCHES: dict = {}
 
 
 def orbit_branches(species) -> list[OrbitBranch]:
-    """The orbit branch of every Hopf point of ``species`` (:func:`continue_orbits`), computed once per
+    """The periodic-orbit branches of ``species``, each once: continued from its Hopf points in order of
+    pitch (:func:`continue_orbits`); a branch that ends at another Hopf point (the amplitude returns to
+    zero there) records it as ``other_hopf``, and that point is not continued again. Computed once per
     coefficient model in this process."""
     from .bifurcation import critical_points
 
     coeffs = coefficients_of(species)
     key = id(coeffs)
     if key not in _BRANCHES or _BRANCHES[key][0] is not coeffs:
-        _BRANCHES[key] = (coeffs, [continue_orbits(coeffs, h) for h in critical_points(coeffs).hopf])
+        hopfs = sorted(critical_points(coeffs).hopf, key=lambda h: h.pitch)
+        done, branches = set(), []
+        for i, h in enumerate(hopfs):
+            if i in done:
+                continue
+            br = continue_orbits(coeffs, h)
+            if br.orbits and br.end.startswith("amplitude returned to zero"):
+                last = br.orbits[-1].alpha_e
+                j = min((k for k in range(len(hopfs)) if k != i), key=lambda k: abs(hopfs[k].alpha - last),
+                        default=None)
+                if j is not None and abs(hopfs[j].alpha - last) < 0.05:
+                    br.other_hopf = hopfs[j]
+                    done.add(j)
+            branches.append(br)
+        _BRANCHES[key] = (coeffs, branches)
     return _BRANCHES[key][1]
 
 

@@ -1,4 +1,5 @@
-"""``glide vpd``: the velocity polar diagram of a species at a pitch, as JSON, a summary or a figure."""
+"""``glide vpd`` (the velocity polar diagram of a species at a pitch, as JSON, a summary or a figure) and
+``glide figures`` (every figure of the paper and its SI)."""
 
 from __future__ import annotations
 
@@ -51,6 +52,22 @@ def cmd_vpd(args) -> int:
     return 0
 
 
+def cmd_figures(args) -> int:
+    from ..report.figure_set import write_figures
+
+    formats = [f.strip() for f in args.format.split(",") if f.strip()]
+    listing = write_figures(args.out, only=args.only, formats=formats, data_dir=args.data,
+                            progress=not args.json)
+    if args.json:
+        print(dump(listing))
+        return 0
+    n_files = sum(len(f["files"]) + sum(len(p["files"]) for p in f["panels"]) for f in listing["figures"])
+    for f in listing["figures"]:
+        print(f"figure {f['figure']:<3} {f['title']}: {len(f['panels'])} panel(s), " + ", ".join(f["files"]))
+    print(f"wrote {n_files} files and figures.json into {args.out} in {listing['seconds']:.1f} s")
+    return 0
+
+
 def add_parsers(sub) -> None:
     s = sub.add_parser(
         "vpd", help="velocity polar diagram at a pitch (JSON or a figure)",
@@ -82,3 +99,20 @@ def add_parsers(sub) -> None:
     s.add_argument("--no-orbits", action="store_true", help="skip the periodic orbits (they take seconds)")
     s.add_argument("--json", action="store_true", help="machine-readable output (keys in the description)")
     s.set_defaults(func=cmd_vpd)
+
+    s = sub.add_parser(
+        "figures", help="every figure of the paper and its SI (files and figures.json)",
+        description="Compute and draw every figure of the paper (1-8) and of its SI (S1: constant coefficients, "
+                    "S2: the kinematic data and their bins, S3: acceleration along the terminal velocity "
+                    "manifold) from glide's own results: one file per panel (fig5bi.svg) and one composed file "
+                    "per figure (fig5.svg), and figures.json listing each file with its figure, panel, caption "
+                    "and the numbers behind it. SVG and PDF keep text as text. Takes about a minute for all.\n\n"
+                    "JSON (stdout and figures.json): {figures: [{figure, title, files, panels: [{panel, caption, "
+                    "files, numbers}]}], seconds}.")
+    data_argument(s)
+    s.add_argument("--out", default="figures", metavar="DIR", help="output folder (default: figures)")
+    s.add_argument("--only", metavar="LIST", help="figures or panels, e.g. 5b,7c or 1,S3 (default: all)")
+    s.add_argument("--format", default="svg,png", metavar="LIST",
+                   help="comma-separated: svg, pdf, png (default: svg,png)")
+    s.add_argument("--json", action="store_true", help="print figures.json (no progress bar)")
+    s.set_defaults(func=cmd_figures)

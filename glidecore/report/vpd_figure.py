@@ -88,9 +88,6 @@ def draw_vpd(ax, d, nullclines=("vz",), legend: bool = True, title: str | None =
             ax.plot(vx, vz, color=MANIFOLD_RED, lw=1.3, zorder=4,
                     label="saddle manifolds" if first else None)
             first = False
-    for i, b in enumerate(d.slow):
-        vx, vz = _clip_box(b.vx, b.vz, box)
-        ax.plot(vx, vz, ":", color="#1f4e9c", lw=1.2, zorder=4, label="slow direction of the node" if i == 0 else None)
     for i, (o, vx, vz) in enumerate(d.orbits):
         ax.plot(vx, vz, color="black", lw=1.6, zorder=5,
                 label=f"{'stable' if o.stable else 'unstable'} periodic orbit (T = {o.period:.2f})")
