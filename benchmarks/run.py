@@ -15,6 +15,7 @@ the ratios, measured back to back, are what to compare.
    orbit under an independent integrator (LSODA, rtol 1e-12).
 3. FMU co-simulation steps: the glide FMUs (FMI 2 and FMI 3 CS) in fmpy at h = 0.01 s against
    glidecore.simulate of the same glide and a trivial FMU of the same builder (:mod:`benchmarks.fmu_bench`).
+4.-6. Velocity polar diagrams, equilibria at 4000 pitches, all figures (:mod:`benchmarks.vpd_bench`).
 """
 
 from __future__ import annotations
@@ -35,6 +36,8 @@ from glidecore.species import get_species
 
 from .baselines import backward_orbit, grid_newton_branch
 
+CASES_VPD = (("snake", 5.0), ("squirrel", 0.0), ("sugar_glider", 10.0), ("chukar", 13.0))
+CASES_QUICK = (("snake", 5.0),)
 SPECIES = ("squirrel", "snake", "chukar", "sugar_glider", "dragonfly", "flying_fish", "kinematic_squirrel",
            "squirrel_trial_22", "squirrel_trial_54")
 
@@ -145,10 +148,11 @@ def main(argv=None) -> int:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--quick", action="store_true", help="smaller baseline grid (400 x 100) and 3 orbits per branch")
     p.add_argument("--out", default=str(Path(__file__).with_name("results.json")), help="where to write JSON")
-    p.add_argument("--only", nargs="*", choices=("bifurcation", "orbits", "fmu"), default=None,
+    p.add_argument("--only", nargs="*", choices=("bifurcation", "orbits", "fmu", "vpd", "equilibria", "figures"),
+                   default=None,
                    help="run only these benchmarks (default: all)")
     args = p.parse_args(argv)
-    only = set(args.only or ("bifurcation", "orbits", "fmu"))
+    only = set(args.only or ("bifurcation", "orbits", "fmu", "vpd", "equilibria", "figures"))
     results = {}
     if "bifurcation" in only:
         print("1. bifurcation diagram: exact branch vs 4000 x 1000 grid + Newton" if not args.quick else
@@ -165,6 +169,17 @@ def main(argv=None) -> int:
         print("3. FMU co-simulation steps (fmpy) vs glidecore.simulate and fmpy's bare per-step cost")
         results["fmu"] = bench_fmu(repeats=2 if args.quick else 5)
         report(results["fmu"])
+    from .vpd_bench import bench_equilibria, bench_figures, bench_vpd
+
+    if "vpd" in only:
+        print("4. velocity polar diagram trajectories: vectorised DOP853 vs a solve_ivp loop per launch", flush=True)
+        results["vpd"] = bench_vpd(CASES_QUICK if args.quick else CASES_VPD)
+    if "equilibria" in only:
+        print("5. equilibria at 4000 pitches: vectorised vs the grid sweep and vs equilibria() per pitch", flush=True)
+        results["equilibria"] = bench_equilibria(*((4000, 100) if args.quick else (4000, 1000)))
+    if "figures" in only and not args.quick:
+        print("6. all figures", flush=True)
+        results["figures"] = bench_figures()
     Path(args.out).write_text(json.dumps(results, indent=2))
     print(f"wrote {args.out}")
     return 0

@@ -34,12 +34,14 @@ _EXPORTS = {
     "GlideSystem": "system", "acceleration_magnitude": "system", "angle_of_attack": "system",
     "cartesian_rhs": "system", "glide_angle": "system", "polar_rhs": "system", "to_cartesian": "system",
     "to_polar": "system", "GlideResult": "simulation", "simulate": "simulation", "Ensemble": "trajectories",
-    "integrate_many": "trajectories",
+    "integrate_many": "trajectories", "Paths": "trajectories", "integrate_paths": "trajectories",
     # analysis
     **{name: "analysis" for name in (
         "Basins", "BifurcationDiagram", "Equilibrium", "EquilibriumBranch", "HopfPoint", "LinearizationCheck",
         "OrbitBranch", "PeriodicOrbit", "SaddleManifolds", "basins", "branch", "continue_orbits",
-        "critical_points", "equilibria", "saddle_manifolds", "slow_directions", "verify_linearization")},
+        "critical_points", "equilibria", "saddle_manifolds", "slow_directions", "verify_linearization",
+        "EquilibriumTable", "equilibria_at_pitches", "VelocityPolarDiagram", "velocity_polar_diagram",
+        "orbits_at")},
 }
 
 __all__ = ["__version__", *_EXPORTS]

@@ -12,6 +12,18 @@ from glidecore.io.datadir import resolve_data_dir
 REPO = Path(__file__).resolve().parent.parent
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _fmu_cache_in_tmp(tmp_path_factory):
+    """FMUs that the tests build through the cache go to a temporary folder, not the user's ~/.cache/glide."""
+    old = os.environ.get("GLIDE_CACHE")
+    os.environ["GLIDE_CACHE"] = str(tmp_path_factory.mktemp("glide_cache"))
+    yield
+    if old is None:
+        os.environ.pop("GLIDE_CACHE", None)
+    else:
+        os.environ["GLIDE_CACHE"] = old
+
+
 @pytest.fixture(scope="session")
 def data_dir() -> Path:
     """The data glide uses by default: the copy installed with the package."""

@@ -3,6 +3,8 @@
 import numpy as np
 import pytest
 
+import glidecore as g
+
 from conftest import ALL_SPECIES, model, rad
 from glidecore.aero.coefficients import ConstantCoefficients
 from glidecore.analysis.equilibria import branch, branch_intervals, classify, equilibria, equilibrium_state, stability
@@ -136,3 +138,31 @@ def test_constant_coefficients_need_positive_lift():
 def test_nan_pitch_is_rejected():
     with pytest.raises(ParameterError):
         equilibria(model("squirrel"), float("nan"))
+
+
+@pytest.mark.parametrize("sid", ["squirrel", "snake", "sugar_glider", "kinematic_squirrel", "constant"])
+def test_equilibria_at_many_pitches_equal_one_pitch_at_a_time(sid):
+    from glidecore.analysis.equilibria import equilibria_at_pitches
+
+    P = np.radians(np.linspace(-45, 45, 4000))
+    T = equilibria_at_pitches(sid, P)
+    assert T.count.sum() == T.alpha.size and T.count.size == P.size
+    for k in range(0, P.size, 37):
+        ref = g.equilibria(sid, P[k])
+        got = T.at(k)
+        assert len(got["alpha"]) == len(ref), k
+        assert np.allclose(got["alpha"], [e.alpha for e in ref], rtol=0, atol=1e-13)
+        assert list(got["type"]) == [e.type for e in ref]
+        assert np.all(T.pitch[T.index == k] == P[k])
+    # each is an equilibrium: the residual of eq 2.5-2.6 at its own pitch
+    from glidecore.system import cartesian_rhs
+
+    ax, az = cartesian_rhs(T.vx, T.vz, T.pitch, g.get_species(sid).coefficients())
+    assert np.max(np.abs(ax)) < 1e-12 and np.max(np.abs(az)) < 1e-12
+
+
+def test_equilibria_at_pitches_refuses_nan():
+    from glidecore.analysis.equilibria import equilibria_at_pitches
+
+    with pytest.raises(g.GlideError, match="finite"):
+        equilibria_at_pitches("snake", [0.0, float("nan")])

@@ -192,6 +192,7 @@ def test_wheel_installs_and_runs_anywhere(tmp_path):
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     env = {k: v for k, v in os.environ.items() if k not in ("GLIDE_DATA", "PYTHONPATH")}
+    env["GLIDE_CACHE"] = str(tmp_path / "fmu_cache")  # scenarios build FMUs: not into the user's cache
     glide = str(env_dir / "bin" / "glide")
 
     def run(*args):
@@ -217,6 +218,13 @@ def test_wheel_installs_and_runs_anywhere(tmp_path):
             "print(len(r), r['x'][-1] > 0)")
     out = subprocess.run([str(py), "-c", code], cwd=elsewhere, capture_output=True, text=True, env=env)
     assert out.returncode == 0 and out.stdout.split() == ["11", "True"], out.stderr
+    # the velocity polar diagram, a figure and a scenario, all from the wheel
+    assert "wrote" in run("vpd", "snake", "--pitch", "5", "--n-edge", "4", "--out", "VPD/snake.svg")
+    assert "<text" in (elsewhere / "VPD" / "snake.svg").read_text()
+    listing = json.loads(run("figures", "--only", "2", "--out", "FIG", "--format", "png", "--json"))
+    assert listing["figures"][0]["files"] == ["fig2.png"] and (elsewhere / "FIG" / "fig2.png").stat().st_size > 0
+    assert json.loads(run("scenarios", "run", "settle_constant", "--host", "fmpy", "--json", "--out", "RUNS"))[
+        "scenarios"][0]["passed"]
 
 
 def test_facade_names_are_the_functions_not_the_modules():

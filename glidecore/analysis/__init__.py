@@ -17,16 +17,19 @@ import importlib
 # overwrite a lazily bound function. Only the python-control check is lazy (control takes 0.7 s to import).
 from .basins import Basins, basins, launch_grid
 from .bifurcation import BifurcationDiagram, Edge, Fold, critical_points
-from .equilibria import Equilibrium, EquilibriumBranch, branch, equilibria, equilibrium_at, stability
+from .equilibria import (Equilibrium, EquilibriumBranch, EquilibriumTable, branch, equilibria, equilibria_at_pitches,
+                         equilibrium_at, stability)
 from .hopf import HopfPoint, hopf_point
 from .manifolds import (ManifoldApproximation, ManifoldBranch, SaddleManifolds, approximate_manifold,
                         saddle_manifolds, slow_directions)
-from .orbits import OrbitBranch, PeriodicOrbit, continue_orbits, shoot
+from .orbits import OrbitBranch, PeriodicOrbit, continue_orbits, orbits_at, shoot
+from .vpd import VelocityPolarDiagram, velocity_polar_diagram
 
 _LAZY = {"LinearizationCheck": "linearize", "glide_iosys": "linearize", "verify_linearization": "linearize"}
 
 __all__ = ["Basins", "basins", "launch_grid", "BifurcationDiagram", "Edge", "Fold", "critical_points",
-           "Equilibrium", "EquilibriumBranch", "branch", "equilibria", "equilibrium_at", "stability",
+           "Equilibrium", "EquilibriumBranch", "EquilibriumTable", "branch", "equilibria", "equilibria_at_pitches",
+           "equilibrium_at", "stability", "VelocityPolarDiagram", "velocity_polar_diagram", "orbits_at",
            "HopfPoint", "hopf_point", "ManifoldApproximation", "ManifoldBranch", "SaddleManifolds",
            "approximate_manifold", "saddle_manifolds", "slow_directions", "OrbitBranch", "PeriodicOrbit",
            "continue_orbits", "shoot", *_LAZY]

@@ -259,3 +259,100 @@ def equilibria(species, pitch: float, n_grid: int = 4001) -> list[Equilibrium]:
             found.append(brentq(fun, a[i], a[i + 1], xtol=XTOL, rtol=4 * np.finfo(float).eps))
     eqs = [equilibrium_at(coeffs, float(x), pitch) for x in sorted(set(found))]
     return sorted(eqs, key=lambda e: e.gamma)
+
+
+@dataclass
+class EquilibriumTable:
+    """Every equilibrium at each of many pitches (:func:`equilibria_at_pitches`); flat arrays, one entry per
+    equilibrium, sorted by pitch and then glide angle. Angles in rad, velocities rescaled.
+
+    Attributes: pitch, alpha, gamma, v, vx, vz, tau, delta, type, index (position of the pitch in the
+    request), count (equilibria per requested pitch).
+    """
+
+    pitch: np.ndarray
+    alpha: np.ndarray
+    gamma: np.ndarray
+    v: np.ndarray
+    vx: np.ndarray
+    vz: np.ndarray
+    tau: np.ndarray
+    delta: np.ndarray
+    type: np.ndarray
+    index: np.ndarray
+    count: np.ndarray
+
+    def at(self, k: int) -> dict:
+        """The equilibria of the ``k``-th requested pitch, as arrays."""
+        m = self.index == k
+        return {name: getattr(self, name)[m] for name in ("alpha", "gamma", "v", "vx", "vz", "tau", "delta", "type")}
+
+
+def equilibria_at_pitches(species, pitches, n_grid: int = 4001) -> EquilibriumTable:
+    """All equilibria at every pitch of ``pitches`` (rad) at once, reusing one sample of the branch.
+
+    The branch theta(alpha) = alpha - gamma*(alpha) is sampled once on ``n_grid`` angles per CL > 0
+    interval (as :func:`equilibria`); for each grid interval the pitches strictly between its end values are
+    found by a binary search in the sorted pitches, and every (interval, pitch) root is refined together by
+    the Illinois method to 1e-14 rad in alpha. The result equals :func:`equilibria` at each pitch (the same
+    brackets), at a cost of a few evaluations of the coefficients for all roots together.
+    """
+    coeffs = coefficients_of(species)
+    P = np.asarray(pitches, float).ravel()
+    if not np.all(np.isfinite(P)):
+        raise ParameterError("pitches must be finite (rad)")
+    order = np.argsort(P, kind="stable")
+    Ps = P[order]
+    lo_all, hi_all, pit_all = [], [], []
+    for lo, hi, *_ in branch_intervals(coeffs, n_grid):
+        a = np.linspace(lo, hi, n_grid)
+        th = equilibrium_state(coeffs, a)[1]
+        t0, t1 = th[:-1], th[1:]
+        k0 = np.searchsorted(Ps, np.minimum(t0, t1), side="right")
+        k1 = np.searchsorted(Ps, np.maximum(t0, t1), side="left")
+        n = np.maximum(k1 - k0, 0)
+        seg = np.repeat(np.arange(t0.size), n)
+        offs = np.arange(seg.size) - np.repeat(np.cumsum(n) - n, n)
+        lo_all.append(a[:-1][seg])
+        hi_all.append(a[1:][seg])
+        pit_all.append(order[k0[seg] + offs])
+        exact = np.flatnonzero(np.isin(th, Ps))  # a grid angle exactly on a pitch
+        for i in exact:
+            for k in order[Ps == th[i]]:
+                lo_all.append(np.array([a[i]]))
+                hi_all.append(np.array([a[i]]))
+                pit_all.append(np.array([k]))
+    a_lo, a_hi = np.concatenate(lo_all), np.concatenate(hi_all)
+    idx = np.concatenate(pit_all).astype(int)
+    p = P[idx]
+
+    def f(x):
+        return equilibrium_state(coeffs, x)[1] - p
+
+    f_lo, f_hi = f(a_lo), f(a_hi)
+    side = np.zeros(a_lo.size, int)
+    for _ in range(100):
+        open_ = a_hi - a_lo > XTOL
+        if not open_.any():
+            break
+        x = np.where(f_hi != f_lo, (a_lo * f_hi - a_hi * f_lo) / np.where(f_hi != f_lo, f_hi - f_lo, 1.0),
+                     0.5 * (a_lo + a_hi))
+        x = np.where((x <= a_lo) | (x >= a_hi), 0.5 * (a_lo + a_hi), x)
+        fx = f(x)
+        same_lo = np.sign(fx) == np.sign(f_lo)
+        root = fx == 0
+        # Illinois: halve the value kept twice in a row
+        f_hi = np.where(open_ & same_lo & (side == 1), 0.5 * f_hi, f_hi)
+        f_lo = np.where(open_ & ~same_lo & (side == -1), 0.5 * f_lo, f_lo)
+        a_lo = np.where(open_ & (same_lo | root), x, a_lo)
+        f_lo = np.where(open_ & (same_lo | root), fx, f_lo)
+        a_hi = np.where(open_ & (~same_lo | root), x, a_hi)
+        f_hi = np.where(open_ & (~same_lo | root), fx, f_hi)
+        side = np.where(open_, np.where(same_lo, 1, -1), side)
+    alpha = np.where(np.abs(f_lo) <= np.abs(f_hi), a_lo, a_hi)
+    g, _, v, vx, vz = equilibrium_state(coeffs, alpha)
+    st = tau_delta(coeffs, alpha)
+    srt = np.lexsort((g, p))
+    alpha, g, v, vx, vz, tau, delta, idx = (np.asarray(x)[srt] for x in (alpha, g, v, vx, vz, st[0], st[1], idx))
+    return EquilibriumTable(p[srt], alpha, g, v, vx, vz, tau, delta, np.asarray(classify(tau, delta)), idx,
+                            np.bincount(idx, minlength=P.size))
