@@ -42,7 +42,9 @@ def per_launch_loop(system, vx0, vz0, pitch, box=BOX, t_max=30.0, rtol=RTOL, ato
     def data(t, y):
         return system.range_margin(y[0], y[1], pitch)
 
-    events = [data] + [(lambda t, y, k=k, s=s, b=b: s * (y[k] - b)) for k, s, b in
+    # the box edges, offset 1e-13 outwards: launches on an edge start at 0, which solve_ivp would count as a
+    # crossing at t = 0 and stop there (glide's margin stops only below 0)
+    events = [data] + [(lambda t, y, k=k, s=s, b=b: s * (y[k] - b) + 1e-13) for k, s, b in
                        ((0, 1, box[0]), (0, -1, box[1]), (1, 1, box[2]), (1, -1, box[3]))]
     for e in events:
         e.terminal = True
@@ -65,6 +67,7 @@ def bench_vpd(cases=CASES):
         t0 = time.perf_counter()
         base = per_launch_loop(system, vx0, vz0, pitch)
         t_base = time.perf_counter() - t0
+        same_end = float(np.mean([abs(b.t[-1] - p[-1]) < 1e-6 for b, p in zip(base, P.t)]))
         err_g = err_b = 0.0
         for k in range(0, len(vx0), 4):
             for t_end, end, which in ((P.t[k][-1], (P.vx[k][-1], P.vz[k][-1]), "g"),
@@ -81,10 +84,12 @@ def bench_vpd(cases=CASES):
         t_vpd = time.perf_counter() - t0
         rows.append({"species": sid, "pitch_deg": deg, "launches": int(len(vx0)), "glide_s": t_glide,
                      "loop_s": t_base, "ratio": t_base / t_glide, "glide_end_error": err_g, "loop_end_error": err_b,
-                     "whole_diagram_s": t_vpd, "loop_over_whole_diagram": t_base / t_vpd})
+                     "whole_diagram_s": t_vpd, "loop_over_whole_diagram": t_base / t_vpd,
+                     "same_end_time_fraction": same_end})
         r = rows[-1]
         print(f"  {sid:<13} {deg:5.1f} deg  {r['launches']:3d} launches: glide {t_glide:6.3f} s, loop {t_base:6.2f} s"
-              f" ({r['ratio']:.1f}x); end errors {err_g:.1e} vs {err_b:.1e}; whole diagram {t_vpd:.3f} s "
+              f" ({r['ratio']:.1f}x); end errors {err_g:.1e} vs {err_b:.1e} (same end time {same_end:.0%}); "
+              f"whole diagram {t_vpd:.3f} s "
               f"({r['loop_over_whole_diagram']:.1f}x faster than the loop's trajectories alone)", flush=True)
     ratio = sum(r["loop_s"] for r in rows) / sum(r["glide_s"] for r in rows)
     print(f"   ratio loop/glide = {ratio:.1f}x  (aim >= 20x; whole diagram aim < 0.2 s)", flush=True)

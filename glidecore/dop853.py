@@ -208,6 +208,7 @@ def solve_many(fun, y0, t_end: float, rtol: float = 1e-10, atol: float = 1e-12, 
         status[out] = "margin"
         active[out] = False
     log_i, log_t, log_y, log_f = [np.arange(n)], [t.copy()], [y.copy()], [f.copy()]
+    pending = []
     while active.any():
         i = np.flatnonzero(active)
         ti, yi, fi, hi = t[i], y[:, i], f[:, i], h[i]
@@ -230,15 +231,21 @@ def solve_many(fun, y0, t_end: float, rtol: float = 1e-10, atol: float = 1e-12, 
             if margin is not None:
                 cross = margin(ya) < 0
                 if cross.any():
+                    # the crossing is located after the loop, for all copies together
                     c = np.flatnonzero(cross)
-                    tc, yc, fc = _locate(fun, margin, ti[ok][c], yi[:, ok][:, c], fi[:, ok][:, c], h_try[ok][c],
-                                          ya[:, c], fa[:, c])
-                    t_acc[c], ya[:, c], fa[:, c] = tc, yc, fc
+                    pending.append((acc[c], ti[ok][c], yi[:, ok][:, c], fi[:, ok][:, c], h_try[ok][c],
+                                    ya[:, c], fa[:, c]))
                     status[acc[c]] = "margin"
                     active[acc[c]] = False
+                    keep = ~cross
+                    acc, t_acc, ya, fa, ok_last = acc[keep], t_acc[keep], ya[:, keep], fa[:, keep], last[ok][keep]
+                else:
+                    ok_last = last[ok]
+            else:
+                ok_last = last[ok]
             t[acc], y[:, acc], f[:, acc] = t_acc, ya, fa
             steps[acc] += 1
-            done = acc[last[ok] & active[acc]]
+            done = acc[ok_last & active[acc]]
             active[done] = False
             limit = acc[(steps[acc] >= max_steps) & active[acc]]
             status[limit] = "step_limit"
@@ -250,6 +257,15 @@ def solve_many(fun, y0, t_end: float, rtol: float = 1e-10, atol: float = 1e-12, 
         small = active & (h < 10 * np.abs(np.nextafter(t, np.inf) - t))
         status[small] = "step_limit"
         active[small] = False
+    if pending:
+        cat = [np.concatenate(x, axis=-1) for x in zip(*pending)]
+        ci, tc, yc, fc = cat[0], *_locate(fun, margin, *cat[1:])
+        t[ci], y[:, ci], f[:, ci] = tc, yc, fc
+        steps[ci] += 1
+        log_i.append(ci)
+        log_t.append(tc)
+        log_y.append(yc)
+        log_f.append(fc)
     idx = np.concatenate(log_i)
     order = np.argsort(idx, kind="stable")
     T = np.concatenate(log_t)[order]

@@ -180,3 +180,22 @@ def test_cli_vpd_json_and_figures(cli, tmp_path):
     assert r.returncode == 2 and "suffix must be one of" in r.stderr
     r = cli("vpd", "snake", "--pitch", "5", "--grid", "3")
     assert r.returncode == 2 and "grid must be" in r.stderr
+
+
+def test_manifolds_in_the_box_are_trajectories_from_the_saddle():
+    """The branches integrated together (saddle_manifolds(box=...)) against solve_ivp from the same start."""
+    from scipy.integrate import solve_ivp
+
+    from glidecore.analysis.manifolds import saddle_manifolds
+
+    c = _coeffs("squirrel")
+    system = GlideSystem(c)
+    for sm in saddle_manifolds(c, 0.0, box=BOX):
+        for b in sm.unstable + sm.stable:
+            ref = solve_ivp(lambda t, y: system.rhs(t, y, 0.0), (0.0, b.t[-1]), [b.vx[0], b.vz[0]], method="DOP853",
+                            rtol=1e-13, atol=1e-15, dense_output=True)
+            y = ref.sol(b.t)
+            assert np.max(np.abs(y - np.vstack([b.vx, b.vz]))) < 1e-5  # Hermite points between the steps
+            assert np.all(np.sign(b.t[1:]) == (1 if b.kind == "unstable" else -1))
+            assert b.end in ("left the box", "angle of attack left the data range", "|t| reached t_max = 40.0") \
+                or b.end.startswith("reached the stable")

@@ -231,22 +231,85 @@ class SaddleManifolds:
                 "stable": [b.as_dict(every=every) for b in self.stable]}
 
 
-def saddle_manifolds(species, pitch: float, t_max: float = 40.0, n: int = 400) -> list[SaddleManifolds]:
+def saddle_manifolds(species, pitch: float, t_max: float = 40.0, n: int = 400, box=None,
+                     delta: float = 1e-6, capture: float = 1e-6) -> list[SaddleManifolds]:
     """Unstable and stable manifolds of every saddle at pitch ``pitch`` (rad) (SI section 5).
 
-    ``species`` is a species id, a Species or a coefficient model.
+    ``species`` is a species id, a Species or a coefficient model. Without ``box``, each branch is one
+    :func:`integrate_manifold` (``n`` samples uniform in time). With ``box`` = (vx_min, vx_max, vz_min,
+    vz_max) all branches of all saddles are integrated together by :func:`glidecore.dop853.solve_many`
+    (the same DOP853 at rtol 1e-12, each branch with its own steps) and also stop at the box edge; their
+    samples are the integrator's steps with cubic Hermite points between, at most 0.005 apart (for
+    drawing a velocity polar diagram).
     """
     coeffs = coefficients_of(species)
     eqs = equilibria(coeffs, pitch)
     attractors = [e for e in eqs if e.type.startswith("stable")]
+    saddles = [e for e in eqs if e.type == "saddle"]
+    if box is not None:
+        return _manifolds_together(coeffs, pitch, saddles, attractors, t_max, box, delta, capture)
     out = []
-    for e in eqs:
-        if e.type != "saddle":
-            continue
+    for e in saddles:
         un = [integrate_manifold(coeffs, e, "unstable", s, t_max=t_max, n=n, targets=attractors) for s in (1, -1)]
         st = [integrate_manifold(coeffs, e, "stable", s, t_max=t_max, n=n) for s in (1, -1)]
         out.append(SaddleManifolds(e, approximate_manifold(coeffs, e, "unstable"), un, st))
     return out
+
+
+def _manifolds_together(coeffs, pitch, saddles, attractors, t_max, box, delta, capture):
+    from .. import dop853
+
+    if not saddles:
+        return []
+    system = GlideSystem(coeffs, pitch=pitch)
+    starts, kinds, signs, aps = [], [], [], []
+    for e in saddles:
+        ap_u, ap_s = approximate_manifold(coeffs, e, "unstable"), approximate_manifold(coeffs, e, "stable")
+        aps.append(ap_u)
+        for kind, ap in (("unstable", ap_u), ("stable", ap_s)):
+            for sign in (1, -1):
+                starts.append(np.array(ap.cartesian(sign * delta, order=3), float))
+                kinds.append(kind)
+                signs.append(sign)
+    y0 = np.array(starts).T
+    direction = np.array([1.0 if k == "unstable" else -1.0 for k in kinds])
+    tg = np.array([[a.vx, a.vz] for a in attractors]).reshape(-1, 2)
+
+    def fun(y, d=direction):
+        # each column's own direction of time; called on subsets, so the direction goes with the state
+        return np.asarray(system.accelerations(y[0], y[1], pitch, outside="extend")) * y[2]
+
+    def margin(y):
+        m = np.minimum(system.range_margin(y[0], y[1], pitch),
+                       np.minimum(np.minimum(y[0] - box[0], box[1] - y[0]), np.minimum(y[1] - box[2], box[3] - y[1])))
+        if tg.size:
+            near = np.min(np.hypot(y[0][:, None] - tg[:, 0], y[1][:, None] - tg[:, 1]), axis=1) - capture
+            m = np.where(y[2] > 0, np.minimum(m, near), m)  # forward (unstable) branches stop at an attractor
+        return m
+
+    # the direction rides along as a third, constant component (its derivative is 0)
+    def fun3(y):
+        f = fun(y)
+        return np.vstack([f, np.zeros(y.shape[1])])
+
+    sol = dop853.solve_many(fun3, np.vstack([y0, direction]), t_max, RTOL, ATOL, margin)
+    branches = []
+    for k in range(y0.shape[1]):
+        t, y = dop853.hermite(sol.t[k], sol.y[k][:2], sol.f[k][:2], 0.005)
+        vx, vz = y
+        if sol.status[k] != "margin":
+            end = f"|t| reached t_max = {t_max}"
+        elif system.range_margin(vx[-1], vz[-1], pitch) <= 1e-12:
+            end = "angle of attack left the data range"
+        elif kinds[k] == "unstable" and tg.size and np.min(np.hypot(vx[-1] - tg[:, 0], vz[-1] - tg[:, 1])) <= 2 * capture:
+            a = attractors[int(np.argmin(np.hypot(vx[-1] - tg[:, 0], vz[-1] - tg[:, 1])))]
+            end = f"reached the {a.type} at gamma = {np.rad2deg(a.gamma):.3f} deg"
+        else:
+            end = "left the box"
+        acc = acceleration_magnitude(vx, vz, pitch, coeffs, outside="nan")
+        branches.append(ManifoldBranch(kinds[k], signs[k], t * direction[k], vx, vz, end, acc))
+    return [SaddleManifolds(e, aps[i], branches[4 * i:4 * i + 2], branches[4 * i + 2:4 * i + 4])
+            for i, e in enumerate(saddles)]
 
 
 def slow_directions(species, pitch: float, t_max: float = 1.0, n: int = 200) -> list[ManifoldBranch]:

@@ -32,7 +32,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..species import coefficients_of, get_species
 from ..species.species import Species
-from ..system import check_pitch
+from ..system import GlideSystem, check_pitch
 from ..trajectories import integrate_paths
 from .equilibria import Equilibrium, equilibria
 from .manifolds import SaddleManifolds, saddle_manifolds, slow_directions
@@ -251,12 +251,10 @@ def velocity_polar_diagram(species, pitch: float, box=BOX, n_edge: int = 20, n_t
         raise ParameterError(f"threshold must be a positive acceleration (units of g), got {threshold}")
     c = coefficients_of(species, data_dir)
     vx0, vz0 = launch_velocities(box, n_edge, n_takeoff=n_takeoff)
-    from ..system import GlideSystem
-
     ok = GlideSystem(c).range_margin(vx0, vz0, pitch) >= 0
     paths = integrate_paths(c, vx0[ok], vz0[ok], pitch, t_max=t_max, box=box)
     eqs = equilibria(c, pitch)
-    saddles = saddle_manifolds(c, pitch)
+    saddles = saddle_manifolds(c, pitch, box=box)
     slow = slow_directions(c, pitch)
     found = []
     if orbits and critical_points(c).hopf:
