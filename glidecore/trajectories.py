@@ -139,10 +139,7 @@ def integrate_paths(species, vx0, vz0, pitch: float, t_max: float = 30.0, box=No
 
     def margin(y):
         m = data_margin(y)
-        if box is not None:
-            m = np.minimum(m, np.minimum(np.minimum(y[0] - box[0], box[1] - y[0]),
-                                         np.minimum(y[1] - box[2], box[3] - y[1])))
-        return m
+        return m if box is None else np.minimum(m, box_margin(y[0], y[1], box))
 
     sol = dop853.solve_many(fun, np.vstack([vx_all, vz_all]), t_max, rtol, atol, margin, max_steps)
     status = np.array(sol.status, dtype=object)
@@ -153,6 +150,12 @@ def integrate_paths(species, vx0, vz0, pitch: float, t_max: float = 30.0, box=No
             else "box"
     return Paths(pitch, box, rtol, atol, sol.t, [y[0] for y in sol.y], [y[1] for y in sol.y],
                  [f[0] for f in sol.f], [f[1] for f in sol.f], status, sol.steps)
+
+
+def box_margin(vx, vz, box):
+    """Distance (rescaled velocity) to the nearest edge of ``box`` = (vx_min, vx_max, vz_min, vz_max):
+    positive inside, negative outside."""
+    return np.minimum(np.minimum(vx - box[0], box[1] - vx), np.minimum(vz - box[2], box[3] - vz))
 
 
 def _launches(vx0, vz0):

@@ -258,6 +258,7 @@ def saddle_manifolds(species, pitch: float, t_max: float = 40.0, n: int = 400, b
 
 def _manifolds_together(coeffs, pitch, saddles, attractors, t_max, box, delta, capture):
     from .. import dop853
+    from ..trajectories import box_margin
 
     if not saddles:
         return []
@@ -275,13 +276,12 @@ def _manifolds_together(coeffs, pitch, saddles, attractors, t_max, box, delta, c
     direction = np.array([1.0 if k == "unstable" else -1.0 for k in kinds])
     tg = np.array([[a.vx, a.vz] for a in attractors]).reshape(-1, 2)
 
-    def fun(y, d=direction):
-        # each column's own direction of time; called on subsets, so the direction goes with the state
+    def fun(y):
+        # each column's own direction of time rides along as y[2] (called on subsets of the columns)
         return np.asarray(system.accelerations(y[0], y[1], pitch, outside="extend")) * y[2]
 
     def margin(y):
-        m = np.minimum(system.range_margin(y[0], y[1], pitch),
-                       np.minimum(np.minimum(y[0] - box[0], box[1] - y[0]), np.minimum(y[1] - box[2], box[3] - y[1])))
+        m = np.minimum(system.range_margin(y[0], y[1], pitch), box_margin(y[0], y[1], box))
         if tg.size:
             near = np.min(np.hypot(y[0][:, None] - tg[:, 0], y[1][:, None] - tg[:, 1]), axis=1) - capture
             m = np.where(y[2] > 0, np.minimum(m, near), m)  # forward (unstable) branches stop at an attractor

@@ -77,31 +77,47 @@ def _one_figure(number, prefixes, out, formats, data_dir, compose, bar=None) -> 
             bar.set_postfix_str(f"figure {number}{p.panel}: drawing")
         files = []
         if not single:
-            f = Figure(figsize=p.size)
-            p.draw(f.add_subplot(1, 1, 1))
-            f.tight_layout()
+            f = panel_figure(p)
             files = [save_figure(f, out / f"fig{number}{p.panel}.{fmt}").name for fmt in formats]
         entry["panels"].append({"panel": p.panel, "caption": p.caption, "files": files,
                                 "numbers": _json_ready(p.numbers)})
         if bar is not None:
             bar.update(1)
     if compose or single:
-        rows, cols = fig.layout if len(panels) == len(fig.panels) else (1, len(panels))
-        w = max(p.size[0] for p in panels)
-        h = max(p.size[1] for p in panels)
-        f = Figure(figsize=(w * cols, h * rows))
-        axes = f.subplots(rows, cols, squeeze=False).ravel()
-        for ax, p in zip(axes, panels):
-            p.draw(ax)
-            if p.panel:
-                ax.text(-0.12, 1.04, f"({p.panel})", transform=ax.transAxes, fontsize=11, fontweight="bold",
-                        va="bottom")
-        for ax in axes[len(panels):]:
-            ax.set_axis_off()
-        f.suptitle(f"Figure {number}: {fig.title}", fontsize=12)
-        f.tight_layout(rect=(0, 0, 1, 0.97))
+        f = composed_figure(fig, panels)
         entry["files"] = [save_figure(f, out / f"fig{number}.{fmt}").name for fmt in formats]
     return entry
+
+
+def panel_figure(p) -> Figure:
+    """One panel alone, at its own size."""
+    f = Figure(figsize=p.size)
+    p.draw(f.add_subplot(1, 1, 1))
+    f.tight_layout()
+    return f
+
+
+def composed_figure(fig, panels=None, title: bool = True) -> Figure:
+    """The panels of ``fig`` (all, or ``panels``) on one page in the figure's layout, lettered."""
+    panels = fig.panels if panels is None else panels
+    rows, cols = fig.layout if len(panels) == len(fig.panels) else (1, len(panels))
+    w = max(p.size[0] for p in panels)
+    h = max(p.size[1] for p in panels)
+    f = Figure(figsize=(w * cols, h * rows))
+    axes = f.subplots(rows, cols, squeeze=False).ravel()
+    for ax, p in zip(axes, panels):
+        p.draw(ax)
+        if p.panel:
+            ax.text(-0.12, 1.04, f"({p.panel})", transform=ax.transAxes, fontsize=11, fontweight="bold",
+                    va="bottom")
+    for ax in axes[len(panels):]:
+        ax.set_axis_off()
+    if title:
+        f.suptitle(f"Figure {fig.number}: {fig.title}", fontsize=12)
+        f.tight_layout(rect=(0, 0, 1, 0.97))
+    else:
+        f.tight_layout()
+    return f
 
 
 def write_figures(out_dir="figures", only=None, formats=("svg", "png"), data_dir=None, progress: bool = True,

@@ -21,7 +21,7 @@ from typing import Callable
 import numpy as np
 
 from .plotting import TYPE_COLOURS
-from .vpd_figure import PURPLE, draw_vpd
+from .vpd_figure import MANIFOLD_RED, PURPLE, draw_vpd
 
 DEG = 180.0 / math.pi
 #: the species of figures 4-6 and their figure-5 pitches (deg), panel letters a-f
@@ -626,7 +626,7 @@ def figure_s3(data_dir=None) -> PaperFigure:
 
     def draw(ax):
         for k, (x, acc) in enumerate(curves):
-            ax.plot(x, acc, color=MANIFOLD, lw=1.8, label="numerical manifold" if k == 0 else None)
+            ax.plot(x, acc, color=MANIFOLD_RED, lw=1.8, label="numerical manifold" if k == 0 else None)
         ax.plot(xs, a2, "--", color="tab:green", lw=1.2, label="2nd-order approximation")
         ax.plot(xs, a3, ":", color="black", lw=1.4, label="3rd-order approximation")
         ax.axhline(0.1, color=PURPLE, lw=0.8, ls="-.", label="0.1 g")
@@ -644,7 +644,6 @@ def figure_s3(data_dir=None) -> PaperFigure:
                        [Panel("S3", "", cap, draw, {"a": ap.a, "b": ap.b}, (6.0, 4.4))], (1, 1))
 
 
-MANIFOLD = "#d62728"
 #: the panels of each figure, as the builders make them
 PANELS = {"1": list("abcdefg"), "2": [""], "3": [""], "4": list(LETTERS),
           "5": [letter + r for letter in LETTERS for r in ROMAN], "6": list(LETTERS),
