@@ -173,21 +173,30 @@ def _launches(vx0, vz0):
     return vx_all, vz_all
 
 
-def integrate_many(species, vx0, vz0, pitch: float, t_max: float = 30.0, dt: float = 0.01, targets=(),
+def integrate_many(species, vx0, vz0, pitch, t_max: float = 30.0, dt: float = 0.01, targets=(),
                    capture: float = 1e-4, n_out: int = 301, chunk: int = CHUNK,
                    progress: bool = False) -> Ensemble:
     """Integrate eq 2.5-2.6 from every (vx0[i], vz0[i]) at pitch ``pitch`` (rad) together.
 
-    ``species`` is a species id, a Species or a coefficient model. ``targets`` is a sequence of (vx, vz)
-    points (stable equilibria); a trajectory within ``capture`` of one stops there. ``n_out`` output
-    times are spread evenly over [0, t_max].
+    ``species`` is a species id, a Species or a coefficient model. ``pitch`` is one pitch (rad) or one per
+    launch. ``targets`` is a sequence of (vx, vz) points (stable equilibria), or one such set per launch
+    as an array (n_launches, k, 2) padded with NaN; a trajectory within ``capture`` of one stops there.
+    ``n_out`` output times are spread evenly over [0, t_max]. One pitch for all launches and a per-launch
+    array of that same pitch give bit-identical results.
     """
-    system = GlideSystem(coefficients_of(species), pitch=pitch)
-    pitch = check_pitch(pitch)
+    system = GlideSystem(coefficients_of(species))
     vx_all, vz_all = _launches(vx0, vz0)
+    n = vx_all.size
+    if np.ndim(pitch) == 0:
+        theta = np.full(n, check_pitch(pitch))
+    else:
+        theta = np.array(pitch, float).ravel()
+        if theta.size != n:
+            raise ParameterError(f"pitch has {theta.size} values for {n} launches: give one pitch or one per launch")
+        for p in np.unique(theta):
+            check_pitch(p)
     if not (dt > 0 and t_max > 0):
         raise ParameterError(f"dt and t_max must be positive, got dt={dt}, t_max={t_max}")
-    n = vx_all.size
     if not (isinstance(chunk, (int, np.integer)) and chunk >= 1):
         raise ParameterError(f"chunk must be a whole number >= 1, got {chunk!r}")
     steps = int(np.ceil(t_max / dt))
@@ -196,7 +205,12 @@ def integrate_many(species, vx0, vz0, pitch: float, t_max: float = 30.0, dt: flo
     if out_idx.size * n > MAX_OUTPUT_VALUES:
         raise ParameterError(f"{out_idx.size} output times x {n} launches exceed {MAX_OUTPUT_VALUES} stored "
                              "samples: ask for fewer output times (n_out) or fewer launches")
-    tg = np.array(targets, float).reshape(-1, 2)
+    tg = np.array(targets, float)
+    if tg.ndim == 3:
+        if tg.shape[0] != n or tg.shape[2] != 2:
+            raise ParameterError(f"per-launch targets must have shape ({n}, k, 2), got {tg.shape}")
+    else:
+        tg = np.broadcast_to(tg.reshape(-1, 2), (n, tg.size // 2, 2))
     t_out = out_idx * h
     X = np.full((out_idx.size, n), np.nan)
     Z = np.full((out_idx.size, n), np.nan)
@@ -213,27 +227,30 @@ def integrate_many(species, vx0, vz0, pitch: float, t_max: float = 30.0, dt: flo
     try:
         for s0 in starts:
             sl = slice(s0, min(n, s0 + chunk))
-            _rk4_chunk(system, pitch, vx_end[sl], vz_end[sl], steps, h, out_idx, tg, capture,
+            _rk4_chunk(system, theta[sl], vx_end[sl], vz_end[sl], steps, h, out_idx, tg[sl], capture,
                        X[:, sl], Z[:, sl], status[sl], target[sl], stop[sl], bar)
     finally:
         bar.close()
     return Ensemble(t_out, X, Z, stop, status, target, vx_end, vz_end)
 
 
-def _rk4_chunk(system, pitch, vx, vz, steps, h, out_idx, tg, capture, X, Z, status, target, stop, bar):
-    """RK4 on one chunk of trajectories; ``vx``, ``vz`` and the output slices are updated in place."""
+def _rk4_chunk(system, theta, vx, vz, steps, h, out_idx, tg, capture, X, Z, status, target, stop, bar):
+    """RK4 on one chunk of trajectories (pitch ``theta`` and targets ``tg`` (m, k, 2) per trajectory);
+    ``vx``, ``vz`` and the output slices are updated in place."""
     active = np.ones(vx.size, bool)
+    pitch = theta
 
-    def f(x, z):
-        return system.accelerations(x, z, pitch, outside="extend")
+    def f(x, z, i):
+        return system.accelerations(x, z, theta[i], outside="extend")
 
     def check(step):
         bad = active & (system.range_margin(vx, vz, pitch) < 0.0)
         status[bad] = "alpha_range"
         stop[bad] = step * h
         active[bad] = False
-        for j, (tx, tz) in enumerate(tg):
-            hit = active & (np.hypot(vx - tx, vz - tz) < capture)
+        for j in range(tg.shape[1]):
+            with np.errstate(invalid="ignore"):  # NaN pads a launch's shorter list of targets
+                hit = active & (np.hypot(vx - tg[:, j, 0], vz - tg[:, j, 1]) < capture)
             status[hit] = "captured"
             target[hit] = j
             stop[hit] = step * h
@@ -252,10 +269,10 @@ def _rk4_chunk(system, pitch, vx, vz, steps, h, out_idx, tg, capture, X, Z, stat
             break
         i = np.flatnonzero(active)
         x, z = vx[i], vz[i]
-        k1 = f(x, z)
-        k2 = f(x + 0.5 * h * k1[0], z + 0.5 * h * k1[1])
-        k3 = f(x + 0.5 * h * k2[0], z + 0.5 * h * k2[1])
-        k4 = f(x + h * k3[0], z + h * k3[1])
+        k1 = f(x, z, i)
+        k2 = f(x + 0.5 * h * k1[0], z + 0.5 * h * k1[1], i)
+        k3 = f(x + 0.5 * h * k2[0], z + 0.5 * h * k2[1], i)
+        k4 = f(x + h * k3[0], z + h * k3[1], i)
         vx[i] = x + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
         vz[i] = z + h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
         check(step + 1)

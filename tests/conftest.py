@@ -103,3 +103,47 @@ def pytest_unconfigure(config):
 
     if fmu_binaries_loaded() and hasattr(config, "_glide_exitstatus"):
         exit_process(config._glide_exitstatus)
+
+
+#: where browser tests save their screenshots (a test artefact; CI keeps the folder)
+ARTIFACTS = Path(os.environ.get("GLIDE_TEST_ARTIFACTS", REPO / "test-artifacts"))
+CHROMIUM = os.environ.get("GLIDE_CHROMIUM", "/usr/bin/chromium")
+
+
+@pytest.fixture(scope="session")
+def browser():
+    """Headless Chromium (Debian's package) driven by playwright. Without it the browser tests are skipped,
+    unless GLIDE_REQUIRE_BROWSER=1 (set by .ci/run), which turns a missing browser into a failure."""
+    why = None
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        sync_playwright, why = None, "the playwright package is not installed (pip install playwright)"
+    if why is None and not Path(CHROMIUM).is_file():
+        why = f"no Chromium at {CHROMIUM} (apt-get install chromium, or set GLIDE_CHROMIUM)"
+    if why:
+        if os.environ.get("GLIDE_REQUIRE_BROWSER") == "1":
+            pytest.fail(f"browser tests required (GLIDE_REQUIRE_BROWSER=1) but {why}")
+        pytest.skip(f"browser tests skipped: {why}; enable them with `pip install playwright` and "
+                    "`apt-get install chromium`")
+    with sync_playwright() as pw:
+        b = pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=["--no-sandbox"])
+        try:
+            yield b
+        finally:
+            b.close()
+
+
+#: species whose reports the report tests build (every kind of page: folds, Hopf with orbits, a trial,
+#: constant coefficients, a species without physical sizes)
+REPORT_SPECIES = ("sugar_glider", "squirrel", "kinematic_squirrel", "squirrel_trial_54", "constant", "chukar")
+
+
+@pytest.fixture(scope="session")
+def built_reports(tmp_path_factory):
+    """``glide report`` for REPORT_SPECIES into a temporary folder, two species at a time."""
+    from glidecore.report import build_reports
+
+    out = tmp_path_factory.mktemp("reports")
+    build_reports(out, species=list(REPORT_SPECIES), jobs=2, progress=False)
+    return out

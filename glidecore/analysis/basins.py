@@ -91,14 +91,37 @@ def basins(species, pitch: float, vx0=None, vz0=None, t_max: float = 60.0, dt: f
     launches are integrated in chunks); more than
     :data:`glidecore.trajectories.MAX_TRAJECTORIES` launches are refused.
     """
-    coeffs = coefficients_of(species)
     pitch = float(finite("pitch", pitch))
+    return basins_at_pitches(species, [pitch], vx0, vz0, t_max, dt, capture, progress)[0]
+
+
+def basins_at_pitches(species, pitches, vx0=None, vz0=None, t_max: float = 60.0, dt: float = 0.01,
+                      capture: float = 1e-4, progress: bool = False) -> list[Basins]:
+    """:func:`basins` at every pitch of ``pitches`` (rad), all launches of all pitches integrated together.
+
+    The same launches at each pitch; the result at each pitch is bit-identical to ``basins`` there (the
+    integration is the same arithmetic, only batched). Returns one :class:`Basins` per pitch.
+    """
+    coeffs = coefficients_of(species)
+    pitches = [float(finite("pitch", p)) for p in np.ravel(pitches)]
     if vx0 is None or vz0 is None:
         vx0, vz0 = launch_grid()
     vx0, vz0 = np.asarray(vx0, float).ravel(), np.asarray(vz0, float).ravel()
-    att = [e for e in equilibria(coeffs, pitch) if e.type.startswith("stable")]
-    ens = integrate_many(coeffs, vx0, vz0, pitch, t_max=t_max, dt=dt, targets=[(e.vx, e.vz) for e in att],
-                         capture=capture, n_out=2, progress=progress)
+    if vx0.size * len(pitches) > MAX_TRAJECTORIES:
+        raise ParameterError(f"{vx0.size} launches at {len(pitches)} pitches exceed the limit of "
+                             f"{MAX_TRAJECTORIES} trajectories: use fewer launches or pitches")
+    atts = [[e for e in equilibria(coeffs, p) if e.type.startswith("stable")] for p in pitches]
+    k = max([len(a) for a in atts] + [0])
+    m = vx0.size
+    tg = np.full((len(pitches) * m, k, 2), np.nan)
+    for j, att in enumerate(atts):
+        for q, e in enumerate(att):
+            tg[j * m:(j + 1) * m, q] = (e.vx, e.vz)
+    ens = integrate_many(coeffs, np.tile(vx0, len(pitches)), np.tile(vz0, len(pitches)),
+                         np.repeat(pitches, m), t_max=t_max, dt=dt, targets=tg, capture=capture, n_out=2,
+                         progress=progress)
     outcome = np.where(ens.status == "captured", ens.target, np.where(ens.status == "alpha_range", -1, -2))
     outcome[(ens.status == "alpha_range") & (ens.stop_time == 0)] = -3
-    return Basins(pitch, vx0, vz0, outcome.astype(int), att, t_max)
+    outcome = outcome.astype(int)
+    return [Basins(p, vx0, vz0, outcome[j * m:(j + 1) * m].copy(), att, t_max)
+            for j, (p, att) in enumerate(zip(pitches, atts))]

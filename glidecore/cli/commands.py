@@ -157,7 +157,10 @@ def cmd_kinematics(args) -> int:
 def cmd_report(args) -> int:
     from ..report import build_reports
 
-    paths = build_reports(args.out, data_dir=args.data, species=args.species)
+    if args.jobs < 1:
+        raise ParameterError(f"--jobs must be >= 1, got {args.jobs}")
+    paths = build_reports(args.out, data_dir=args.data, species=args.species, jobs=args.jobs,
+                          use_cache=not args.no_cache)
     for p in paths:
         print(p)
     return 0
@@ -232,11 +235,25 @@ def add_parsers(sub) -> None:
     g.add_argument("--csv", action="store_true", help="the bin table as CSV (empty statistics are nan)")
     s.set_defaults(func=cmd_kinematics)
 
+    import os
+
     s = sub.add_parser("report", help="write the HTML reports",
-                       description="Write one HTML report per species (and an index and species.json) into "
-                                   "--out. Each file is written to a temporary name and renamed into place.")
+                       description="Write one self-contained HTML page per species into --out: summary, "
+                                   "coefficients, bifurcation diagram, an interactive pitch slider (VPD, "
+                                   "equilibria and basin fractions at every pitch), VPDs at the paper's "
+                                   "pitches, periodic orbits, the python-control check and a transfer function, "
+                                   "the FMUs (written into --out/SPECIES/) with their scenarios' results, physical "
+                                   "units and provenance; and index.html and species.json. Page data are cached "
+                                   "by content (glide version and code, species recipe, data files, scenarios) "
+                                   "in $GLIDE_CACHE/reports or ~/.cache/glide/reports, so a rerun with nothing "
+                                   "changed only renders. Each file is written to a temporary name and renamed "
+                                   "into place. A species that fails is listed on the index with its error; the "
+                                   "exit status is then 1.")
     data_argument(s)
     s.add_argument("--out", default="reports", metavar="DIR", help="output folder (default reports/)")
     s.add_argument("--species", nargs="*", default=None, metavar="SPECIES",
                    help="only these species (ids or species files)")
+    s.add_argument("--jobs", type=int, default=min(4, os.cpu_count() or 1), metavar="N",
+                   help="species computed in parallel processes (default: the number of cores, at most 4)")
+    s.add_argument("--no-cache", action="store_true", help="recompute every page (the cache is refreshed)")
     s.set_defaults(func=cmd_report)

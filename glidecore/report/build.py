@@ -1,31 +1,43 @@
 """HTML reports, one per species, rendered with jinja2 from the templates installed with glide.
 
-The templates live in the repository's top-level ``templates/`` folder, which
-is installed as the package data ``glidecore.templates`` (read with
-:mod:`importlib.resources`), so ``glide report`` works from a wheel install in
-any directory. Figures are embedded as base64 PNG so that each report is one
-self-contained file. Every file is written to a temporary name in the output
-folder and renamed into place, so an interrupted run never leaves a
-half-written page.
+:func:`build_reports` computes each species' page data
+(:func:`glidecore.report.page_data.species_page`), in parallel processes
+with ``jobs`` > 1, caches it by content, renders the templates and writes:
+
+* ``<out>/<id>.html``: one self-contained page per species (figures inline);
+* ``<out>/<id>/``: the files the page links: its FMUs (FMI 2 and 3) and its scenarios' CSVs and plots;
+* ``<out>/index.html``, ``<out>/species.json``: the index and the headline numbers as JSON.
+
+The cache (``$GLIDE_CACHE/reports``, else ``~/.cache/glide/reports``) is keyed by a SHA-256 of the
+glide version and source code, the species' description and recipe, the bytes of its data files and
+its scenario files; a second run with nothing changed only renders. Every file is written to a
+temporary name in the output folder and renamed into place, so an interrupted run never leaves a
+half-written page. A species that fails is listed on the index with its error while the others are
+written; then GlideError is raised after writing.
+
+The templates live in the repository's top-level ``templates/`` folder, installed as the package data
+``glidecore.templates`` (read with :mod:`importlib.resources`), so ``glide report`` works from a wheel
+install in any directory.
 """
 
 from __future__ import annotations
 
-import base64
+import hashlib
 import json
 import logging
+import shutil
+import traceback
 from importlib import resources
 from pathlib import Path
 
 from jinja2 import Environment, FileSystemLoader, StrictUndefined, select_autoescape
 
-from ..analysis.bifurcation import critical_points
+from .. import __version__
 from ..errors import GlideError
 from ..io.output import output_folder, write_atomic
-from ..species import REGISTRY, get_species
-from .plotting import bifurcation_figure, coefficient_figure, figure_png
 
 log = logging.getLogger(__name__)
+PAGE_FILE = "page.json"
 
 
 def template_dir() -> Path:
@@ -34,51 +46,201 @@ def template_dir() -> Path:
 
 
 def _env() -> Environment:
-    return Environment(loader=FileSystemLoader(str(template_dir())), autoescape=select_autoescape(["html", "j2"]),
-                       undefined=StrictUndefined, trim_blocks=True, lstrip_blocks=True)
+    env = Environment(loader=FileSystemLoader(str(template_dir())), autoescape=select_autoescape(["html", "j2"]),
+                      undefined=StrictUndefined, trim_blocks=True, lstrip_blocks=True)
+    env.filters["g"] = _value
+    return env
 
 
-def _png_uri(png: bytes) -> str:
-    return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+def _value(x, fmt: str = "%.6g") -> str:
+    """A measured or expected value for a table: numbers with ``fmt``, lists item by item, None as a dash."""
+    if x is None:
+        return "\u2014"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if isinstance(x, (int, float)):
+        return fmt % x
+    if isinstance(x, (list, tuple)):
+        return "[" + ", ".join(_value(v, fmt) for v in x) + "]"
+    if isinstance(x, dict):
+        return "; ".join(f"{k} {_value(v, fmt)}" for k, v in x.items())
+    return str(x)
 
 
-def species_context(sp, data_dir=None) -> dict:
-    """Everything a species report shows, as plain data (the same ``as_dict`` output as the CLI's JSON)."""
-    summary = sp.as_dict(data_dir)
-    model = sp.coefficients(data_dir)
-    bd = critical_points(model)
-    d = bd.as_dict()
-    return {"summary": summary, "coefficient_plot": _png_uri(figure_png(coefficient_figure(model, sp.name))),
-            "bifurcation_plot": _png_uri(figure_png(bifurcation_figure(bd, sp.name))),
-            "folds": d["folds"], "hopf": d["hopf"], "edges": d["edges"]}
+def _source_hash() -> str:
+    h = hashlib.sha256()
+    root = Path(__file__).resolve().parents[1]
+    for p in sorted(root.rglob("*.py")):
+        h.update(str(p.relative_to(root)).encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()
 
 
-def build_reports(out_dir="reports", data_dir=None, species=None, progress: bool = True) -> list[Path]:
-    """Write ``<id>.html`` per species, ``index.html`` and ``species.json`` into ``out_dir``.
+def cache_key(sp, data_dir=None, source_hash: str | None = None) -> str:
+    """SHA-256 (16 hex digits) of what a species page depends on: glide's version and code, the species'
+    description and recipe, its data files' bytes and its scenario files."""
+    from ..scenarios.spec import library
 
-    ``species`` is a list of ids or species files (default: every registered species). A species that
-    fails is listed on the index with its error while the others are written; then GlideError is raised
-    after writing. Returns the written paths.
+    h = hashlib.sha256()
+    h.update(__version__.encode())
+    h.update((source_hash or _source_hash()).encode())
+    h.update(json.dumps(sp.as_dict(data_dir), sort_keys=True, default=str).encode())
+    for p in sp.data_files(data_dir):
+        h.update(Path(p).read_bytes())
+    for s in library().values():
+        if s.species == sp.id:
+            h.update(json.dumps(s.as_dict(), sort_keys=True, default=str).encode())
+    return h.hexdigest()[:16]
+
+
+def report_cache() -> Path:
+    from ..fmu.build import cache_dir
+
+    return cache_dir() / "reports"
+
+
+def _compute(spec, data_dir, key, scenario_hosts) -> tuple[dict | None, str | None, str]:
+    """One species' page data (in a worker process): (page, error, folder of its files)."""
+    from ..species import get_species
+    from .page_data import species_page
+
+    sp = get_species(spec)
+    folder = report_cache() / f"{sp.id}-{key}"
+    tmp = folder.with_name(folder.name + ".partial")
+    shutil.rmtree(tmp, ignore_errors=True)
+    try:
+        page = species_page(sp, tmp, data_dir, scenario_hosts)
+        write_atomic(tmp / PAGE_FILE, json.dumps(page))
+        for old in report_cache().glob(f"{sp.id}-*"):  # this species' pages of older code or data
+            if old.is_dir() and old != tmp:
+                shutil.rmtree(old, ignore_errors=True)
+        tmp.rename(folder)
+        return page, None, str(folder)
+    except Exception as exc:  # noqa: BLE001  one species' failure is reported on the index, not raised here
+        log.debug("species %s failed:\n%s", sp.id, traceback.format_exc())
+        shutil.rmtree(tmp, ignore_errors=True)
+        msg = str(exc) if isinstance(exc, GlideError) else f"{type(exc).__name__}: {exc}"
+        return None, msg, ""
+
+
+def _copy_files(folder: Path, dest: Path) -> None:
+    output_folder(dest)
+    for p in folder.rglob("*"):
+        if p.is_file() and p.name != PAGE_FILE:
+            target = dest / p.relative_to(folder)
+            output_folder(target.parent)
+            write_atomic(target, p.read_bytes())
+
+
+def build_reports(out_dir="reports", data_dir=None, species=None, progress: bool = True, jobs: int = 1,
+                  use_cache: bool = True, scenario_hosts=None) -> list[Path]:
+    """Write ``<id>.html`` (and ``<id>/``) per species, ``index.html`` and ``species.json`` into ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        Output folder (created).
+    data_dir : path-like, optional
+        Data folder (default: ``$GLIDE_DATA``, else the data installed with glide).
+    species : list of str, optional
+        Species ids or species files (default: every registered species).
+    progress : bool
+        A progress bar over the species.
+    jobs : int
+        Species computed in parallel processes (1: in this process).
+    use_cache : bool
+        Reuse page data cached by content (see the module docstring).
+    scenario_hosts : sequence of str, optional
+        Run each scenario on the first of these hosts it names (default: its first host).
+
+    Returns
+    -------
+    list of Path
+        The written pages, index.html and species.json.
     """
     from tqdm import tqdm
 
+    from ..species import REGISTRY, get_species
+
+    if not (isinstance(jobs, int) and jobs >= 1):
+        raise GlideError(f"jobs must be a whole number >= 1, got {jobs!r}")
     out = output_folder(out_dir)
     env = _env()
-    chosen = [get_species(s) for s in (species or list(REGISTRY))]
-    items, written = [], []
-    for sp in tqdm(chosen, desc="reports", unit="species", disable=not progress):
-        try:
-            ctx = species_context(sp, data_dir)
-        except GlideError as exc:  # one bad species does not stop the others; it is listed with its error
-            log.error("species %s: %s", sp.id, exc)
-            items.append({"id": sp.id, "name": sp.name, "error": str(exc)})
+    src = _source_hash()
+    chosen, specs, keys, broken = [], [], [], []
+    for spec in list(species or list(REGISTRY)):
+        try:  # a species file that does not load is listed on the index like a species that fails later
+            sp = get_species(spec)
+            keys.append(cache_key(sp, data_dir, src))
+        except GlideError as exc:
+            log.error("species %s: %s", Path(str(spec)).name, exc)
+            broken.append({"id": Path(str(spec)).stem, "name": Path(str(spec)).name, "error": str(exc), "trial": False})
             continue
-        written.append(write_atomic(out / f"{sp.id}.html", env.get_template("species.html.j2").render(**ctx)))
-        items.append({"id": sp.id, "name": sp.name, "error": None,
-                      "summary": dict(ctx["summary"], folds=ctx["folds"], hopf=ctx["hopf"], edges=ctx["edges"])})
-    idx = write_atomic(out / "index.html", env.get_template("index.html.j2").render(items=items))
-    js = write_atomic(out / "species.json", json.dumps([i.get("summary", i) for i in items], indent=2))
+        chosen.append(sp)
+        specs.append(spec)
+    results: dict[str, tuple] = {}
+    todo = []
+    for spec, sp, key in zip(specs, chosen, keys):
+        folder = report_cache() / f"{sp.id}-{key}"
+        if use_cache and (folder / PAGE_FILE).is_file():
+            results[sp.id] = (json.loads((folder / PAGE_FILE).read_text(encoding="utf-8")), None, str(folder))
+        else:
+            todo.append((str(spec) if not isinstance(spec, str) else spec, sp.id, key))
+    bar = tqdm(total=len(chosen), initial=len(results), desc="reports", unit="species", disable=not progress)
+    try:
+        if jobs == 1 or len(todo) <= 1:
+            for spec, sid, key in todo:
+                results[sid] = _compute(spec, data_dir, key, scenario_hosts)
+                bar.update(1)
+        else:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor, as_completed
+
+            with ProcessPoolExecutor(max_workers=min(jobs, len(todo)),
+                                     mp_context=multiprocessing.get_context("spawn")) as pool:
+                futs = {pool.submit(_compute, spec, data_dir, key, scenario_hosts): sid for spec, sid, key in todo}
+                for f in as_completed(futs):
+                    results[futs[f]] = f.result()
+                    bar.update(1)
+    finally:
+        bar.close()
+
+    items, written = list(broken), []
+    for sp in chosen:
+        page, error, folder = results[sp.id]
+        if error is not None:
+            log.error("species %s: %s", sp.id, error)
+            items.append({"id": sp.id, "name": sp.name, "error": error, "trial": False})
+            continue
+        _copy_files(Path(folder), out / sp.id)
+        html = env.get_template("species.html.j2").render(p=page, version=__version__)
+        written.append(write_atomic(out / f"{sp.id}.html", html))
+        items.append({"id": sp.id, "name": sp.name, "error": None, "trial": page["trial"], "page": page,
+                      "bytes": len(html.encode("utf-8"))})
+    idx = write_atomic(out / "index.html", env.get_template("index.html.j2").render(**index_context(items, data_dir)))
+    js = write_atomic(out / "species.json", json.dumps([_summary(i) for i in items], indent=2))
     if any(i["error"] for i in items):
         bad = ", ".join(i["id"] for i in items if i["error"])
         raise GlideError(f"reports written to {out}, but these species failed: {bad} (see index.html)")
     return written + [idx, js]
+
+
+def _summary(item) -> dict:
+    if item["error"]:
+        return {"id": item["id"], "name": item["name"], "error": item["error"]}
+    p = item["page"]
+    return {"id": p["id"], "name": p["name"], "summary": p["summary"], "headline": p["headline"],
+            "folds": p["bifurcation"]["folds"], "hopf": p["bifurcation"]["hopf"], "edges": p["bifurcation"]["edges"],
+            "page_bytes": item["bytes"]}
+
+
+def index_context(items, data_dir=None) -> dict:
+    """The index: one card per species (trial species grouped under the kinematic squirrel), figure 8."""
+    from .species_figures import embed, epsilon_figure
+
+    trials = [i for i in items if i.get("trial")]
+    main = [i for i in items if not i.get("trial")]
+    if not any(i["id"] == "kinematic_squirrel" for i in main):
+        main, trials = main + trials, []
+    return {"items": main, "trials": trials, "version": __version__,
+            "figure8": embed(epsilon_figure(None, "", data_dir), "index-figure-8")}

@@ -360,7 +360,7 @@ def _passive_arrows(c, pitch, eq_gammas):
     return out
 
 
-def _draw_bifurcation(ax, c, diag, pitches=(), orbits=None, zoom=None):
+def draw_bifurcation(ax, c, diag, pitches=(), orbits=None, zoom=None):
     b = diag.branch
     th, g = b.theta * DEG, b.gamma * DEG
     types = b.type.astype(str)
@@ -415,7 +415,7 @@ def _draw_bifurcation(ax, c, diag, pitches=(), orbits=None, zoom=None):
 ZOOMS = {"sugar_glider": (10.4, 11.6)}
 
 
-def _feature_window(diag, pitches):
+def feature_window(diag, pitches):
     """Pitch limits (deg) of the readable part of a bifurcation diagram: the figure-5 pitches, folds and Hopf
     points with a margin, up to the end of the branch."""
     th = diag.branch.theta * DEG
@@ -425,9 +425,9 @@ def _feature_window(diag, pitches):
     return lo, hi
 
 
-def _inset(ax, c, diag, bounds, window, title):
+def bifurcation_inset(ax, c, diag, bounds, window, title):
     ins = ax.inset_axes(bounds)
-    _draw_bifurcation(ins, c, diag, (), zoom=window)
+    draw_bifurcation(ins, c, diag, (), zoom=window)
     ins.set_xlabel("")
     ins.set_ylabel("")
     ins.tick_params(labelsize=6)
@@ -446,7 +446,7 @@ def figure_6(data_dir=None) -> PaperFigure:
         diag = critical_points(c)
         th = diag.branch.theta * DEG
         full = (float(np.nanmin(th)) - 2, float(np.nanmax(th)) + 2, 0.0, 90.0)
-        window = _feature_window(diag, pitches)
+        window = feature_window(diag, pitches)
         zoom = ZOOMS.get(sid)
         if zoom:
             feats = [f.gamma * DEG for f in diag.folds if zoom[0] <= f.pitch * DEG <= zoom[1]]
@@ -454,12 +454,13 @@ def figure_6(data_dir=None) -> PaperFigure:
             zoom = (zoom[0], zoom[1], min(feats) - 3, max(feats) + 3) if feats else None
 
         def draw(ax, c=c, diag=diag, pitches=pitches, zoom=zoom, sid=sid, window=window, full=full):
-            _draw_bifurcation(ax, c, diag, pitches, zoom=(window[0], window[1], 0.0, 90.0))
+            draw_bifurcation(ax, c, diag, pitches, zoom=(window[0], window[1], 0.0, 90.0))
             ax.set_title(_name(sid), fontsize=9)
             ax.legend(fontsize=6, loc="upper right", framealpha=0.9)
-            _inset(ax, c, diag, [0.05, 0.06, 0.36, 0.3], full, "the whole branch")
+            bifurcation_inset(ax, c, diag, [0.05, 0.06, 0.36, 0.3], full, "the whole branch")
             if zoom:
-                ins = _inset(ax, c, diag, [0.07, 0.6, 0.34, 0.3], zoom, f"zoom: {zoom[0]:g} to {zoom[1]:g} deg")
+                ins = bifurcation_inset(ax, c, diag, [0.07, 0.6, 0.34, 0.3], zoom,
+                                        f"zoom: {zoom[0]:g} to {zoom[1]:g} deg")
                 ax.indicate_inset_zoom(ins, edgecolor="0.3")
 
         cap = (f"Pitch bifurcation diagram, {_name(sid)}: equilibrium glide angle against pitch, "
@@ -504,13 +505,13 @@ def figure_7(data_dir=None) -> PaperFigure:
     diag = critical_points(c)
     branches = orbit_branches(c)
 
-    window = _feature_window(diag, (0.0, 6.0))
+    window = feature_window(diag, (0.0, 6.0))
     th_all = diag.branch.theta * DEG
 
     def pb(ax):
-        _draw_bifurcation(ax, c, diag, (0.0, 6.0), orbits=branches, zoom=(window[0], window[1], 0.0, 90.0))
+        draw_bifurcation(ax, c, diag, (0.0, 6.0), orbits=branches, zoom=(window[0], window[1], 0.0, 90.0))
         ax.legend(fontsize=6, loc="upper right", framealpha=0.9)
-        _inset(ax, c, diag, [0.05, 0.6, 0.36, 0.3],  # upper left: the no-data band, away from the branch
+        bifurcation_inset(ax, c, diag, [0.05, 0.6, 0.36, 0.3],  # upper left: the no-data band, away from the branch
                (float(np.nanmin(th_all)) - 2, float(np.nanmax(th_all)) + 2, 0.0, 90.0), "the whole branch")
 
     panels = [Panel("7", "a", f"Kinematic flying squirrel: coefficients from {len(res.trials)} filmed glides, "

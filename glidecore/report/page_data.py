@@ -1,0 +1,354 @@
+"""Everything one species report page shows, computed as plain data (JSON-ready, so it can be cached).
+
+:func:`species_page` runs the whole analysis of one species and returns a
+dict with one entry per page section (summary, coefficients, bifurcation,
+slider, vpds, orbits, linear, fmu, units, provenance). A section that does
+not apply to the species holds ``{"na": "one line saying why"}``. Figures are
+already embedded markup (:func:`glidecore.report.species_figures.embed`).
+Files the page links (the FMUs, scenario CSVs and plots) are written into
+``files_dir``.
+
+Angles in degrees, velocities and times rescaled (eq 2.5-2.8), unless a key says otherwise.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+import json
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..errors import GlideError
+from . import species_figures as sf
+
+DEG = 180.0 / math.pi
+KIND_TEXT = {"airfoil": "airfoil or wing model in a wind tunnel", "whole animal": "whole animal in a wind tunnel",
+             "kinematics": "kinematic: coefficients derived from filmed glides (paper SI section 4)",
+             "constant": "constant coefficients (paper SI section 3)"}
+#: the scaled speeds and times converted to physical units on every page
+UNIT_SPEEDS = (0.25, 0.5, 1.0, 1.5)
+UNIT_TIMES = (1.0, 10.0, 30.0)
+
+
+def is_trial(sp) -> bool:
+    """A single filmed trial of the kinematic squirrel (grouped under it on the index)."""
+    return sp.kinematics is not None and sp.trial is not None
+
+
+def _rows(points) -> list[dict]:
+    return [p.as_dict() for p in points]
+
+
+def _file_sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+# --- sections -----------------------------------------------------------------------------------------------
+def headline(sp, model, diag) -> dict:
+    """The summary's numbers: stable glide angles and their pitches, folds, Hopf points, reachability."""
+    from ..analysis.basins import basins
+
+    b = diag.branch
+    # (the branch continues past pitch -90 deg into backward dives; a pitch is within +-90 deg)
+    stable = np.char.startswith(b.type.astype(str), "stable") & (np.abs(b.theta) <= math.pi / 2)
+    out = {"folds_deg": [f.pitch * DEG for f in diag.folds], "hopf_deg": [h.pitch * DEG for h in diag.hopf]}
+    if stable.any():
+        out["stable_gamma_deg"] = [float(np.nanmin(b.gamma[stable]) * DEG), float(np.nanmax(b.gamma[stable]) * DEG)]
+        out["stable_pitch_deg"] = [float(np.nanmin(b.theta[stable]) * DEG), float(np.nanmax(b.theta[stable]) * DEG)]
+    else:
+        out["stable_gamma_deg"] = out["stable_pitch_deg"] = None
+    th = b.theta * DEG
+    if np.nanmin(th) <= 0.0 <= np.nanmax(th):
+        bs = basins(model, 0.0)
+        fr = bs.fractions()
+        reach = sum(fr[f"equilibrium_{k}"] for k in range(len(bs.attractors)))
+        out["takeoff"] = {"n_launches": int(bs.outcome.size), "stable_fraction": reach,
+                          "attractors": [{"type": e.type, "gamma_deg": e.gamma * DEG,
+                                          "fraction": fr[f"equilibrium_{k}"]} for k, e in enumerate(bs.attractors)],
+                          "fell": fr["fell"], "outside_at_launch": fr["outside_at_launch"]}
+    else:
+        out["takeoff"] = None
+    return out
+
+
+def _reading(d) -> str:
+    """One line on a VPD: which equilibria, which separatrix, where the trajectories go."""
+    inside = [e for e in d.equilibria if d.contains(e.vx, e.vz)]
+    if not inside:
+        parts = ["No equilibrium in the box"]
+    else:
+        parts = ["Equilibria: " + ", ".join(f"{e.type} at glide angle {e.gamma * DEG:.2f} deg, speed {e.v:.3f}"
+                                              for e in inside)]
+    if d.saddles:
+        parts.append("the stable manifold of the saddle" + ("s" if len(d.saddles) > 1 else "")
+                     + " (red) is the separatrix between glides that end at different outcomes")
+    st = d.paths.status
+    n = len(st)
+    ends = {"t_max": "are still gliding at t = 30 (most near an equilibrium)", "box": "leave the box",
+            "alpha_range": "leave the data range (stall or dive beyond the measured angles)"}
+    counts = [f"{int(np.sum(st == k))} of {n} trajectories {v}" for k, v in ends.items() if np.sum(st == k)]
+    if counts:
+        parts.append("; ".join(counts))
+    if d.orbits:
+        parts.append(", ".join(f"{'stable' if o.stable else 'unstable'} periodic orbit of period {o.period:.2f}"
+                               for o, _, _ in d.orbits))
+    return "; ".join(parts) + "."
+
+
+def vpd_section(sp, model, diag, pitches, with_orbits: bool, data_dir=None) -> list[dict]:
+    from ..analysis.vpd import velocity_polar_diagram
+
+    out = []
+    for p, panel in pitches:
+        d = velocity_polar_diagram(model, math.radians(p), orbits=with_orbits, trial=True, data_dir=data_dir)
+        d.species = sp.name
+        if d.trial is None and sp.kinematics is not None and sp.trial is not None:
+            from ..analysis.vpd import trial_track
+
+            d.trial = trial_track(sp, data_dir)
+        out.append({"pitch_deg": p, "panel": panel, "reading": _reading(d),
+                    "figure": sf.embed(sf.vpd_panel(d), f"{sp.id}-vpd-{p:g}")})
+    return out
+
+
+def orbit_section(sp, model, diag) -> dict:
+    if not diag.hopf:
+        return {"na": "No Hopf points on the branch, so no periodic orbits are born from it."}
+    predictions = [h.as_dict() for h in diag.hopf]
+    if is_trial(sp):
+        return {"predictions": predictions, "branches": [], "figure": None,
+                "note": ("The orbit branches of single trials are not continued in the report (30-70 s each); "
+                         f"`glide orbits {sp.id}` computes them. The table gives the Hopf-theory predictions.")}
+    from ..analysis.orbits import orbit_branches
+
+    brs = orbit_branches(model)
+    rows = []
+    for br in brs:
+        os_ = br.orbits
+        row = {"hopf_pitch_deg": br.hopf.pitch * DEG, "criticality": br.hopf.criticality,
+               "predicted_period": br.hopf.period, "n": len(os_), "end": br.end,
+               "other_hopf_pitch_deg": br.other_hopf.pitch * DEG if br.other_hopf else None}
+        if os_:
+            row.update(pitch_deg=[min(o.pitch for o in os_) * DEG, max(o.pitch for o in os_) * DEG],
+                       period=[min(o.period for o in os_), max(o.period for o in os_)],
+                       gamma_min_deg=min(o.gamma_min for o in os_) * DEG,
+                       gamma_max_deg=max(o.gamma_max for o in os_) * DEG,
+                       stable=sorted({"stable" if o.stable else "unstable" for o in os_}),
+                       max_multiplier=float(max(np.max(np.abs(o.multipliers)) for o in os_)))
+        rows.append(row)
+    return {"predictions": predictions, "branches": rows, "note": "",
+            "figure": sf.embed(sf.orbit_figure(brs), f"{sp.id}-orbits")}
+
+
+def representative_equilibrium(model, diag):
+    """A stable equilibrium for the transfer function: the one at pitch 0 with the largest speed, else the
+    stable branch sample nearest pitch 0 (the sample is an exact equilibrium of its own pitch)."""
+    from ..analysis.equilibria import equilibria, equilibrium_at
+
+    st = [e for e in equilibria(model, 0.0) if e.type.startswith("stable")]
+    if st:
+        return max(st, key=lambda e: e.v)
+    b = diag.branch
+    m = np.flatnonzero(np.char.startswith(b.type.astype(str), "stable"))
+    if not m.size:
+        return None
+    k = m[np.argmin(np.abs(b.theta[m]))]
+    return equilibrium_at(model, float(b.alpha[k]))
+
+
+def linear_section(sp, model, diag) -> dict:
+    """python-control's linearisation checked against eq 2.10 and the pitch sensitivity, and the transfer
+    function pitch -> glide angle at a stable equilibrium."""
+    import control
+
+    from ..analysis.linearize import glide_iosys, linearize_accurate, verify_linearization
+
+    chk = verify_linearization(model).as_dict()
+    out = {"check": {k: chk[k] for k in ("n_equilibria", "max_pole_rel_error", "max_gain_rel_error")}}
+    eq = representative_equilibrium(model, diag)
+    if eq is None:
+        out["tf"] = {"na": "No stable equilibrium on the branch: no representative transfer function."}
+        return out
+    lin = linearize_accurate(glide_iosys(model), [eq.vx, eq.vz], [eq.pitch])
+    A, B, C, D = (np.asarray(M, float) for M in (lin.A, lin.B, lin.C, lin.D))
+    g = control.ss(A, B, C[:1], D[:1])
+    tf = control.ss2tf(g)
+    num, den = (np.atleast_1d(np.squeeze(x)) for x in (tf.num[0][0], tf.den[0][0]))
+    poles, zeros = np.asarray(g.poles()), np.asarray(g.zeros())
+    omega = np.logspace(-2, 2, 300)
+    resp = control.frequency_response(g, omega)
+    mag, ph = np.squeeze(resp.magnitude), np.degrees(np.unwrap(np.squeeze(resp.phase)))
+    title = f"pitch -> glide angle at the {eq.type}, pitch {eq.pitch * DEG:.2f} deg, gamma* {eq.gamma * DEG:.2f} deg"
+    out["tf"] = {"equilibrium": eq.as_dict(), "num": (num / den[0]).tolist(), "den": (den / den[0]).tolist(),
+                 "poles": [[float(z.real), float(z.imag)] for z in poles],
+                 "zeros": [[float(z.real), float(z.imag)] for z in zeros],
+                 "eigenvalues": [[float(z.real), float(z.imag)] for z in eq.eigenvalues],
+                 "dc_gain": float(np.real(g.dcgain())), "pitch_sensitivity": float(eq.sensitivity),
+                 "figure": sf.embed(sf.bode_figure(omega, mag, ph, title), f"{sp.id}-bode")}
+    return out
+
+
+def fmu_section(sp, files_dir: Path, data_dir=None, hosts=None) -> dict:
+    """The species' FMUs (FMI 2 and 3) copied into ``files_dir``, their variables, and its scenarios' results
+    (run in a child process of glide: an FMU's Python runtime is never loaded into this process)."""
+    from fmpy import read_model_description
+
+    from ..fmu.build import cached_fmu
+    from ..scenarios.spec import library
+
+    fmus = []
+    for fmi in (2, 3):
+        src = cached_fmu(sp, fmi, data_dir)
+        dst = files_dir / f"{sp.id}_fmi{fmi}.fmu"
+        shutil.copyfile(src, dst)
+        md = read_model_description(str(dst))
+        fmus.append({"fmi": fmi, "file": dst.name, "bytes": dst.stat().st_size, "version": md.fmiVersion,
+                     "kinds": [k for k, v in (("co-simulation", md.coSimulation), ("model exchange",
+                                                                                   md.modelExchange)) if v],
+                     "variables": [{"name": v.name, "causality": v.causality, "unit": v.unit or "",
+                                    "description": v.description or "", "start": v.start}
+                                   for v in md.modelVariables]})
+    scen = [s for s in library().values() if s.species == sp.id]
+    results = []
+    if scen:
+        out = files_dir / "scenarios"
+        out.mkdir(exist_ok=True)
+        extra = [] if data_dir is None else ["--data", str(data_dir)]
+        first = {s.name: (hosts or s.hosts)[0] for s in scen}
+        runs = {}
+        for host in sorted(set(first.values())):
+            names = [n for n, h in first.items() if h == host]
+            cmd = [sys.executable, "-m", "glidecore.cli", "scenarios", "run", *names, "--json", "--out", str(out),
+                   "--host", host, *extra]
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+            if proc.returncode not in (0, 1) or not proc.stdout.strip():
+                raise GlideError(f"scenarios of {sp.id} on {host} did not run (exit {proc.returncode}): "
+                                 f"{proc.stderr.strip()[-400:]}")
+            for r in json.loads(proc.stdout)["scenarios"]:
+                runs[r["name"]] = r
+        for s in scen:
+            r = runs[s.name]
+            plots = [sf_png(out / p) for p in r["plot"]]
+            results.append({"name": s.name, "description": s.description, "host": r["host"], "fmi": r["fmi"],
+                            "passed": r["passed"], "expected": r["expected"], "measured": r["measured"],
+                            "tolerance": r["tolerance"], "csv": [f"scenarios/{c}" for c in r["csv"]],
+                            "plots": plots})
+    return {"fmus": fmus, "scenarios": results}
+
+
+def sf_png(path: Path) -> str:
+    import base64
+
+    return "data:image/png;base64," + base64.b64encode(path.read_bytes()).decode("ascii")
+
+
+def units_section(sp, model, data_dir=None) -> dict:
+    try:
+        phys = sp.physical_defaults(data_dir)
+    except GlideError as exc:
+        return {"na": str(exc), "figure": sf.embed(sf.epsilon_figure(None, sp.name, data_dir), f"{sp.id}-eps")}
+    sc = phys.scales()
+    from ..analysis.equilibria import equilibria
+
+    eqs = equilibria(model, 0.0)
+    speeds = [{"what": f"{v:g}", "rescaled": v, "physical": float(sc.to_physical("velocity", v))} for v in UNIT_SPEEDS]
+    speeds += [{"what": f"{e.type} at pitch 0 (speed {e.v:.4f})", "rescaled": e.v,
+                "physical": float(sc.to_physical("velocity", e.v))} for e in eqs]
+    times = [{"what": f"{t:g}", "rescaled": t, "physical": float(sc.to_physical("time", t))} for t in UNIT_TIMES]
+    return {"physical": phys.as_dict(), "velocity_scale": sc.velocity, "time_scale": sc.time,
+            "length_scale": sc.length, "speeds": speeds, "times": times,
+            "figure": sf.embed(sf.epsilon_figure(phys.epsilon, sp.name, data_dir), f"{sp.id}-eps")}
+
+
+def provenance(sp, data_dir=None) -> dict:
+    summary = sp.as_dict(data_dir)
+    files = [{"name": n, "sha256": _file_sha256(p)} for n, p in zip(summary["files"], sp.data_files(data_dir))]
+    data = [] if data_dir is None else ["--data", str(data_dir)]
+    d = " ".join(data)
+    d = (" " + d) if d else ""
+    cmds = [f"glide coefficients {sp.id}{d}", f"glide bifurcation {sp.id}{d}",
+            f"glide equilibria {sp.id} --pitch 0{d}", f"glide vpd {sp.id} --pitch 0 --out {sp.id}_vpd.svg{d}",
+            f"glide linearize {sp.id}{d}", f"glide fmu build {sp.id}{d}",
+            f"glide report --species {sp.id}{d}"]
+    return {"files": files, "recipe": summary["recipe"], "version": __version__,
+            "computed": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "commands": cmds}
+
+
+# --- the page --------------------------------------------------------------------------------------------
+def species_page(species, files_dir, data_dir=None, scenario_hosts=None) -> dict:
+    """All sections of the report page of ``species`` (id, Species or species file); linked files go into
+    ``files_dir`` (created). Raises GlideError when a part of the analysis fails."""
+    from ..analysis.bifurcation import critical_points
+    from ..species import get_species
+    sp = get_species(species)
+    files_dir = Path(files_dir)
+    files_dir.mkdir(parents=True, exist_ok=True)
+    model = sp.coefficients(data_dir)
+    diag = critical_points(model)
+    summary = sp.as_dict(data_dir)
+    vpds = sf.vpd_pitches(sp.id, diag)
+    pitches = [p for p, _ in vpds]
+    with_orbits = bool(diag.hopf) and not is_trial(sp)
+    orbits = orbit_section(sp, model, diag)
+    branches = None
+    if with_orbits:
+        from ..analysis.orbits import orbit_branches
+
+        branches = orbit_branches(model)
+    bifurcation = {"figure": sf.embed(sf.bifurcation_figure(sp.id, model, diag, pitches, branches),
+                                      f"{sp.id}-bifurcation"),
+                   "folds": _rows(diag.folds), "hopf": _rows(diag.hopf), "edges": _rows(diag.edges),
+                   "thumbnail": _thumbnail(sp.id, model, diag, pitches)}
+    page = {"id": sp.id, "name": sp.name, "trial": is_trial(sp), "summary": summary,
+            "kind_text": KIND_TEXT.get(sp.kind, sp.kind), "headline": headline(sp, model, diag),
+            "coefficients": {"figure": sf.embed(sf.coefficient_figure(sp, model, data_dir), f"{sp.id}-coefficients"),
+                             "kinematic": sp.kinematics is not None},
+            "bifurcation": bifurcation,
+            "slider": _slider(model, diag, pitches),
+            "vpds": vpd_section(sp, model, diag, vpds, with_orbits, data_dir),
+            "orbits": orbits, "linear": linear_section(sp, model, diag),
+            "fmu": fmu_section(sp, files_dir, data_dir, scenario_hosts),
+            "units": units_section(sp, model, data_dir), "provenance": provenance(sp, data_dir)}
+    return page
+
+
+def _slider(model, diag, pitches) -> dict:
+    from .slider import axes_markup, pitch_frames
+
+    sl = pitch_frames(model, diag, pitches)
+    sl["axes"] = axes_markup()
+    sl["initial"] = int(np.argmin(np.abs(np.asarray(sl["pitches_deg"]))))  # the frame nearest pitch 0
+    return sl
+
+
+def _thumbnail(sp_id, model, diag, pitches) -> str:
+    """A small PNG of the bifurcation diagram for the index card (data URI)."""
+    import base64
+    import io
+
+    from matplotlib.figure import Figure
+
+    from .paper_figures import draw_bifurcation, feature_window
+
+    fig = Figure(figsize=(3.2, 2.3))
+    ax = fig.subplots()
+    w = feature_window(diag, pitches)
+    draw_bifurcation(ax, model, diag, (), zoom=(w[0], w[1], 0.0, 90.0))
+    ax.set_xlabel("pitch (deg)", fontsize=7)
+    ax.set_ylabel("glide angle (deg)", fontsize=7)
+    ax.tick_params(labelsize=6)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=150)
+    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")

@@ -1,0 +1,172 @@
+"""The frames of a report's interactive pitch slider, precomputed at build time.
+
+Each frame is one pitch (deg) of the species' slider range: its equilibria
+exactly as ``glide equilibria`` gives them (:func:`glidecore.analysis.equilibria.equilibria`),
+the basin fractions of the take-off region (:func:`glidecore.analysis.basins.basins_at_pitches`,
+the 12 x 5 grid of ``glide basins --vx 0.1 1.2 12 --vz -0.3 0.1 5``, t_max 60), and a velocity polar
+diagram as SVG markup: trajectories from the border of the paper's box and the take-off region
+(integrated to t = 30 for all frames together, DOP853 at rtol 1e-9, which is far below a pixel), the
+saddles' manifolds, the equilibria and the wedge outside the data. The page's script swaps the
+precomputed markup; nothing is computed in the browser.
+
+Pitches: every 0.5 deg over the window that holds the species' folds, Hopf points and the paper's
+pitches (:func:`slider_pitches`), and every 0.1 deg within 0.6 deg of each fold and Hopf point, where
+the structure is dense.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import dop853
+from ..analysis.basins import basins_at_pitches, launch_grid
+from ..analysis.equilibria import equilibria
+from ..analysis.manifolds import saddle_manifolds
+from ..analysis.phaseplane import out_of_data
+from ..analysis.vpd import BOX, launch_velocities
+from ..system import GlideSystem
+from ..trajectories import box_margin
+
+DEG = 180.0 / math.pi
+#: the launch grid of the slider's basin fractions (as ``glide basins --vx 0.1 1.2 12 --vz -0.3 0.1 5``)
+BASIN_VX, BASIN_VZ = (0.1, 1.2, 12), (-0.3, 0.1, 5)
+#: pixel geometry of the slider's diagram: plot area size and margins (left, top)
+SIZE, LEFT, TOP = 400.0, 52.0, 12.0
+#: the tolerance of the slider's trajectories (drawing accuracy: 1e-9 of a 400-pixel box)
+RTOL = 1e-9
+
+
+def slider_pitches(diagram, paper_pitches=(), step: float = 0.5, fine: float = 0.1,
+                   near: float = 0.6) -> np.ndarray:
+    """The slider's pitches (deg): ``step`` apart over the window of the features, ``fine`` apart within
+    ``near`` of each fold and Hopf point. ``diagram`` is a BifurcationDiagram."""
+    th = diagram.branch.theta * DEG
+    t_lo, t_hi = float(np.nanmin(th)), float(np.nanmax(th))
+    feats = [f.pitch * DEG for f in diagram.folds] + [h.pitch * DEG for h in diagram.hopf]
+    marks = list(paper_pitches) + feats + ([0.0] if t_lo <= 0.0 <= t_hi else [])
+    if not marks:
+        marks = [0.5 * (t_lo + t_hi)]
+    lo = max(t_lo, min(marks) - 10.0, -89.0)
+    hi = min(t_hi, max(marks) + 4.0, 89.0)
+    lo, hi = math.ceil(lo / step) * step, math.floor(hi / step) * step
+    grid = list(np.arange(lo, hi + 1e-9, step))
+    for f in feats:
+        grid += [x for x in np.arange(f - near, f + near + 1e-9, fine) if lo <= x <= hi]
+    return np.unique(np.round(grid, 2))
+
+
+def _px(vx, vz, box=BOX):
+    x = LEFT + (np.asarray(vx) - box[0]) / (box[1] - box[0]) * SIZE
+    y = TOP + (box[3] - np.asarray(vz)) / (box[3] - box[2]) * SIZE
+    return x, y
+
+
+def _polyline(vx, vz, box=BOX) -> str:
+    x, y = _px(vx, vz, box)
+    keep = np.concatenate([[True], (np.abs(np.diff(x)) + np.abs(np.diff(y))) > 1.2])  # drop ~pixel steps
+    keep[-1] = True
+    x, y = x[keep], y[keep]  # (a step shorter than a pixel is invisible; the ends stay exact)
+    return "M" + " ".join(f"{a:.1f},{b:.1f}" for a, b in zip(x, y))
+
+
+def _clip(vx, vz, box=BOX, pad=0.01):
+    ok = (vx >= box[0] - pad) & (vx <= box[1] + pad) & (vz >= box[2] - pad) & (vz <= box[3] + pad)
+    if ok.all():
+        return vx, vz
+    bad = np.flatnonzero(~ok)
+    return vx[: bad[0] + 1], vz[: bad[0] + 1]
+
+
+def _frame_paths(coeffs, pitches_rad, box=BOX, t_max: float = 30.0):
+    """Trajectories of every frame, integrated together: the state is (vx, vz, theta) with theta' = 0, so
+    that each copy carries its own pitch. Returns per frame a list of (vx, vz) arrays."""
+    system = GlideSystem(coeffs)
+    vx0, vz0 = launch_velocities(box, n_edge=8, n_takeoff=(3, 2))
+    cols, owner = [], []
+    for j, p in enumerate(pitches_rad):
+        ok = system.range_margin(vx0, vz0, p) >= 0
+        cols.append(np.vstack([vx0[ok], vz0[ok], np.full(int(ok.sum()), p)]))
+        owner += [j] * int(ok.sum())
+    out = [[] for _ in pitches_rad]
+    if not owner:
+        return out
+    y0 = np.hstack(cols)
+
+    def fun(y):
+        ax, az = system.accelerations(y[0], y[1], y[2], outside="extend")
+        return np.vstack([ax, az, np.zeros_like(ax)])
+
+    def margin(y):
+        return np.minimum(system.range_margin(y[0], y[1], y[2]), box_margin(y[0], y[1], box))
+
+    sol = dop853.solve_many(fun, y0, t_max, RTOL, 1e-12, margin, 20_000)
+    for k, j in enumerate(owner):
+        _, y = dop853.hermite(sol.t[k], sol.y[k][:2], sol.f[k][:2], 0.01)
+        out[j].append(_clip(y[0], y[1], box))
+    return out
+
+
+def _markup(paths, eqs, saddles, wedge, box=BOX) -> str:
+    parts = []
+    for rings in wedge:
+        for ring in rings:
+            x, y = _px(ring[:, 0], ring[:, 1], box)
+            parts.append('<path class="nodata" d="M' + " ".join(f"{a:.1f},{b:.1f}" for a, b in zip(x, y)) + 'Z"/>')
+    for vx, vz in paths:
+        if vx.size > 1:
+            parts.append(f'<path class="traj" d="{_polyline(vx, vz, box)}"/>')
+    for sm in saddles:
+        for cls, branches in (("stable", sm.stable), ("unstable", sm.unstable)):
+            for b in branches:
+                vx, vz = _clip(np.asarray(b.vx), np.asarray(b.vz), box)
+                if vx.size > 1:
+                    parts.append(f'<path class="manifold {cls}" d="{_polyline(vx, vz, box)}"/>')
+    for k, e in enumerate(eqs):
+        if box[0] <= e.vx <= box[1] and box[2] <= e.vz <= box[3]:
+            x, y = _px(e.vx, e.vz, box)
+            parts.append(f'<circle class="eq {e.type.replace(" ", "-")}" cx="{float(x):.1f}" cy="{float(y):.1f}" '
+                         f'r="5"><title>{e.type}, glide angle {e.gamma * DEG:.2f} deg</title></circle>')
+    return "".join(parts)
+
+
+def equilibrium_rows(eqs) -> list[dict]:
+    """The slider table's rows: the values of ``glide equilibria --json`` (full precision, degrees)."""
+    return [e.as_dict() for e in eqs]
+
+
+def pitch_frames(coeffs, diagram, paper_pitches=(), progress=None) -> dict:
+    """Every slider frame of a species: {pitches_deg, frames: [{pitch_deg, svg, equilibria, basins}]}.
+
+    ``coeffs`` is the species' coefficient model, ``diagram`` its BifurcationDiagram.
+    """
+    pitches = slider_pitches(diagram, paper_pitches)
+    rad = [math.radians(p) for p in pitches]
+    paths = _frame_paths(coeffs, rad)
+    vx, vz = launch_grid(BASIN_VX, BASIN_VZ)
+    bas = basins_at_pitches(coeffs, rad, vx, vz)
+    frames = []
+    for p, r, pth, b in zip(pitches, rad, paths, bas):
+        eqs = equilibria(coeffs, r)
+        sads = saddle_manifolds(coeffs, r, box=BOX)
+        fr = b.fractions()
+        basin = {"n_launches": int(b.outcome.size),
+                 "attractors": [{"type": e.type, "gamma_deg": e.gamma * DEG, "fraction": fr[f"equilibrium_{k}"]}
+                                for k, e in enumerate(b.attractors)],
+                 "fell": fr["fell"], "undecided": fr["undecided"], "outside_at_launch": fr["outside_at_launch"]}
+        frames.append({"pitch_deg": float(p), "svg": _markup(pth, eqs, sads, out_of_data(coeffs, r, BOX)),
+                       "equilibria": equilibrium_rows(eqs), "basins": basin})
+        if progress:
+            progress()
+    return {"pitches_deg": [float(p) for p in pitches], "frames": frames,
+            "basin_grid": {"vx": list(BASIN_VX), "vz": list(BASIN_VZ), "t_max": 60.0}}
+
+
+def axes_markup(box=BOX) -> dict:
+    """Static axes of the slider's diagram: ticks every 0.25 (rescaled velocity), as pixel positions."""
+    ticks = np.arange(0.0, 1.25 + 1e-9, 0.25)
+    xs = [{"px": float(_px(t, 0.0, box)[0]), "label": f"{t:g}"} for t in ticks + box[0]]
+    zs = [{"px": float(_px(0.0, -t, box)[1]), "label": f"{0.0 - t:g}"} for t in ticks - box[3]]
+    return {"left": LEFT, "top": TOP, "size": SIZE, "width": LEFT + SIZE + 12, "height": TOP + SIZE + 44,
+            "xticks": xs, "zticks": zs}

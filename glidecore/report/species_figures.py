@@ -1,0 +1,251 @@
+"""The figures of one species' report page, and how they are embedded in the HTML.
+
+Each function returns a :class:`matplotlib.figure.Figure` (object API, no
+pyplot). :func:`embed` turns a figure into inline SVG with text kept as text,
+or, when the SVG would be large (velocity polar diagrams with hundreds of
+trajectories), a PNG at twice the CSS resolution; either way the page stays
+one self-contained file.
+
+Angles are in degrees on every axis; velocities, times and frequencies rescaled (eq 2.5-2.8) unless an
+axis says otherwise.
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+import math
+import re
+
+import numpy as np
+from matplotlib import rc_context
+from matplotlib.figure import Figure
+
+from .paper_figures import SIX, ZOOMS, bifurcation_inset, draw_bifurcation, feature_window
+from .vpd_figure import draw_vpd
+
+DEG = 180.0 / math.pi
+#: SVG larger than this (bytes) is embedded as a 2x PNG instead
+MAX_SVG = 300_000
+#: the paper's VPD panels: species -> ((pitch_deg, panel), ...)
+PAPER_VPDS = {sid: tuple((p, f"figure 5{letter}{roman}") for p, roman in zip(ps, ("i", "ii")))
+              for (sid, ps), letter in zip(SIX, "abcdef")}
+PAPER_VPDS.update({"kinematic_squirrel": ((0.0, "figure 7ci"), (6.0, "figure 7cii")),
+                   "squirrel_trial_54": ((0.0, "figure 7d"),), "squirrel_trial_22": ((0.0, "figure 7e"),),
+                   "constant": ((0.0, "SI figure 1"),)})
+
+
+def embed(fig: Figure, name: str, max_svg: int = MAX_SVG) -> dict:
+    """``fig`` as page markup: {'kind': 'svg' | 'png', 'html': markup, 'bytes': size}.
+
+    SVG keeps text as text; its ids are salted with ``name`` so that several SVGs on one page never share
+    an id. Above ``max_svg`` bytes the figure is a PNG at 200 dpi (2x the 100-dpi CSS size) instead.
+    """
+    buf = io.StringIO()
+    with rc_context({"svg.fonttype": "none", "svg.hashsalt": name}):
+        fig.savefig(buf, format="svg", bbox_inches="tight")
+    svg = buf.getvalue()
+    if len(svg) <= max_svg:
+        svg = _prefix_ids(svg[svg.index("<svg"):], re.sub(r"[^A-Za-z0-9_-]", "-", name))
+        w = re.search(r'width="([\d.]+)pt"', svg)
+        style = f' style="max-width:{float(w.group(1)) * 4 / 3:.0f}px"' if w else ""
+        svg = svg.replace("<svg", f'<svg role="img" aria-label="{name}" class="fig"{style}', 1)
+        svg = re.sub(r'(<svg[^>]*?) width="[\d.]+pt" height="[\d.]+pt"', r"\1", svg, count=1)
+        return {"kind": "svg", "html": svg, "bytes": len(svg)}
+    png = io.BytesIO()
+    fig.savefig(png, format="png", dpi=200, bbox_inches="tight")
+    data = png.getvalue()
+    w = int(fig.get_figwidth() * 100)
+    uri = "data:image/png;base64," + base64.b64encode(data).decode("ascii")
+    return {"kind": "png", "html": f'<img class="fig" src="{uri}" alt="{name}" style="max-width:{w}px">',
+            "bytes": len(uri)}
+
+
+def _prefix_ids(svg: str, prefix: str) -> str:
+    """Every id of ``svg`` and every reference to it (url(#id), href="#id") prefixed, so that the ids of
+    several inline SVGs (matplotlib numbers them 'axes_1', 'line2d_1', ... in each) never clash on a page."""
+    svg = re.sub(r'\bid="([^"]+)"', lambda m: f'id="{prefix}-{m.group(1)}"', svg)
+    svg = re.sub(r"url\(#([^)]+)\)", lambda m: f"url(#{prefix}-{m.group(1)})", svg)
+    return re.sub(r'href="#([^"]+)"', lambda m: f'href="#{prefix}-{m.group(1)}"', svg)
+
+
+def coefficient_figure(sp, model, data_dir=None) -> Figure:
+    """CL, CD (left) and CL/CD (right) against angle of attack (paper figure 4; kinematic species as figure
+    7a with the samples of SI figure 2 behind the bin means +- s.e.m.)."""
+    fig = Figure(figsize=(9.6, 3.8))
+    ax1, ax2 = fig.subplots(1, 2)
+    if np.isfinite(model.alpha_min):
+        lo, hi = model.alpha_range
+    else:
+        lo, hi = np.deg2rad(-30.0), np.deg2rad(90.0)
+    a = np.linspace(lo, hi, 400)
+    cl, cd = model.clcd(a)
+    if sp.kinematics is not None:
+        res, bins = kinematic_bins(sp, data_dir)
+        trials = res.trials if sp.trial is None else [res.trial(sp.trial)]
+        g = np.concatenate([k.gamma for k in trials]) * DEG  # pitch 0 in the recipe: alpha = gamma
+        ax1.plot(g, np.concatenate([k.cl for k in trials]), ".", ms=2, color="tab:blue", alpha=0.25,
+                 label="$C_L$ samples")
+        ax1.plot(g, np.concatenate([k.cd for k in trials]), ".", ms=2, color="tab:red", alpha=0.25,
+                 label="$C_D$ samples")
+        ga = [b.gamma_mean * DEG for b in bins]
+        ax1.errorbar(ga, [b.cl_mean for b in bins], yerr=[b.cl_sem for b in bins], fmt="o", color="navy", ms=4,
+                     capsize=2, label="$C_L$ bin mean $\\pm$ s.e.m.")
+        ax1.errorbar(ga, [b.cd_mean for b in bins], yerr=[b.cd_sem for b in bins], fmt="s", color="darkred",
+                     ms=4, capsize=2, label="$C_D$ bin mean $\\pm$ s.e.m.")
+        ax1.set_ylim(-0.5, 4.0)
+    elif hasattr(model, "lift"):
+        ax1.plot(model.lift.alpha * DEG, model.lift.values, "o", ms=4, mfc="none", color="tab:blue",
+                 label="$C_L$ data")
+        ax1.plot(model.drag.alpha * DEG, model.drag.values, "s", ms=4, mfc="none", color="tab:red",
+                 label="$C_D$ data")
+    ax1.plot(a * DEG, cl, color="tab:blue", label="$C_L$ fit")
+    ax1.plot(a * DEG, cd, color="tab:red", label="$C_D$ fit")
+    ax2.plot(a * DEG, cl / cd, color="tab:purple", label="$C_L/C_D$ fit")
+    for ax in (ax1, ax2):
+        ax.axhline(0, color="0.7", lw=0.8)
+        ax.set_xlabel("angle of attack $\\alpha$ (deg)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, frameon=False)
+    ax1.set_ylabel("force coefficient")
+    ax2.set_ylabel("lift-to-drag ratio")
+    fig.tight_layout()
+    return fig
+
+
+def kinematic_bins(sp, data_dir=None):
+    """(KinematicsResult, non-empty bins) of a kinematic species (all selected trials, or its one trial)."""
+    from ..aero.kinematics import analyse, bin_by_glide_angle, KinematicsRecipe
+
+    res = analyse(path=sp.data_files(data_dir)[0])
+    if sp.trial is None:
+        return res, [b for b in res.bins if b.n > 0]
+    k = res.trial(sp.trial)
+    bins = bin_by_glide_angle(k.gamma, k.cl, k.cd, KinematicsRecipe().bin_edges_deg)
+    return res, [b for b in bins if b.n > 0]
+
+
+def bifurcation_figure(sp_id, model, diag, pitches, orbits=None) -> Figure:
+    """Paper figure 6 style: the readable window with the data-range shading, the whole branch in an inset,
+    a zoom where features crowd, the pitches of the VPDs dashed, and the periodic orbits' glide-angle
+    extremes (``orbits``: OrbitBranch list)."""
+    fig = Figure(figsize=(7.6, 5.4))
+    ax = fig.subplots()
+    window = feature_window(diag, pitches)
+    th = diag.branch.theta * DEG
+    draw_bifurcation(ax, model, diag, pitches, orbits=orbits, zoom=(window[0], window[1], 0.0, 90.0))
+    ax.legend(fontsize=7, loc="upper right", framealpha=0.9)
+    bifurcation_inset(ax, model, diag, [0.05, 0.06, 0.34, 0.28],
+                      (float(np.nanmin(th)) - 2, float(np.nanmax(th)) + 2, 0.0, 90.0), "the whole branch")
+    zoom = dense_zoom(sp_id, diag)
+    if zoom:
+        ins = bifurcation_inset(ax, model, diag, [0.07, 0.6, 0.32, 0.28], zoom,
+                                f"zoom: {zoom[0]:g} to {zoom[1]:g} deg")
+        ax.indicate_inset_zoom(ins, edgecolor="0.3")
+    fig.tight_layout()
+    return fig
+
+
+def dense_zoom(sp_id, diag):
+    """(pitch_lo, pitch_hi, gamma_lo, gamma_hi) deg of a zoom inset where folds and Hopf points lie within
+    1.5 deg of pitch of each other, or None."""
+    zoom = ZOOMS.get(sp_id)
+    pts = [(f.pitch * DEG, f.gamma * DEG) for f in diag.folds] + [(h.pitch * DEG, h.gamma * DEG) for h in diag.hopf]
+    if zoom is None:
+        pts_sorted = sorted(pts)
+        close = [(a, b) for a, b in zip(pts_sorted, pts_sorted[1:]) if b[0] - a[0] < 1.5]
+        if not close:
+            return None
+        p0, p1 = close[0][0][0], close[0][1][0]
+        zoom = (round(p0 - 0.6, 1), round(p1 + 0.6, 1))
+    feats = [g for p, g in pts if zoom[0] <= p <= zoom[1]]
+    return (zoom[0], zoom[1], min(feats) - 3, max(feats) + 3) if feats else None
+
+
+def vpd_pitches(sp_id, diag) -> list[tuple[float, str | None]]:
+    """(pitch_deg, the paper's panel or None) of the static VPDs of a species: the paper's pitches, else
+    pitch 0 if the branch reaches it, else 2 deg inside the branch's end."""
+    if sp_id in PAPER_VPDS:
+        return list(PAPER_VPDS[sp_id])
+    th = diag.branch.theta * DEG
+    lo, hi = float(np.nanmin(th)), float(np.nanmax(th))
+    return [(0.0 if lo <= 0.0 <= hi else round(hi - 2.0 if hi < 0 else lo + 2.0), None)]
+
+
+def vpd_panel(d) -> Figure:
+    fig = Figure(figsize=(5.6, 5.4))
+    draw_vpd(fig.add_subplot(1, 1, 1), d)
+    fig.tight_layout()
+    return fig
+
+
+def orbit_figure(branches) -> Figure:
+    """Periodic orbits along each branch: period (left) and glide-angle extremes (right) against pitch,
+    computed (solid: stable, dashed: unstable Floquet multipliers) beside the Hopf-theory prediction of SI
+    eq 6.42-6.43 (dotted)."""
+    fig = Figure(figsize=(9.6, 3.8))
+    ax1, ax2 = fig.subplots(1, 2)
+    colours = ["black", "tab:blue", "tab:green", "tab:orange", "tab:purple"]
+    for k, br in enumerate(branches):
+        col = colours[k % len(colours)]
+        h = br.hopf
+        lab = f"from Hopf at {h.pitch * DEG:.2f} deg"
+        ax1.plot(h.pitch * DEG, h.period, "*", color=col, ms=10)
+        ax2.plot(h.pitch * DEG, h.gamma * DEG, "*", color=col, ms=10)
+        if not br.orbits:
+            continue
+        p = np.array([o.pitch for o in br.orbits]) * DEG
+        T = np.array([o.period for o in br.orbits])
+        st = np.array([o.stable for o in br.orbits])
+        for mask, ls in ((st, "-"), (~st, "--")):
+            ax1.plot(p, np.where(mask, T, np.nan), ls, color=col, lw=1.5)
+            ax2.plot(p, np.where(mask, [o.gamma_min * DEG for o in br.orbits], np.nan), ls, color=col, lw=1.5)
+            ax2.plot(p, np.where(mask, [o.gamma_max * DEG for o in br.orbits], np.nan), ls, color=col, lw=1.5)
+        ax1.plot([], [], "-", color=col, label=lab)
+        pp = np.linspace(p.min(), p.max(), 200) if p.size > 1 else p
+        amp = np.asarray(h.amplitude(np.deg2rad(pp))) * DEG
+        ax1.plot([pp.min(), pp.max()], [h.period, h.period], ":", color=col, lw=1.2)
+        ax2.plot(pp, h.gamma * DEG + amp / 2, ":", color=col, lw=1.2)
+        ax2.plot(pp, h.gamma * DEG - amp / 2, ":", color=col, lw=1.2)
+    ax1.plot([], [], "k-", label="computed, stable")
+    ax1.plot([], [], "k--", label="computed, unstable")
+    ax1.plot([], [], "k:", label="Hopf theory (SI eq 6.42-6.43)")
+    ax1.set_ylabel("period (rescaled time)")
+    ax2.set_ylabel("glide-angle extremes (deg)")
+    for ax in (ax1, ax2):
+        ax.set_xlabel("pitch angle $\\theta$ (deg)")
+        ax.grid(alpha=0.3)
+    ax1.legend(fontsize=7, frameon=False)
+    fig.tight_layout()
+    return fig
+
+
+def bode_figure(omega, magnitude, phase_deg, title: str) -> Figure:
+    """Bode plot of pitch -> glide angle (gain in rad/rad, phase in deg, frequency in rad per rescaled time)."""
+    fig = Figure(figsize=(6.4, 4.6))
+    ax1, ax2 = fig.subplots(2, 1, sharex=True)
+    ax1.loglog(omega, magnitude, color="tab:blue")
+    ax2.semilogx(omega, phase_deg, color="tab:blue")
+    ax1.set_ylabel("|G| (rad/rad)")
+    ax2.set_ylabel("phase (deg)")
+    ax2.set_xlabel("frequency $\\omega$ (rad per rescaled time)")
+    ax1.set_title(title, fontsize=9)
+    for ax in (ax1, ax2):
+        ax.grid(alpha=0.3, which="both")
+    fig.tight_layout()
+    return fig
+
+
+def epsilon_figure(epsilon: float | None, name: str, data_dir=None) -> Figure:
+    """Paper figure 8 with the species' epsilon drawn across it."""
+    from .paper_figures import figure_8
+
+    p = figure_8(data_dir).panels[0]
+    fig = Figure(figsize=(6.4, 4.6))
+    ax = fig.subplots()
+    p.draw(ax)
+    if epsilon:
+        ax.axhline(epsilon, color="black", lw=1.2, ls="--", label=f"{name}: $\\epsilon$ = {epsilon:.4g}")
+        ax.legend(fontsize=7, frameon=False)
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,206 @@
+"""The species reports: page data against the analysis, the cache, failures, sizes (no browser here)."""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import REPORT_SPECIES, model
+
+
+def page_data(out: Path, sid: str) -> dict:
+    from glidecore.report.build import report_cache
+
+    found = list(report_cache().glob(f"{sid}-*/page.json"))
+    assert len(found) == 1, found
+    return json.loads(found[0].read_text())
+
+
+def test_every_page_and_its_sections_are_written(built_reports):
+    for sid in REPORT_SPECIES:
+        html = (built_reports / f"{sid}.html").read_text()
+        for k in range(1, 11):
+            assert f'href="#' in html and f">{k}. " in html, (sid, k)
+        for anchor in ("summary", "coefficients", "bifurcation", "slider", "vpds", "orbits", "linear", "fmu",
+                       "units", "provenance"):
+            assert f'id="{anchor}"' in html, (sid, anchor)
+        assert (built_reports / f"{sid}.html").stat().st_size < 5e6  # README: pages stay under 5 MB
+    index = (built_reports / "index.html").read_text()
+    for sid in REPORT_SPECIES:
+        assert f'href="{sid}.html"' in index
+    assert "single filmed trials" in index  # the trial sits under the kinematic squirrel's card
+    assert 'id="card-squirrel_trial_54"' not in index
+
+
+def test_sections_that_do_not_apply_say_so_in_one_line(built_reports):
+    html = (built_reports / "constant.html").read_text()
+    assert "No Hopf points on the branch" in html
+    chukar = (built_reports / "chukar.html").read_text()
+    assert "has no physical sizes" in chukar  # section 9: what to supply instead
+    trial = (built_reports / "squirrel_trial_54.html").read_text()
+    assert "glide orbits squirrel_trial_54" in trial
+
+
+def test_slider_frames_hold_the_equilibria_of_glide_equilibria(built_reports):
+    from glidecore.analysis.equilibria import equilibria
+
+    for sid in ("sugar_glider", "squirrel"):
+        sl = page_data(built_reports, sid)["slider"]
+        p = np.array(sl["pitches_deg"])
+        assert np.all(np.diff(p) > 0) and np.max(np.diff(p)) <= 0.5 + 1e-9
+        for fr in sl["frames"][::7]:
+            want = [e.as_dict() for e in equilibria(model(sid), math.radians(fr["pitch_deg"]))]
+            assert fr["equilibria"] == want
+            b = fr["basins"]
+            total = sum(a["fraction"] for a in b["attractors"]) + b["fell"] + b["undecided"] + b["outside_at_launch"]
+            assert total == pytest.approx(1.0, abs=1e-12)
+
+
+def test_slider_is_finer_near_folds_and_hopf_points():
+    from glidecore.analysis.bifurcation import critical_points
+    from glidecore.report.slider import slider_pitches
+
+    d = critical_points(model("sugar_glider"))
+    p = slider_pitches(d, (0.0, 10.0))
+    for x in [f.pitch for f in d.folds] + [h.pitch for h in d.hopf]:
+        near = p[np.abs(p - math.degrees(x)) <= 0.6]
+        assert near.size >= 10 and np.max(np.diff(near)) <= 0.1 + 1e-9
+
+
+def test_slider_basins_equal_glide_basins(cli):
+    """basins_at_pitches batches all pitches; each pitch is bit-identical to ``glide basins`` there."""
+    from glidecore.analysis.basins import basins_at_pitches, launch_grid
+    from glidecore.report.slider import BASIN_VX, BASIN_VZ
+
+    vx, vz = launch_grid(BASIN_VX, BASIN_VZ)
+    pitches = [-3.0, 0.0, 1.5]
+    got = basins_at_pitches(model("squirrel"), np.deg2rad(pitches), vx, vz)
+    for p, b in zip(pitches, got):
+        r = cli("basins", "squirrel", "--pitch", p, "--vx", *BASIN_VX, "--vz", *BASIN_VZ, "--json")
+        assert r.returncode == 0, r.stderr
+        want = json.loads(r.stdout)
+        assert [x["outcome"] for x in want["launches"]] == b.outcome.tolist()
+        assert want["fell_fraction"] == b.fractions()["fell"]
+
+
+def test_transfer_function_against_eq_2_10_and_the_pitch_sensitivity(built_reports):
+    for sid in ("sugar_glider", "squirrel", "kinematic_squirrel"):
+        lin = page_data(built_reports, sid)["linear"]
+        assert lin["check"]["n_equilibria"] > 100
+        assert lin["check"]["max_pole_rel_error"] < 1e-7 and lin["check"]["max_gain_rel_error"] < 1e-7
+        tf = lin["tf"]
+        poles = sorted((complex(*z) for z in tf["poles"]), key=lambda z: (z.real, z.imag))
+        eig = sorted((complex(*z) for z in tf["eigenvalues"]), key=lambda z: (z.real, z.imag))
+        for a, b in zip(poles, eig):
+            assert abs(a - b) <= 1e-8 * abs(b)
+        assert tf["dc_gain"] == pytest.approx(tf["pitch_sensitivity"], rel=1e-8)
+        # G(0) from the printed polynomial coefficients is the same static gain
+        assert tf["num"][-1] / tf["den"][-1] == pytest.approx(tf["dc_gain"], rel=1e-8)
+
+
+def test_fmus_beside_the_report_validate_and_scenarios_pass(built_reports):
+    from fmpy.validation import validate_fmu
+
+    for sid in ("sugar_glider", "kinematic_squirrel"):
+        data = page_data(built_reports, sid)
+        for f in data["fmu"]["fmus"]:
+            path = built_reports / sid / f["file"]
+            assert path.is_file() and validate_fmu(str(path)) == []
+            assert {"pitch", "gamma"} <= {v["name"] for v in f["variables"]}
+        assert data["fmu"]["scenarios"] and all(r["passed"] for r in data["fmu"]["scenarios"])
+        for r in data["fmu"]["scenarios"]:
+            for c in r["csv"]:
+                assert (built_reports / sid / c).is_file()
+
+
+def test_orbits_section_beside_hopf_theory(built_reports):
+    o = page_data(built_reports, "kinematic_squirrel")["orbits"]
+    assert o["branches"] and o["figure"]
+    for b, h in zip(o["branches"], sorted(o["predictions"], key=lambda x: x["pitch_deg"])):
+        if b["n"]:
+            # the computed period starts at the Hopf prediction 2 pi / omega (within the first step's change)
+            assert min(abs(t - b["predicted_period"]) for t in b["period"]) < 0.05 * b["predicted_period"]
+
+
+def test_units_convert_with_the_species_scales(built_reports):
+    from glidecore.species import get_species
+
+    u = page_data(built_reports, "sugar_glider")["units"]
+    sc = get_species("sugar_glider").physical_defaults().scales()
+    for r in u["speeds"]:
+        assert r["physical"] == pytest.approx(r["rescaled"] * sc.velocity, rel=1e-12)
+    for r in u["times"]:
+        assert r["physical"] == pytest.approx(r["rescaled"] * sc.time, rel=1e-12)
+
+
+def test_provenance_names_files_with_their_sha256(built_reports):
+    import hashlib
+
+    from glidecore.species import get_species
+
+    sp = get_species("squirrel")
+    pv = page_data(built_reports, "squirrel")["provenance"]
+    for f, path in zip(pv["files"], sp.data_files()):
+        assert f["sha256"] == hashlib.sha256(path.read_bytes()).hexdigest()
+        assert not Path(f["name"]).is_absolute()
+    assert "glide report --species squirrel" in pv["commands"]
+
+
+def test_second_build_renders_from_the_cache(built_reports, tmp_path, monkeypatch):
+    from glidecore.report import build as build_mod
+
+    def fail(*a, **k):
+        raise AssertionError("recomputed a cached page")
+
+    monkeypatch.setattr(build_mod, "_compute", fail)
+    out = tmp_path / "again"
+    build_mod.build_reports(out, species=["constant", "squirrel_trial_54"], jobs=1, progress=False)
+    assert (out / "constant.html").read_text() == (built_reports / "constant.html").read_text()
+    assert (out / "constant" / "constant_fmi2.fmu").is_file()  # linked files come from the cache too
+
+
+def test_a_failing_species_is_listed_and_the_others_written(cli, tmp_path):
+    bad = tmp_path / "broken.csv"
+    bad.write_text("alpha_deg,cl,cd\n0,0.1,0.2\n10,nan,0.3\n")
+    out = tmp_path / "out"
+    r = cli("report", "--out", out, "--species", "constant", bad, "--jobs", "1")
+    assert r.returncode == 2  # glide's status for an error it explains
+    assert "failed" in r.stderr and "broken" in r.stderr
+    index = (out / "index.html").read_text()
+    assert "failed:" in index and 'href="constant.html"' in index
+    assert (out / "constant.html").is_file() and not (out / "broken.html").exists()
+
+
+def test_report_jobs_must_be_positive(cli, tmp_path):
+    r = cli("report", "--out", tmp_path, "--species", "constant", "--jobs", "0")
+    assert r.returncode == 2 and "--jobs" in r.stderr
+
+
+def test_embed_keeps_svg_small_and_ids_apart():
+    from matplotlib.figure import Figure
+
+    from glidecore.report.species_figures import embed
+
+    fig = Figure(figsize=(3, 2))
+    fig.subplots().plot([0, 1], [0, 1])
+    a, b = embed(fig, "one"), embed(fig, "two")
+    assert a["kind"] == "svg" and a["html"].startswith("<svg") and "<text" in a["html"]
+    import re
+
+    ids_a, ids_b = set(re.findall(r'id="([^"]+)"', a["html"])), set(re.findall(r'id="([^"]+)"', b["html"]))
+    assert ids_a and not ids_a & ids_b
+    png = embed(fig, "big", max_svg=10)
+    assert png["kind"] == "png" and png["html"].startswith('<img class="fig" src="data:image/png;base64,')
+
+
+def test_no_id_appears_twice_on_a_page(built_reports):
+    import re
+    from collections import Counter
+
+    for sid in REPORT_SPECIES + ("index",):
+        html = (built_reports / f"{sid}.html").read_text()
+        body = html.split('<script type="application/json"')[0]  # (the slider's frames are data, not markup)
+        dup = [k for k, n in Counter(re.findall(r'\bid="([^"]+)"', body)).items() if n > 1]
+        assert dup == [], (sid, dup[:5])

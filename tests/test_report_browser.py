@@ -1,0 +1,127 @@
+"""The reports in a real browser: headless Chromium (Debian's package) driven by playwright.
+
+Skipped with one line when playwright or Chromium is missing; .ci/run sets GLIDE_REQUIRE_BROWSER=1, which
+makes a missing browser a failure (tests/conftest.py, fixture ``browser``).
+"""
+
+import json
+from pathlib import Path
+from urllib.parse import unquote, urlparse
+
+import pytest
+
+from conftest import ARTIFACTS, REPORT_SPECIES
+
+
+def open_page(browser, path: Path):
+    """Open ``path``; returns (page, console errors, requests that left file://)."""
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    errors, outside = [], []
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+
+    def route(r):
+        if r.request.url.startswith(("file://", "data:")):
+            r.continue_()
+        else:
+            outside.append(r.request.url)
+            r.abort()
+
+    page.route("**/*", route)
+    page.goto(path.as_uri())
+    page.wait_for_load_state("load")
+    return page, errors, outside
+
+
+@pytest.mark.parametrize("sid", REPORT_SPECIES + ("index",))
+def test_page_loads_offline_without_errors_and_every_figure_renders(browser, built_reports, sid):
+    page, errors, outside = open_page(browser, built_reports / f"{sid}.html")
+    try:
+        assert errors == [] and outside == []
+        imgs = page.eval_on_selector_all("img", "els => els.map(e => [e.complete, e.naturalWidth, e.naturalHeight])")
+        assert imgs and all(c and w > 0 and h > 0 for c, w, h in imgs)
+        svgs = page.eval_on_selector_all(
+            "svg", "els => els.map(e => { const r = e.getBoundingClientRect(); return [r.width, r.height]; })")
+        if sid != "index" or svgs:
+            assert svgs and all(w > 0 and h > 0 for w, h in svgs)
+        n_svg = len(svgs)
+        if sid != "index":
+            assert n_svg >= 5  # coefficients, bifurcation, slider, VPD(s), units at least
+    finally:
+        page.close()
+
+
+def _table(page):
+    return page.eval_on_selector_all("#eq-body tr[data-type]", "rows => rows.map(r => [Number(r.dataset.gammaDeg), "
+                                                              "Number(r.dataset.v), r.dataset.type])")
+
+
+@pytest.mark.parametrize("sid", ["sugar_glider", "squirrel"])
+def test_slider_changes_the_figure_and_table_to_glide_equilibria(browser, built_reports, cli, sid):
+    page, errors, _ = open_page(browser, built_reports / f"{sid}.html")
+    try:
+        slider = page.locator("#pitch-slider")
+        before_svg = page.inner_html("#slider-frame")
+        k0 = int(slider.get_attribute("value"))
+        lo = int(slider.get_attribute("min"))
+        slider.focus()
+        steps = 0
+        for _ in range(6):  # keyboard: the arrow keys move the slider
+            page.keyboard.press("ArrowLeft")
+            steps += 1
+        k = int(page.eval_on_selector("#pitch-slider", "e => e.value"))
+        assert k == max(lo, k0 - steps)
+        pitch = float(page.inner_text("#pitch-value"))
+        assert page.inner_html("#slider-frame") != before_svg
+        r = cli("equilibria", sid, "--pitch", pitch, "--json")
+        assert r.returncode == 0, r.stderr
+        want = json.loads(r.stdout)
+        want = want["equilibria"] if isinstance(want, dict) else want
+        got = _table(page)
+        assert len(got) == len(want)
+        for (g, v, t), w in zip(got, want):
+            assert g == w["gamma_deg"] and v == w["v"] and t == w["type"]  # the very numbers, not rounded
+        # and far away, at the other end of the range
+        page.eval_on_selector("#pitch-slider", "e => { e.value = e.max; e.dispatchEvent(new Event('input')); }")
+        pitch_hi = float(page.inner_text("#pitch-value"))
+        assert pitch_hi > pitch
+        want = json.loads(cli("equilibria", sid, "--pitch", pitch_hi, "--json").stdout)
+        want = want["equilibria"] if isinstance(want, dict) else want
+        assert [row[0] for row in _table(page)] == [w["gamma_deg"] for w in want]
+        assert errors == []
+    finally:
+        page.close()
+
+
+def test_links_resolve_and_fmu_links_validate(browser, built_reports):
+    from fmpy.validation import validate_fmu
+
+    checked = 0
+    for name in ("index",) + REPORT_SPECIES:
+        page, _, _ = open_page(browser, built_reports / f"{name}.html")
+        try:
+            hrefs = page.eval_on_selector_all("a[href]", "els => els.map(e => e.href)")
+        finally:
+            page.close()
+        for h in hrefs:
+            u = urlparse(h)
+            if u.scheme != "file":
+                continue
+            target = Path(unquote(u.path))
+            assert target.is_file(), (name, h)
+            if target.suffix == ".fmu":
+                assert validate_fmu(str(target)) == [], target
+                checked += 1
+    assert checked == 2 * len(REPORT_SPECIES)  # FMI 2 and FMI 3 for every species
+
+
+def test_screenshot_of_a_report_is_saved(browser, built_reports):
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    page, _, _ = open_page(browser, built_reports / "sugar_glider.html")
+    try:
+        page.locator("#slider").scroll_into_view_if_needed()
+        shot = ARTIFACTS / "report_sugar_glider.png"
+        page.screenshot(path=str(shot), full_page=True)
+        assert shot.stat().st_size > 10_000
+    finally:
+        page.close()
