@@ -16,6 +16,8 @@ the ratios, measured back to back, are what to compare.
 3. FMU co-simulation steps: the glide FMUs (FMI 2 and FMI 3 CS) in fmpy at h = 0.01 s against
    glidecore.simulate of the same glide and a trivial FMU of the same builder (:mod:`benchmarks.fmu_bench`).
 4.-6. Velocity polar diagrams, equilibria at 4000 pitches, all figures (:mod:`benchmarks.vpd_bench`).
+7. The species reports, cold and warm, serial against parallel, and the slider's batched basins
+   (:mod:`benchmarks.report_bench`).
 """
 
 from __future__ import annotations
@@ -148,11 +150,12 @@ def main(argv=None) -> int:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--quick", action="store_true", help="smaller baseline grid (400 x 100) and 3 orbits per branch")
     p.add_argument("--out", default=str(Path(__file__).with_name("results.json")), help="where to write JSON")
-    p.add_argument("--only", nargs="*", choices=("bifurcation", "orbits", "fmu", "vpd", "equilibria", "figures"),
+    p.add_argument("--only", nargs="*", choices=("bifurcation", "orbits", "fmu", "vpd", "equilibria", "figures",
+                                                       "reports"),
                    default=None,
                    help="run only these benchmarks (default: all)")
     args = p.parse_args(argv)
-    only = set(args.only or ("bifurcation", "orbits", "fmu", "vpd", "equilibria", "figures"))
+    only = set(args.only or ("bifurcation", "orbits", "fmu", "vpd", "equilibria", "figures", "reports"))
     results = {}
     if "bifurcation" in only:
         print("1. bifurcation diagram: exact branch vs 4000 x 1000 grid + Newton" if not args.quick else
@@ -180,6 +183,11 @@ def main(argv=None) -> int:
     if "figures" in only and not args.quick:
         print("6. all figures", flush=True)
         results["figures"] = bench_figures()
+    if "reports" in only:
+        from .report_bench import bench_reports
+
+        print("7. species reports: every species from a cold cache and warm; serial vs parallel", flush=True)
+        results["reports"] = bench_reports(full=not args.quick)
     Path(args.out).write_text(json.dumps(results, indent=2))
     print(f"wrote {args.out}")
     return 0

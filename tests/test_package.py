@@ -21,8 +21,8 @@ SHARED = REPO.parent / "shared" / "data"
 
 #: rank of each layer: a module may import only modules of its own rank or below
 RANKS = {"errors": 0, "checks": 0, "scaling": 0, "io": 0, "aero": 1, "species": 2, "system": 3, "simulation": 3,
-         "trajectories": 3, "stepping": 3, "dop853": 3, "analysis": 4, "report": 5, "fmu": 5,
-         "scenarios": 6, "cli": 7}
+         "trajectories": 3, "stepping": 3, "dop853": 3, "analysis": 4, "fmu": 5, "scenarios": 5,
+         "report": 6, "cli": 7}
 
 
 def _modules():
@@ -60,7 +60,7 @@ def _rank(parts):
 
 
 def test_dependencies_point_one_way():
-    """cli -> scenarios -> report, fmu -> analysis -> system -> species -> aero -> io: never upwards, and the command modules
+    """cli -> report -> scenarios, fmu -> analysis -> system -> species -> aero -> io: never upwards, and the command modules
     of the CLI do not import each other."""
     bad = []
     for path, parts in _modules():
@@ -137,7 +137,7 @@ def test_json_and_reports_name_no_absolute_path(cli, tmp_path):
     out = tmp_path / "out"
     r3 = cli("report", "--out", out, "--species", "snake", "kinematic_squirrel", user)
     assert r2.returncode == 0 and r3.returncode == 0, r3.stderr
-    texts = [r.stdout, r2.stdout] + [p.read_text() for p in out.iterdir()]
+    texts = [r.stdout, r2.stdout] + [p.read_text() for p in out.rglob("*") if p.suffix in (".html", ".json", ".csv")]
     for text in texts:
         for f in forbidden:
             assert f not in text
@@ -147,9 +147,10 @@ def test_json_and_reports_name_no_absolute_path(cli, tmp_path):
 def test_plotting_leaves_matplotlib_alone():
     code = ("import sys, matplotlib\n"
             "before = dict.__getitem__(matplotlib.rcParams, 'backend')  # without resolving it\n"
-            "from glidecore.report import plotting\n"
+            "from glidecore.report import plotting, species_figures\n"
             "from glidecore import get_species\n"
-            "png = plotting.figure_png(plotting.coefficient_figure(get_species('constant').coefficients()))\n"
+            "sp = get_species('snake')\n"
+            "png = plotting.figure_png(species_figures.coefficient_figure(sp, sp.coefficients()))\n"
             "assert png[:4] == b'\\x89PNG'\n"
             "assert 'matplotlib.pyplot' not in sys.modules, 'pyplot imported'  # (python-control would)\n"
             "assert dict.__getitem__(matplotlib.rcParams, 'backend') == before\n")

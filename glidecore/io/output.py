@@ -46,3 +46,12 @@ def write_atomic(path: Path, data: str | bytes) -> Path:
     except OSError as exc:
         raise OutputError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
     return path
+
+
+def figure_png(fig, dpi: int = 110) -> bytes:
+    """A matplotlib Figure rendered to PNG bytes (by its own canvas; nothing here imports matplotlib)."""
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
+    return buf.getvalue()

@@ -236,11 +236,11 @@ def _summary(item) -> dict:
 
 def index_context(items, data_dir=None) -> dict:
     """The index: one card per species (trial species grouped under the kinematic squirrel), figure 8."""
-    from .species_figures import embed, epsilon_figure
+    from .page_data import epsilon_plot
 
     trials = [i for i in items if i.get("trial")]
     main = [i for i in items if not i.get("trial")]
     if not any(i["id"] == "kinematic_squirrel" for i in main):
         main, trials = main + trials, []
     return {"items": main, "trials": trials, "version": __version__,
-            "figure8": embed(epsilon_figure(None, "", data_dir), "index-figure-8")}
+            "figure8": epsilon_plot(None, "", "index-figure-8", data_dir)}

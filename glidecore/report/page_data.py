@@ -190,6 +190,10 @@ def linear_section(sp, model, diag) -> dict:
     resp = control.frequency_response(g, omega)
     mag, ph = np.squeeze(resp.magnitude), np.degrees(np.unwrap(np.squeeze(resp.phase)))
     title = f"pitch -> glide angle at the {eq.type}, pitch {eq.pitch * DEG:.2f} deg, gamma* {eq.gamma * DEG:.2f} deg"
+    if not np.any(mag > 1e-12):  # constant coefficients: pitch does not enter eq 2.5-2.6 at all
+        out["tf"] = {"na": "The glide angle does not depend on pitch (the coefficients do not depend on the angle "
+                           "of attack): the transfer function from pitch to glide angle is zero."}
+        return out
     out["tf"] = {"equilibrium": eq.as_dict(), "num": (num / den[0]).tolist(), "den": (den / den[0]).tolist(),
                  "poles": [[float(z.real), float(z.imag)] for z in poles],
                  "zeros": [[float(z.real), float(z.imag)] for z in zeros],
@@ -253,11 +257,19 @@ def sf_png(path: Path) -> str:
     return "data:image/png;base64," + base64.b64encode(path.read_bytes()).decode("ascii")
 
 
+def epsilon_plot(epsilon, name, key, data_dir=None) -> dict:
+    """Figure 8 with ``epsilon`` marked, or {'na': why} when the scaling table cannot be read."""
+    try:
+        return sf.embed(sf.epsilon_figure(epsilon, name, data_dir), key)
+    except GlideError as exc:
+        return {"na": f"Figure 8 needs the scaling table: {exc}", "html": ""}
+
+
 def units_section(sp, model, data_dir=None) -> dict:
     try:
         phys = sp.physical_defaults(data_dir)
     except GlideError as exc:
-        return {"na": str(exc), "figure": sf.embed(sf.epsilon_figure(None, sp.name, data_dir), f"{sp.id}-eps")}
+        return {"na": str(exc), "figure": epsilon_plot(None, sp.name, f"{sp.id}-eps", data_dir)}
     sc = phys.scales()
     from ..analysis.equilibria import equilibria
 
@@ -268,7 +280,7 @@ def units_section(sp, model, data_dir=None) -> dict:
     times = [{"what": f"{t:g}", "rescaled": t, "physical": float(sc.to_physical("time", t))} for t in UNIT_TIMES]
     return {"physical": phys.as_dict(), "velocity_scale": sc.velocity, "time_scale": sc.time,
             "length_scale": sc.length, "speeds": speeds, "times": times,
-            "figure": sf.embed(sf.epsilon_figure(phys.epsilon, sp.name, data_dir), f"{sp.id}-eps")}
+            "figure": epsilon_plot(phys.epsilon, sp.name, f"{sp.id}-eps", data_dir)}
 
 
 def provenance(sp, data_dir=None) -> dict:

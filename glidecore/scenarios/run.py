@@ -77,7 +77,7 @@ def _csv_text(run: Run) -> str:
 def _plot_png(scenario: Scenario, runs: list[Run], outcome: Outcome) -> bytes:
     from matplotlib.figure import Figure
 
-    from ..report.plotting import figure_png
+    from ..io.output import figure_png
 
     units = "rescaled" if scenario.units == "rescaled" else "s"
     vunit = "rescaled" if scenario.units == "rescaled" else "m/s"
