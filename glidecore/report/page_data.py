@@ -223,6 +223,18 @@ def fmu_section(sp, files_dir: Path, data_dir=None, hosts=None) -> dict:
                      "variables": [{"name": v.name, "causality": v.causality, "unit": v.unit or "",
                                     "description": v.description or "", "start": v.start}
                                    for v in md.modelVariables]})
+    from ..errors import OutputError
+    from ..fmu.native import build_native_fmu
+
+    native_note = ""
+    try:  # the same model as generated C (FMI 2 CS + ME), for hosts without Python
+        dst = build_native_fmu(sp, 2, files_dir, data_dir)
+        md = read_model_description(str(dst))
+        fmus.append({"fmi": 2, "file": dst.name, "bytes": dst.stat().st_size, "version": md.fmiVersion,
+                     "kinds": ["co-simulation", "model exchange", "native C, no Python needed"],
+                     "variables": []})
+    except OutputError as exc:  # no C compiler here: the page says so
+        native_note = f"No native FMU: {exc}"
     scen = [s for s in library().values() if s.species == sp.id]
     results = []
     if scen:
@@ -248,7 +260,7 @@ def fmu_section(sp, files_dir: Path, data_dir=None, hosts=None) -> dict:
                             "passed": r["passed"], "expected": r["expected"], "measured": r["measured"],
                             "tolerance": r["tolerance"], "csv": [f"scenarios/{c}" for c in r["csv"]],
                             "plots": plots})
-    return {"fmus": fmus, "scenarios": results}
+    return {"fmus": fmus, "scenarios": results, "native_note": native_note}
 
 
 def sf_png(path: Path) -> str:

@@ -1,0 +1,528 @@
+/* The FMI 2.0 C API (co-simulation and model exchange) of glide's native FMU, written for glide.
+ *
+ * The model is glide_core.h (mirroring fmu_src/core.py); glide_model.h (generated) holds the species'
+ * tables, defaults and value references (the order of glidecore.fmu.spec.VARIABLES). Every instance owns
+ * its state; nothing global is mutable. C99, libc and libm only; built with -std=c99 -Wall -Wextra -Werror.
+ */
+#include <stdlib.h>
+
+#include "fmi2Functions.h"
+#include "glide_core.h"
+
+typedef enum { MODE_INSTANTIATED, MODE_INIT, MODE_STEP, MODE_EVENT, MODE_CONTINUOUS, MODE_TERMINATED,
+               MODE_ERROR } glide_mode;
+
+typedef struct {
+    glide_state s;
+    fmi2Type type;
+    glide_mode mode;
+    fmi2CallbackFunctions cb;
+    char *name;
+    int logging;
+    int stop;  /* the master should end the simulation (landed) */
+    int start_failed;  /* initialization was refused (logged); every step is refused until fmi2Reset */
+    char msg[1024];
+    char start_msg[1100];
+} glide_instance;
+
+/* the message goes as the logger's format string, with every % doubled: masters that cannot read C varargs
+ * (fmpy's ctypes callback) see the text itself, and printf-style masters print it unchanged */
+static void glide_log(glide_instance *c, fmi2Status status, const char *category, const char *message)
+{
+    char text[2400];
+    size_t i, j = 0;
+    if (!c->cb.logger) return;
+    for (i = 0; message[i] && j + 2 < sizeof text; i++) {
+        if (message[i] == '%') text[j++] = '%';
+        text[j++] = message[i];
+    }
+    text[j] = '\0';
+    c->cb.logger(c->cb.componentEnvironment, c->name, status, category, text);
+}
+
+static void glide_logger(void *ctx, int level, const char *message)
+{
+    glide_log((glide_instance *)ctx, level ? fmi2Error : fmi2Warning, level ? "logStatusError" : "logStatusWarning",
+              message);
+}
+
+static fmi2Status glide_fail(glide_instance *c, fmi2Status status, const char *message)
+{
+    glide_log(c, status, status == fmi2Error ? "logStatusError" : "logStatusDiscard", message);
+    return status;
+}
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Status fmi2SetDebugLogging(fmi2Component comp, fmi2Boolean loggingOn, size_t nCategories,
+                               const fmi2String categories[])
+{
+    (void)nCategories; (void)categories;
+    ((glide_instance *)comp)->logging = loggingOn ? 1 : 0;
+    return fmi2OK;
+}
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                              fmi2Boolean visible, fmi2Boolean loggingOn)
+{
+    glide_instance *c;
+    (void)fmuResourceLocation; (void)visible;
+    if (!functions) return NULL;
+    if (!fmuGUID || strcmp(fmuGUID, GLIDE_GUID) != 0) {
+        if (functions->logger) {
+            char text[400];
+            snprintf(text, sizeof text, "GUID %.100s does not match this FMU's " GLIDE_GUID " (a different build?)",
+                     fmuGUID ? fmuGUID : "(none)");
+            functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError", text);
+        }
+        return NULL;
+    }
+    c = (glide_instance *)calloc(1, sizeof *c);
+    if (!c) return NULL;
+    c->cb = *functions;
+    c->name = (char *)malloc(strlen(instanceName ? instanceName : "glide") + 1);
+    if (!c->name) { free(c); return NULL; }
+    strcpy(c->name, instanceName ? instanceName : "glide");
+    c->type = fmuType;
+    c->mode = MODE_INSTANTIATED;
+    c->logging = loggingOn ? 1 : 0;
+    glide_defaults(&c->s);
+    return c;
+}
+
+void fmi2FreeInstance(fmi2Component comp)
+{
+    glide_instance *c = (glide_instance *)comp;
+    if (!c) return;
+    free(c->name);
+    free(c);
+}
+
+fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
+{
+    glide_instance *c = (glide_instance *)comp;
+    (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
+    c->s.time = startTime;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component comp)
+{
+    ((glide_instance *)comp)->mode = MODE_INIT;
+    return fmi2OK;
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
+{
+    glide_instance *c = (glide_instance *)comp;
+    double t = c->s.time;
+    c->start_failed = glide_start(&c->s, glide_logger, c, c->msg, sizeof c->msg);
+    if (c->start_failed) {  /* as the Python FMU: logged, and every step refused with the reason */
+        snprintf(c->start_msg, sizeof c->start_msg, "glide FMU: cannot initialize: %s", c->msg);
+        glide_fail(c, fmi2Error, c->start_msg);
+    }
+    c->s.time = t;
+    c->mode = c->type == fmi2CoSimulation ? MODE_STEP : MODE_EVENT;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Terminate(fmi2Component comp) { ((glide_instance *)comp)->mode = MODE_TERMINATED; return fmi2OK; }
+
+fmi2Status fmi2Reset(fmi2Component comp)
+{
+    glide_instance *c = (glide_instance *)comp;
+    glide_defaults(&c->s);
+    c->mode = MODE_INSTANTIATED;
+    c->stop = 0;
+    c->start_failed = 0;
+    return fmi2OK;
+}
+
+/* --- values --------------------------------------------------------------------------------------------- */
+static int glide_real(glide_instance *c, fmi2ValueReference vr, double *out)
+{
+    glide_state *s = &c->s;
+    glide_outputs o;
+    switch (vr) {
+    case VR_pitch: *out = s->pitch; return 1;
+    case VR_mass: *out = s->mass; return 1;
+    case VR_area: *out = s->area; return 1;
+    case VR_chord: *out = s->chord; return 1;
+    case VR_rho: *out = s->rho; return 1;
+    case VR_g: *out = s->g; return 1;
+    case VR_x0: *out = s->x0; return 1;
+    case VR_z0: *out = s->z0; return 1;
+    case VR_vx0: *out = s->vx0; return 1;
+    case VR_vz0: *out = s->vz0; return 1;
+    case VR_x: *out = s->x; return 1;
+    case VR_z: *out = s->z; return 1;
+    case VR_vx: *out = s->vx; return 1;
+    case VR_vz: *out = s->vz; return 1;
+    case VR_landing_time: *out = s->landing_time; return 1;
+    case VR_der_x: case VR_der_z: case VR_der_vx: case VR_der_vz: {
+        double f[GLIDE_N];
+        if (glide_derivatives(s, f, c->msg, sizeof c->msg)) { f[0] = f[1] = f[2] = f[3] = NAN; }
+        *out = f[vr == VR_der_x ? 0 : vr == VR_der_z ? 1 : vr == VR_der_vx ? 2 : 3];
+        return 1;
+    }
+    default: break;
+    }
+    glide_outputs_of(s, &o);
+    switch (vr) {
+    case VR_v: *out = o.v; return 1;
+    case VR_gamma: *out = o.gamma; return 1;
+    case VR_alpha: *out = o.alpha; return 1;
+    case VR_ax: *out = o.ax; return 1;
+    case VR_az: *out = o.az; return 1;
+    case VR_lift: *out = o.lift; return 1;
+    case VR_drag: *out = o.drag; return 1;
+    case VR_cl: *out = o.cl; return 1;
+    case VR_cd: *out = o.cd; return 1;
+    default: return 0;
+    }
+}
+
+fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
+{
+    glide_instance *c = (glide_instance *)comp;
+    size_t i;
+    for (i = 0; i < nvr; i++)
+        if (!glide_real(c, vr[i], &value[i])) {
+            snprintf(c->msg, sizeof c->msg, "no Real variable has value reference %u", (unsigned)vr[i]);
+            return glide_fail(c, fmi2Error, c->msg);
+        }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
+{
+    glide_instance *c = (glide_instance *)comp;
+    glide_state *s = &c->s;
+    int before_start = c->mode == MODE_INSTANTIATED || c->mode == MODE_INIT;
+    size_t i;
+    for (i = 0; i < nvr; i++) {
+        double v = value[i];
+        switch (vr[i]) {
+        case VR_pitch: s->pitch = v; break;
+        case VR_mass: s->mass = v; break;
+        case VR_area: s->area = v; break;
+        case VR_chord: s->chord = v; break;
+        case VR_rho: s->rho = v; break;
+        case VR_g: s->g = v; break;
+        case VR_x0: case VR_z0: case VR_vx0: case VR_vz0:
+            if (!before_start) {
+                snprintf(c->msg, sizeof c->msg, "the initial values x0, z0, vx0, vz0 are fixed parameters: set them "
+                         "before initialization ends");
+                return glide_fail(c, fmi2Error, c->msg);
+            }
+            if (vr[i] == VR_x0) s->x0 = v; else if (vr[i] == VR_z0) s->z0 = v;
+            else if (vr[i] == VR_vx0) s->vx0 = v; else s->vz0 = v;
+            glide_reset_state(s);
+            break;
+        default:
+            snprintf(c->msg, sizeof c->msg, "value reference %u is not a settable Real (inputs and parameters are)",
+                     (unsigned)vr[i]);
+            return glide_fail(c, fmi2Error, c->msg);
+        }
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[])
+{
+    glide_instance *c = (glide_instance *)comp;
+    (void)value;
+    if (nvr == 0) return fmi2OK;
+    snprintf(c->msg, sizeof c->msg, "no Integer variable has value reference %u", (unsigned)vr[0]);
+    return glide_fail(c, fmi2Error, c->msg);
+}
+
+fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[])
+{
+    return fmi2GetInteger(comp, vr, nvr, (fmi2Integer *)value);
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[])
+{
+    glide_instance *c = (glide_instance *)comp;
+    size_t i;
+    for (i = 0; i < nvr; i++) {
+        switch (vr[i]) {
+        case VR_rescaled: value[i] = c->s.rescaled ? fmi2True : fmi2False; break;
+        case VR_strict: value[i] = c->s.strict ? fmi2True : fmi2False; break;
+        case VR_landed: value[i] = c->s.landed ? fmi2True : fmi2False; break;
+        case VR_in_range: {
+            glide_outputs o;
+            glide_outputs_of(&c->s, &o);
+            value[i] = o.in_range ? fmi2True : fmi2False;
+            break;
+        }
+        default:
+            snprintf(c->msg, sizeof c->msg, "no Boolean variable has value reference %u", (unsigned)vr[i]);
+            return glide_fail(c, fmi2Error, c->msg);
+        }
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
+{
+    glide_instance *c = (glide_instance *)comp;
+    size_t i;
+    for (i = 0; i < nvr; i++) {
+        if (vr[i] == VR_strict) c->s.strict = value[i] ? 1 : 0;
+        else if (vr[i] == VR_rescaled && (c->mode == MODE_INSTANTIATED || c->mode == MODE_INIT))
+            c->s.rescaled = value[i] ? 1 : 0;
+        else {
+            snprintf(c->msg, sizeof c->msg, "value reference %u is not a settable Boolean now (rescaled is fixed "
+                     "after initialization; strict is tunable)", (unsigned)vr[i]);
+            return glide_fail(c, fmi2Error, c->msg);
+        }
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
+{
+    glide_instance *c = (glide_instance *)comp;
+    (void)value;
+    if (nvr == 0) return fmi2OK;
+    snprintf(c->msg, sizeof c->msg, "no String variable has value reference %u", (unsigned)vr[0]);
+    return glide_fail(c, fmi2Error, c->msg);
+}
+
+fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
+{
+    return fmi2GetString(comp, vr, nvr, (fmi2String *)value);
+}
+
+/* --- FMU state ---------------------------------------------------------------------------------------- */
+typedef struct { glide_state s; glide_mode mode; int stop; } glide_snapshot;
+
+fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state)
+{
+    glide_instance *c = (glide_instance *)comp;
+    glide_snapshot *snap = *state ? (glide_snapshot *)*state : (glide_snapshot *)malloc(sizeof *snap);
+    if (!snap) return glide_fail(c, fmi2Error, "out of memory for an FMU state");
+    snap->s = c->s; snap->mode = c->mode; snap->stop = c->stop;
+    *state = snap;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state)
+{
+    glide_instance *c = (glide_instance *)comp;
+    const glide_snapshot *snap = (const glide_snapshot *)state;
+    if (!snap) return glide_fail(c, fmi2Error, "no FMU state given");
+    c->s = snap->s; c->mode = snap->mode; c->stop = snap->stop;
+    return fmi2OK;
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *state)
+{
+    (void)comp;
+    if (state && *state) { free(*state); *state = NULL; }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component comp, fmi2FMUstate state, size_t *size)
+{
+    (void)comp; (void)state;
+    *size = sizeof(glide_snapshot) + 8;
+    return fmi2OK;
+}
+
+static const char GLIDE_MAGIC[8] = {'g', 'l', 'i', 'd', 'e', 'S', '0', '1'};
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate state, fmi2Byte serializedState[], size_t size)
+{
+    glide_instance *c = (glide_instance *)comp;
+    if (size < sizeof(glide_snapshot) + 8) return glide_fail(c, fmi2Error, "buffer too small for the FMU state");
+    memcpy(serializedState, GLIDE_MAGIC, 8);
+    memcpy(serializedState + 8, state, sizeof(glide_snapshot));
+    return fmi2OK;
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte serializedState[], size_t size,
+                                   fmi2FMUstate *state)
+{
+    glide_instance *c = (glide_instance *)comp;
+    glide_snapshot *snap;
+    if (size != sizeof(glide_snapshot) + 8 || memcmp(serializedState, GLIDE_MAGIC, 8) != 0)
+        return glide_fail(c, fmi2Error, "the serialized state was not written by this FMU");
+    snap = *state ? (glide_snapshot *)*state : (glide_snapshot *)malloc(sizeof *snap);
+    if (!snap) return glide_fail(c, fmi2Error, "out of memory for an FMU state");
+    memcpy(snap, serializedState + 8, sizeof *snap);
+    *state = snap;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
+                                        const fmi2ValueReference vKnown_ref[], size_t nKnown,
+                                        const fmi2Real dvKnown[], fmi2Real dvUnknown[])
+{
+    (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown; (void)dvUnknown;
+    return glide_fail((glide_instance *)comp, fmi2Error, "directional derivatives are not provided");
+}
+
+/* --- co-simulation -------------------------------------------------------------------------------------- */
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
+                                       const fmi2Integer order[], const fmi2Real value[])
+{
+    (void)vr; (void)nvr; (void)order; (void)value;
+    return glide_fail((glide_instance *)comp, fmi2Error, "input derivatives are not supported (canInterpolateInputs "
+                      "is false)");
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
+                                        const fmi2Integer order[], fmi2Real value[])
+{
+    (void)vr; (void)nvr; (void)order; (void)value;
+    return glide_fail((glide_instance *)comp, fmi2Error, "output derivatives are not provided");
+}
+
+fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
+                      fmi2Boolean noSetFMUStatePriorToCurrentPoint)
+{
+    glide_instance *c = (glide_instance *)comp;
+    int r;
+    (void)noSetFMUStatePriorToCurrentPoint;
+    if (c->mode != MODE_STEP) return glide_fail(c, fmi2Error, "fmi2DoStep outside step mode");
+    if (c->start_failed) r = 1;
+    else r = glide_do_step(&c->s, currentCommunicationPoint, communicationStepSize, glide_logger, c, c->msg,
+                           sizeof c->msg);
+    if (r == 1) {  /* refused: the reason is logged and the state stays where the step began */
+        char text[1200];
+        snprintf(text, sizeof text, "step at t = %g refused: %s", currentCommunicationPoint,
+                 c->start_failed ? c->start_msg : c->msg);
+        glide_log(c, fmi2Error, "logStatusError", text);
+        return fmi2Discard;
+    }
+    if (r == 2 || r == 3) { c->stop = 1; return r == 3 ? fmi2Discard : fmi2OK; }
+    return fmi2OK;
+}
+
+fmi2Status fmi2CancelStep(fmi2Component comp)
+{
+    return glide_fail((glide_instance *)comp, fmi2Error, "steps run synchronously: nothing to cancel");
+}
+
+fmi2Status fmi2GetStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Status *value)
+{
+    (void)comp; (void)s;
+    *value = fmi2OK;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Real *value)
+{
+    glide_instance *c = (glide_instance *)comp;
+    if (s == fmi2LastSuccessfulTime) { *value = c->s.time; return fmi2OK; }
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Integer *value)
+{
+    (void)comp; (void)s; (void)value;
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Boolean *value)
+{
+    glide_instance *c = (glide_instance *)comp;
+    if (s == fmi2Terminated) { *value = c->stop ? fmi2True : fmi2False; return fmi2OK; }
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component comp, const fmi2StatusKind s, fmi2String *value)
+{
+    (void)comp; (void)s; (void)value;
+    return fmi2Discard;
+}
+
+/* --- model exchange --------------------------------------------------------------------------------------- */
+fmi2Status fmi2EnterEventMode(fmi2Component comp) { ((glide_instance *)comp)->mode = MODE_EVENT; return fmi2OK; }
+
+fmi2Status fmi2NewDiscreteStates(fmi2Component comp, fmi2EventInfo *info)
+{
+    glide_instance *c = (glide_instance *)comp;
+    int failed, stop = glide_update_discrete(&c->s, glide_logger, c, c->msg, sizeof c->msg, &failed);
+    info->newDiscreteStatesNeeded = fmi2False;
+    info->terminateSimulation = stop ? fmi2True : fmi2False;
+    info->nominalsOfContinuousStatesChanged = fmi2False;
+    info->valuesOfContinuousStatesChanged = fmi2False;
+    info->nextEventTimeDefined = fmi2False;
+    info->nextEventTime = 0.0;
+    if (failed) return glide_fail(c, fmi2Error, c->msg);
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterContinuousTimeMode(fmi2Component comp)
+{
+    ((glide_instance *)comp)->mode = MODE_CONTINUOUS;
+    return fmi2OK;
+}
+
+fmi2Status fmi2CompletedIntegratorStep(fmi2Component comp, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi2Boolean *enterEventMode, fmi2Boolean *terminateSimulation)
+{
+    glide_instance *c = (glide_instance *)comp;
+    int failed, stop;
+    (void)noSetFMUStatePriorToCurrentPoint;
+    stop = glide_update_discrete(&c->s, glide_logger, c, c->msg, sizeof c->msg, &failed);
+    *enterEventMode = fmi2False;
+    *terminateSimulation = stop ? fmi2True : fmi2False;
+    if (failed) return glide_fail(c, fmi2Error, c->msg);
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetTime(fmi2Component comp, fmi2Real time) { ((glide_instance *)comp)->s.time = time; return fmi2OK; }
+
+fmi2Status fmi2SetContinuousStates(fmi2Component comp, const fmi2Real x[], size_t nx)
+{
+    glide_instance *c = (glide_instance *)comp;
+    if (nx != GLIDE_N) return glide_fail(c, fmi2Error, "the glide model has 4 continuous states (x, z, vx, vz)");
+    if (c->s.landed) return fmi2OK;  /* a landed glider stays where it touched down */
+    c->s.x = x[0]; c->s.z = x[1]; c->s.vx = x[2]; c->s.vz = x[3];
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetDerivatives(fmi2Component comp, fmi2Real derivatives[], size_t nx)
+{
+    glide_instance *c = (glide_instance *)comp;
+    if (nx != GLIDE_N) return glide_fail(c, fmi2Error, "the glide model has 4 continuous states (x, z, vx, vz)");
+    if (glide_derivatives(&c->s, derivatives, c->msg, sizeof c->msg)) return glide_fail(c, fmi2Error, c->msg);
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetEventIndicators(fmi2Component comp, fmi2Real eventIndicators[], size_t ni)
+{
+    glide_instance *c = (glide_instance *)comp;
+    if (ni != 3) return glide_fail(c, fmi2Error, "the glide model has 3 event indicators");
+    glide_event_indicators(&c->s, eventIndicators);
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetContinuousStates(fmi2Component comp, fmi2Real x[], size_t nx)
+{
+    glide_instance *c = (glide_instance *)comp;
+    if (nx != GLIDE_N) return glide_fail(c, fmi2Error, "the glide model has 4 continuous states (x, z, vx, vz)");
+    x[0] = c->s.x; x[1] = c->s.z; x[2] = c->s.vx; x[3] = c->s.vz;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component comp, fmi2Real x_nominal[], size_t nx)
+{
+    size_t i;
+    (void)comp;
+    for (i = 0; i < nx; i++) x_nominal[i] = 1.0;
+    return fmi2OK;
+}
+
+/* --- beyond FMI: the FMU's own coefficient tables, for checks against the fitted splines ------------------ */
+/* The derivative of order nu (0-3) of CL (which = 0) or CD (which = 1) at angle of attack alpha (rad), end
+ * pieces continued past the data range (as scipy's splines). */
+double glide_coefficient(int which, int nu, double alpha) { return glide_coefficient_derivative(which, nu, alpha); }

@@ -1,0 +1,257 @@
+"""The native FMU (generated C, FMI 2 CS + ME): validation, no Python inside, the same numbers as the Python
+FMU and glidecore, a C master without Python, the tables against scipy's splines, FMU state."""
+
+import ctypes
+import math
+import shutil
+import subprocess
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+from fmpy.validation import validate_fmu
+
+import glidecore as g
+from glidecore.fmu.build import cached_fmu
+from glidecore.fmu.host import FmuInstance
+from glidecore.fmu.native import build_native_fmu
+
+pytestmark = pytest.mark.skipif(shutil.which("cc") is None and shutil.which("gcc") is None,
+                                reason="no C compiler (apt-get install gcc)")
+SNAKE = g.get_species("snake")
+PITCH = float(np.deg2rad(5.0))
+LAUNCH = {"vx0": 4.0, "vz0": -1.0}
+
+
+@pytest.fixture(scope="module")
+def native(tmp_path_factory):
+    out = tmp_path_factory.mktemp("native")
+    return {sid: build_native_fmu(sid, out_dir=out) for sid in ("snake", "chukar", "kinematic_squirrel", "constant")}
+
+
+def _rel(a, b):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return float(np.max(np.abs(a - b) / np.maximum(1.0, np.abs(b))))
+
+
+def _library(fmu: Path, tmp: Path) -> Path:
+    with zipfile.ZipFile(fmu) as z:
+        name = next(n for n in z.namelist() if n.startswith("binaries/linux64/"))
+        z.extract(name, tmp)
+    return tmp / name
+
+
+def test_native_fmus_validate_and_carry_their_sources(native):
+    for sid, path in native.items():
+        assert validate_fmu(str(path)) == [], sid
+        with zipfile.ZipFile(path) as z:
+            names = z.namelist()
+            xml = z.read("modelDescription.xml").decode()
+        assert {"sources/fmi2_glide.c", "sources/glide_core.h", "sources/glide_model.h"} <= set(names)
+        assert "<ModelExchange" in xml and "<CoSimulation" in xml and '<File name="fmi2_glide.c"' in xml
+        assert not any(n.endswith(".py") for n in names)
+
+
+def test_the_binary_needs_only_libc_and_libm(native, tmp_path):
+    lib = _library(native["snake"], tmp_path)
+    ldd = subprocess.run(["ldd", str(lib)], capture_output=True, text=True).stdout
+    needed = {line.split()[0] for line in ldd.splitlines() if "=>" in line}
+    assert needed <= {"libm.so.6", "libc.so.6"}, needed
+    assert "python" not in ldd.lower()
+    nm = subprocess.run(["nm", "-D", "--defined-only", str(lib)], capture_output=True, text=True).stdout
+    for sym in ("fmi2Instantiate", "fmi2DoStep", "fmi2GetDerivatives", "fmi2GetEventIndicators",
+                "fmi2SerializeFMUstate"):
+        assert f" T {sym}\n" in nm + "\n", sym
+
+
+def test_native_equals_the_python_fmu_and_the_library(native):
+    """Co-simulation: the C port is the Python FMU operation for operation (bit-identical states here),
+    and glidecore.simulate to 1e-6."""
+    start = dict(LAUNCH, pitch=PITCH, z0=10.0)
+    out = ["x", "z", "vx", "vz", "gamma", "lift", "landing_time"]
+    rn = simulate_fmu(str(native["snake"]), start_values=start, stop_time=6.0, output_interval=0.01, output=out)
+    rp = simulate_fmu(str(cached_fmu("snake", 2)), start_values=start, stop_time=6.0, output_interval=0.01, output=out)
+    assert len(rn) == len(rp)
+    for k in out:
+        assert _rel(rn[k], rp[k]) <= 1e-12, k
+    ref = g.simulate(SNAKE, (4.0, -1.0), PITCH, physical=True, height=10.0, t_max=60.0)
+    assert rn["landing_time"][-1] == pytest.approx(ref.t[-1], rel=1e-7)  # as the Python FMU (test_fmu.py)
+
+
+@pytest.mark.parametrize("h", [0.001, 0.01, 0.5])
+def test_any_communication_step_matches_simulate(native, h):
+    t_end = 2.0 if h == 0.001 else 10.0
+    ref = g.simulate(SNAKE, (4.0, -1.0), PITCH, physical=True, t_max=t_end, dt=h)
+    with FmuInstance(native["snake"], start_values=dict(LAUNCH, pitch=PITCH)) as f:
+        rows = [f.values(("x", "z", "vx", "vz"))]
+        while f.time < t_end - h / 2:
+            assert f.step(h) == 0
+            rows.append(f.values(("x", "z", "vx", "vz")))
+    for k in ("x", "z", "vx", "vz"):
+        assert _rel([r[k] for r in rows], getattr(ref, k)) < 1e-6, k
+
+
+def test_model_exchange_in_cvode_matches_simulate(native):
+    ref = g.simulate(SNAKE, (4.0, -1.0), PITCH, physical=True, t_max=10.0, dt=0.1)
+    r = simulate_fmu(str(native["snake"]), fmi_type="ModelExchange", stop_time=10.0, output_interval=0.1,
+                     start_values=dict(LAUNCH, pitch=PITCH), output=["x", "z", "vx", "vz"], solver="CVode",
+                     relative_tolerance=1e-10)
+    assert len(r) == ref.t.size
+    for k in ("x", "z", "vx", "vz"):
+        assert _rel(r[k], getattr(ref, k)) < 1e-6, k
+
+
+def test_model_exchange_derivatives_are_the_equations_of_motion(native, tmp_path):
+    lib = ctypes.CDLL(str(_library(native["kinematic_squirrel"], tmp_path)))
+    c = g.get_species("kinematic_squirrel").coefficients()
+    system = g.GlideSystem(c)
+    # through fmpy's model-exchange wrapper: rescaled by default (the kinematic squirrel has sizes, so ask)
+    with FmuInstance(native["kinematic_squirrel"], start_values={"rescaled": True, "vx0": 0.8, "vz0": -0.4,
+                                                                  "pitch": math.radians(2.0)}) as f:
+        vals = f.values(("ax", "az", "vx", "vz"))
+    ax, az = system.accelerations(0.8, -0.4, math.radians(2.0), outside="extend")
+    assert vals["ax"] == pytest.approx(ax, rel=1e-14) and vals["az"] == pytest.approx(az, rel=1e-14)
+    assert lib.fmi2GetDerivatives  # exported
+
+
+def test_tables_match_scipy_splines_and_derivatives(native, tmp_path):
+    """10^5 random angles, CL and CD and their first three derivatives, against the fitted scipy splines."""
+    lib = ctypes.CDLL(str(_library(native["snake"], tmp_path)))
+    lib.glide_coefficient.restype = ctypes.c_double
+    lib.glide_coefficient.argtypes = (ctypes.c_int, ctypes.c_int, ctypes.c_double)
+    model = SNAKE.coefficients()
+    rng = np.random.default_rng(12)
+    a = rng.uniform(model.alpha_min, model.alpha_max, 100_000)
+    cl, cd = model.derivatives(a, order=3)
+    f = np.vectorize(lambda w, nu, x: lib.glide_coefficient(w, nu, x), otypes=[float])
+    for nu in range(4):
+        for which, want in ((0, cl[nu]), (1, cd[nu])):
+            got = f(which, nu, a)
+            scale = np.max(np.abs(want))
+            assert np.max(np.abs(got - want)) <= 1e-14 * max(scale, 1.0) * 10 ** nu, (which, nu)
+
+
+C_HOST = r"""
+#include <dlfcn.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include "fmi2Functions.h"
+static void logger(fmi2ComponentEnvironment e, fmi2String n, fmi2Status s, fmi2String c, fmi2String m, ...)
+{ va_list ap; (void)e; (void)n; (void)s; (void)c; va_start(ap, m); vfprintf(stderr, m, ap); va_end(ap); fputc('\n', stderr); }
+int main(int argc, char **argv)
+{
+    void *h = dlopen(argv[1], RTLD_NOW);
+    fmi2CallbackFunctions cb = {logger, NULL, NULL, NULL, NULL};
+    fmi2ValueReference vr[4] = {12, 13, 14, 15};
+    fmi2Real x[4], t = 0.0;
+    int k;
+    (void)argc;
+    if (!h) { fprintf(stderr, "%s\n", dlerror()); return 2; }
+    fmi2InstantiateTYPE *inst = (fmi2InstantiateTYPE *)dlsym(h, "fmi2Instantiate");
+    fmi2SetupExperimentTYPE *setup = (fmi2SetupExperimentTYPE *)dlsym(h, "fmi2SetupExperiment");
+    fmi2EnterInitializationModeTYPE *enter = (fmi2EnterInitializationModeTYPE *)dlsym(h, "fmi2EnterInitializationMode");
+    fmi2ExitInitializationModeTYPE *leave = (fmi2ExitInitializationModeTYPE *)dlsym(h, "fmi2ExitInitializationMode");
+    fmi2DoStepTYPE *step = (fmi2DoStepTYPE *)dlsym(h, "fmi2DoStep");
+    fmi2GetRealTYPE *get = (fmi2GetRealTYPE *)dlsym(h, "fmi2GetReal");
+    fmi2FreeInstanceTYPE *release = (fmi2FreeInstanceTYPE *)dlsym(h, "fmi2FreeInstance");
+    fmi2Component c = inst("host", fmi2CoSimulation, argv[2], "", &cb, fmi2False, fmi2False);
+    if (!c) return 3;
+    if (setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) || enter(c) || leave(c)) return 4;
+    for (k = 0; k < 1000; k++, t += 0.01)
+        if (step(c, t, 0.01, fmi2True) != fmi2OK) return 5;
+    get(c, vr, 4, x);
+    printf("%.17g %.17g %.17g %.17g\n", x[0], x[1], x[2], x[3]);
+    release(c);
+    return 0;
+}
+"""
+
+
+def test_a_c_master_without_python_runs_a_10_s_glide(native, tmp_path):
+    import re
+
+    from glidecore.fmu.native import fmi_headers
+
+    fmu = native["snake"]
+    lib = _library(fmu, tmp_path)
+    with zipfile.ZipFile(fmu) as z:
+        guid = re.search(r'guid="([^"]+)"', z.read("modelDescription.xml").decode()).group(1)
+    (tmp_path / "host.c").write_text(C_HOST)
+    include, _ = fmi_headers(2)
+    exe = tmp_path / "host"
+    cc = shutil.which("cc") or shutil.which("gcc")
+    r = subprocess.run([cc, "-std=c99", "-D_POSIX_C_SOURCE=200809L", "-Wall", "-Wextra", "-Werror", f"-I{include}",
+                        str(tmp_path / "host.c"), "-o", str(exe), "-ldl"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    run = subprocess.run([str(exe), str(lib), guid], capture_output=True, text=True, env={"PATH": "/usr/bin:/bin"})
+    assert run.returncode == 0, run.stderr
+    x = [float(v) for v in run.stdout.split()]
+    d = SNAKE.physical_defaults()
+    from glidecore.fmu.spec import model_spec
+
+    spec = model_spec("snake")["defaults"]
+    ref = g.simulate(SNAKE, (spec["vx0"], spec["vz0"]), 0.0, physical=True, t_max=10.0, dt=0.01)
+    assert d.mass and _rel(x, [ref.x[-1], ref.z[-1], ref.vx[-1], ref.vz[-1]]) < 1e-6
+
+
+def test_state_rollback_is_bit_identical_and_instances_are_independent(native):
+    with FmuInstance(native["snake"], start_values=dict(LAUNCH, pitch=PITCH)) as a, \
+            FmuInstance(native["snake"], start_values={"vx0": 6.0, "vz0": 0.0, "pitch": 0.0}) as b:
+        for _ in range(10):
+            a.step(0.05)
+            b.step(0.05)
+        saved = a.fmu.getFMUstate()
+        blob = a.fmu.serializeFMUstate(saved)
+        t_saved = a.time
+        first = [a.values(("x", "z", "vx", "vz"))]
+        for _ in range(10):
+            a.step(0.05)
+        first.append(a.values(("x", "z", "vx", "vz")))
+        a.fmu.setFMUstate(a.fmu.deSerializeFMUstate(blob))
+        a.time = t_saved  # (the same communication points as the first time)
+        assert a.values(("x", "z", "vx", "vz")) == first[0]
+        for _ in range(10):
+            a.step(0.05)
+        assert a.values(("x", "z", "vx", "vz")) == first[1]  # bit-identical after the rollback
+        alone = b.values(("x", "vz"))
+    with FmuInstance(native["snake"], start_values={"vx0": 6.0, "vz0": 0.0, "pitch": 0.0}) as c:
+        for _ in range(10):
+            c.step(0.05)
+        assert c.values(("x", "vz")) == alone  # the other instance changed nothing
+
+
+@pytest.mark.parametrize("name, value", [("mass", 0.0), ("area", -1.0), ("g", float("nan"))])
+def test_impossible_parameters_are_refused_naming_the_variable(native, name, value):
+    """As the Python FMU (tests/test_fmu.py): logged at initialization, every step refused (fmi2Discard)."""
+    with FmuInstance(native["snake"], start_values={name: value}) as f:
+        assert any(s == "error" and f"cannot initialize: parameter {name} = " in m for s, m in f.messages)
+        assert f.step(0.1) == 2
+    with FmuInstance(native["snake"], start_values=LAUNCH) as f:
+        assert f.step(0.1) == 0
+        before = f.values(("x", "z", "vx", "vz"))
+        f.set(name, value)
+        assert f.step(0.1) == 2
+        assert any(f"parameter {name} = " in m for _, m in f.messages)
+        assert f.values(("x", "z", "vx", "vz")) == before
+        assert math.isnan(f.get("lift"))
+
+
+def test_pitch_beyond_90_deg_is_refused(native):
+    with FmuInstance(native["snake"], start_values=LAUNCH) as f:
+        f.set("pitch", 2.0)
+        assert f.step(0.1) == 2
+        assert any(s == "error" and "beyond +-90 deg" in m for s, m in f.messages)
+
+
+def test_cli_builds_native_fmus_and_explains_fmi_3(cli, tmp_path):
+    r = cli("fmu", "build", "--native", "sugar_glider", "constant", "--out", tmp_path, "--json")
+    assert r.returncode == 0, r.stderr
+    import json
+
+    paths = json.loads(r.stdout)
+    assert [Path(p).name for p in paths] == ["sugar_glider_native_fmi2.fmu", "constant_native_fmi2.fmu"]
+    assert all(validate_fmu(p) == [] for p in paths)
+    r = cli("fmu", "build", "--native", "--fmi", "3", "snake", "--out", tmp_path)
+    assert r.returncode == 2 and "FMI 2" in r.stderr
