@@ -9,26 +9,23 @@ def cmd_fmu_build(args) -> int:
     from ..errors import ParameterError
     from ..fmu import build_all, build_fmu
 
+    versions = (2, 3) if args.fmi is None else (args.fmi,)
     if args.native:
         from ..fmu.native import build_native_fmu
         from ..species import REGISTRY
 
-        if args.fmi == 3:
-            raise ParameterError("native FMUs exist for FMI 2 (co-simulation and model exchange) only so far; "
-                                 "drop --fmi 3, or use the Python-based FMI 3 FMU (without --native)")
         if args.all and args.species:
             raise ParameterError("give SPECIES or --all, not both")
         chosen = list(REGISTRY) if args.all else args.species
         if not chosen:
             raise ParameterError("give a SPECIES (an id or a species file) or --all")
-        paths = [build_native_fmu(s, 2, args.out, args.data) for s in chosen]
+        paths = [build_native_fmu(s, v, args.out, args.data) for s in chosen for v in versions]
         if args.json:
             print(dump([str(p) for p in paths]))
         else:
             for p in paths:
                 print(p)
         return 0
-    versions = (2, 3) if args.fmi is None else (args.fmi,)
     if args.all:
         if args.species:
             raise ParameterError("give SPECIES or --all, not both")
@@ -94,16 +91,17 @@ def add_parsers(sub) -> None:
                                     "and model exchange in one (pythonfmu3). Inputs: pitch (rad). Parameters: "
                                     "mass, area, chord, rho, g, x0, z0, vx0, vz0 (SI), rescaled, strict. Outputs: "
                                     "x, z, vx, vz, v, gamma, alpha, ax, az, lift, drag, cl, cd, landing_time, "
-                                    "in_range, landed. With --native: <species>_native_fmi2.fmu, the same model as "
-                                    "generated C compiled with the system C compiler ($CC or cc): FMI 2.0 "
-                                    "co-simulation and model exchange, no Python needed in the host, C sources "
-                                    "inside.\n\nJSON: the list of written paths.")
+                                    "in_range, landed. With --native: <species>_native_fmi2.fmu and "
+                                    "<species>_native_fmi3.fmu, the same model as generated C compiled with the "
+                                    "system C compiler ($CC or cc; win64 too when x86_64-w64-mingw32-gcc is "
+                                    "installed): co-simulation and model exchange, no Python needed in the host, C "
+                                    "sources inside.\n\nJSON: the list of written paths.")
     s.add_argument("species", nargs="*", metavar="SPECIES")
     data_argument(s)
     s.add_argument("--fmi", type=int, choices=(2, 3), default=None, help="only this FMI version (default both)")
     s.add_argument("--all", action="store_true", help="every built-in species")
     s.add_argument("--native", action="store_true",
-                   help="generated C instead of Python (FMI 2 CS + ME; needs a C compiler)")
+                   help="generated C instead of Python (CS + ME; needs a C compiler)")
     s.add_argument("--out", default=".", metavar="DIR", help="output folder (default: the current folder)")
     s.add_argument("--json", action="store_true", help="print the written paths as JSON")
     s.set_defaults(func=cmd_fmu_build)

@@ -51,7 +51,8 @@ def cmd_run(args) -> int:
     from ..scenarios.spec import library
 
     hosts = ("fmpy", "libcosim") if args.host == "all" else (args.host,)
-    results = run_scenarios(args.names or None, hosts=hosts, out_dir=args.out, progress=not args.json)
+    results = run_scenarios(args.names or None, hosts=hosts, out_dir=args.out, progress=not args.json,
+                            native=args.native)
     kinds = {s.name: s.expect["kind"] for s in library().values()}
     if args.json:
         print(dump({"scenarios": [r.as_dict() for r in results]}))
@@ -92,6 +93,8 @@ def add_parsers(sub) -> None:
     data_argument(s)
     s.add_argument("--host", choices=("fmpy", "libcosim", "all"), default="all",
                    help="only this host (default: every host a scenario names)")
+    s.add_argument("--native", action="store_true",
+                   help="run on the native FMUs (generated C, glide fmu build --native) instead of the Python ones")
     s.add_argument("--out", default="scenario_runs", metavar="DIR",
                    help="folder for the CSVs and plots (default: scenario_runs)")
     s.add_argument("--json", action="store_true", help="machine-readable output (keys in the description)")

@@ -108,9 +108,17 @@ def _plot_png(scenario: Scenario, runs: list[Run], outcome: Outcome) -> bytes:
     return figure_png(fig)
 
 
-def run_scenario(scenario: Scenario, host: str, out_dir=None, fmu_folder=None) -> ScenarioResult:
-    """Build (or reuse) the FMU, run the scenario's check on ``host``, write its CSVs and plot into ``out_dir``."""
-    fmu = cached_fmu(scenario.species, scenario.fmi, folder=fmu_folder)
+def run_scenario(scenario: Scenario, host: str, out_dir=None, fmu_folder=None, native: bool = False) -> ScenarioResult:
+    """Build (or reuse) the FMU, run the scenario's check on ``host``, write its CSVs and plot into ``out_dir``.
+
+    ``native``: run it on the native FMU (generated C, :mod:`glidecore.fmu.native`) of the same FMI version
+    instead of the Python-based one."""
+    if native:
+        from ..fmu.native import cached_native_fmu
+
+        fmu = cached_native_fmu(scenario.species, scenario.fmi, folder=fmu_folder)
+    else:
+        fmu = cached_fmu(scenario.species, scenario.fmi, folder=fmu_folder)
     launcher = _Launcher(scenario, host, fmu)
     outcome = CHECKS[scenario.expect["kind"]](scenario, launcher)
     res = ScenarioResult(scenario.name, scenario.species, host, scenario.fmu, outcome.passed, outcome.expected,
@@ -145,10 +153,10 @@ def select(names=None) -> list[Scenario]:
 
 
 def run_scenarios(names=None, hosts=("fmpy", "libcosim"), out_dir=None, progress: bool = False,
-                  fmu_folder=None) -> list[ScenarioResult]:
+                  fmu_folder=None, native: bool = False) -> list[ScenarioResult]:
     """Every selected scenario on every requested host it names."""
     from tqdm import tqdm
 
     jobs = [(s, h) for s in select(names) for h in s.hosts if h in hosts]
-    return [run_scenario(s, h, out_dir, fmu_folder)
+    return [run_scenario(s, h, out_dir, fmu_folder, native)
             for s, h in tqdm(jobs, desc="scenarios", unit="run", disable=not progress)]

@@ -1,0 +1,754 @@
+/* The FMI 3.0 C API (co-simulation and model exchange) of glide's native FMU, written for glide.
+ *
+ * The model is glide_core.h (mirroring fmu_src/core.py); glide_model.h (generated) holds the species'
+ * tables, defaults and value references: time 0, then the order of glidecore.fmu.spec.VARIABLES from 1,
+ * the three event indicators and der(x) ... der(vz), as in the Python-based FMI 3 FMU. Every instance owns
+ * its state; nothing global is mutable. C99, libc and libm only; built with -std=c99 -Wall -Wextra -Werror.
+ * Behaviour as the Python FMU (fmu_src/slave_fmi3.py): a co-simulation step that cannot be taken returns
+ * fmi3Error with the reason logged and the state unchanged; after touchdown the next step returns OK with
+ * terminateSimulation set; at touchdown fmi3UpdateDiscreteStates asks the master to stop.
+ */
+#include <stdlib.h>
+
+#include "fmi3Functions.h"
+#include "glide_core.h"
+
+typedef enum { MODE_INSTANTIATED, MODE_INIT, MODE_STEP, MODE_EVENT, MODE_CONTINUOUS, MODE_TERMINATED } glide_mode;
+
+typedef struct {
+    glide_state s;
+    int cosim;
+    glide_mode mode;
+    fmi3InstanceEnvironment env;
+    fmi3LogMessageCallback log;
+    int logging, stop, start_failed;
+    char msg[1024];
+    char start_msg[1100];
+} glide_instance;
+
+typedef struct { glide_state s; glide_mode mode; int stop, start_failed; } glide_snapshot;
+
+static void glide_log(glide_instance *c, fmi3Status status, const char *category, const char *message)
+{
+    if (c->log) c->log(c->env, status, category, message);
+}
+
+static void glide_logger(void *ctx, int level, const char *message)
+{
+    glide_log((glide_instance *)ctx, level ? fmi3Error : fmi3Warning, level ? "logStatusError" : "logStatusWarning",
+              message);
+}
+
+static fmi3Status glide_fail(glide_instance *c, fmi3Status status, const char *message)
+{
+    glide_log(c, status, status == fmi3Error ? "logStatusError" : "logStatusDiscard", message);
+    return status;
+}
+
+static fmi3Status glide_no_such(fmi3Instance instance, const char *type, const fmi3ValueReference vr[], size_t nvr)
+{
+    glide_instance *c = (glide_instance *)instance;
+    if (nvr == 0) return fmi3OK;
+    snprintf(c->msg, sizeof c->msg, "no %s variable has value reference %u (the glide FMU has Float64 and Boolean "
+             "variables)", type, (unsigned)vr[0]);
+    return glide_fail(c, fmi3Error, c->msg);
+}
+
+const char *fmi3GetVersion(void) { return fmi3Version; }
+
+fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
+                               const fmi3String categories[])
+{
+    (void)nCategories; (void)categories;
+    ((glide_instance *)instance)->logging = loggingOn ? 1 : 0;
+    return fmi3OK;
+}
+
+static fmi3Instance glide_instantiate(fmi3String instanceName, fmi3String token, int cosim, fmi3Boolean loggingOn,
+                                      fmi3InstanceEnvironment env, fmi3LogMessageCallback log)
+{
+    glide_instance *c;
+    (void)instanceName;
+    if (!token || strcmp(token, GLIDE_GUID) != 0) {
+        if (log) {
+            char text[400];
+            snprintf(text, sizeof text, "instantiation token %.100s does not match this FMU's " GLIDE_GUID,
+                     token ? token : "(none)");
+            log(env, fmi3Error, "logStatusError", text);
+        }
+        return NULL;
+    }
+    c = (glide_instance *)calloc(1, sizeof *c);
+    if (!c) return NULL;
+    c->cosim = cosim;
+    c->env = env;
+    c->log = log;
+    c->logging = loggingOn ? 1 : 0;
+    c->mode = MODE_INSTANTIATED;
+    glide_defaults(&c->s);
+    return c;
+}
+
+fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String instantiationToken,
+                                          fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn,
+                                          fmi3InstanceEnvironment instanceEnvironment,
+                                          fmi3LogMessageCallback logMessage)
+{
+    (void)resourcePath; (void)visible;
+    return glide_instantiate(instanceName, instantiationToken, 0, loggingOn, instanceEnvironment, logMessage);
+}
+
+fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken,
+                                         fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn,
+                                         fmi3Boolean eventModeUsed, fmi3Boolean earlyReturnAllowed,
+                                         const fmi3ValueReference requiredIntermediateVariables[],
+                                         size_t nRequiredIntermediateVariables,
+                                         fmi3InstanceEnvironment instanceEnvironment,
+                                         fmi3LogMessageCallback logMessage,
+                                         fmi3IntermediateUpdateCallback intermediateUpdate)
+{
+    (void)resourcePath; (void)visible; (void)eventModeUsed; (void)earlyReturnAllowed;
+    (void)requiredIntermediateVariables; (void)nRequiredIntermediateVariables; (void)intermediateUpdate;
+    return glide_instantiate(instanceName, instantiationToken, 1, loggingOn, instanceEnvironment, logMessage);
+}
+
+fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3String instantiationToken,
+                                               fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn,
+                                               fmi3InstanceEnvironment instanceEnvironment,
+                                               fmi3LogMessageCallback logMessage, fmi3ClockUpdateCallback clockUpdate,
+                                               fmi3LockPreemptionCallback lockPreemption,
+                                               fmi3UnlockPreemptionCallback unlockPreemption)
+{
+    (void)instanceName; (void)instantiationToken; (void)resourcePath; (void)visible; (void)loggingOn;
+    (void)clockUpdate; (void)lockPreemption; (void)unlockPreemption;
+    if (logMessage) logMessage(instanceEnvironment, fmi3Error, "logStatusError",
+                               "the glide FMU supports co-simulation and model exchange, not scheduled execution");
+    return NULL;
+}
+
+void fmi3FreeInstance(fmi3Instance instance) { free(instance); }
+
+fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
+                                       fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime)
+{
+    glide_instance *c = (glide_instance *)instance;
+    (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
+    c->s.time = startTime;
+    c->mode = MODE_INIT;
+    return fmi3OK;
+}
+
+fmi3Status fmi3ExitInitializationMode(fmi3Instance instance)
+{
+    glide_instance *c = (glide_instance *)instance;
+    double t = c->s.time;
+    c->start_failed = glide_start(&c->s, glide_logger, c, c->msg, sizeof c->msg);
+    if (c->start_failed) {
+        snprintf(c->start_msg, sizeof c->start_msg, "glide FMU: cannot initialize: %s", c->msg);
+        glide_fail(c, fmi3Error, c->start_msg);
+    }
+    c->s.time = t;
+    c->mode = c->cosim ? MODE_STEP : MODE_EVENT;
+    return fmi3OK;
+}
+
+fmi3Status fmi3EnterEventMode(fmi3Instance instance) { ((glide_instance *)instance)->mode = MODE_EVENT; return fmi3OK; }
+fmi3Status fmi3Terminate(fmi3Instance instance) { ((glide_instance *)instance)->mode = MODE_TERMINATED; return fmi3OK; }
+
+fmi3Status fmi3Reset(fmi3Instance instance)
+{
+    glide_instance *c = (glide_instance *)instance;
+    glide_defaults(&c->s);
+    c->mode = MODE_INSTANTIATED;
+    c->stop = c->start_failed = 0;
+    return fmi3OK;
+}
+
+/* --- Float64 and Boolean ----------------------------------------------------------------------------------- */
+static int glide_float64(glide_instance *c, fmi3ValueReference vr, double *out)
+{
+    glide_state *s = &c->s;
+    glide_outputs o;
+    double e[3], f[GLIDE_N];
+    switch (vr) {
+    case VR_time: *out = s->time; return 1;
+    case VR_pitch: *out = s->pitch; return 1;
+    case VR_mass: *out = s->mass; return 1;
+    case VR_area: *out = s->area; return 1;
+    case VR_chord: *out = s->chord; return 1;
+    case VR_rho: *out = s->rho; return 1;
+    case VR_g: *out = s->g; return 1;
+    case VR_x0: *out = s->x0; return 1;
+    case VR_z0: *out = s->z0; return 1;
+    case VR_vx0: *out = s->vx0; return 1;
+    case VR_vz0: *out = s->vz0; return 1;
+    case VR_x: *out = s->x; return 1;
+    case VR_z: *out = s->z; return 1;
+    case VR_vx: *out = s->vx; return 1;
+    case VR_vz: *out = s->vz; return 1;
+    case VR_landing_time: *out = s->landing_time; return 1;
+    case VR_ground_indicator: case VR_alpha_above_min: case VR_alpha_below_max:
+        glide_event_indicators(s, e);
+        *out = e[vr == VR_ground_indicator ? 0 : vr == VR_alpha_above_min ? 1 : 2];
+        return 1;
+    case VR_der_x: case VR_der_z: case VR_der_vx: case VR_der_vz:
+        if (glide_derivatives(s, f, c->msg, sizeof c->msg)) f[0] = f[1] = f[2] = f[3] = NAN;
+        *out = f[vr == VR_der_x ? 0 : vr == VR_der_z ? 1 : vr == VR_der_vx ? 2 : 3];
+        return 1;
+    default: break;
+    }
+    glide_outputs_of(s, &o);
+    switch (vr) {
+    case VR_v: *out = o.v; return 1;
+    case VR_gamma: *out = o.gamma; return 1;
+    case VR_alpha: *out = o.alpha; return 1;
+    case VR_ax: *out = o.ax; return 1;
+    case VR_az: *out = o.az; return 1;
+    case VR_lift: *out = o.lift; return 1;
+    case VR_drag: *out = o.drag; return 1;
+    case VR_cl: *out = o.cl; return 1;
+    case VR_cd: *out = o.cd; return 1;
+    default: return 0;
+    }
+}
+
+fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 values[],
+                          size_t nValues)
+{
+    glide_instance *c = (glide_instance *)instance;
+    size_t i;
+    if (nValues < nvr) return glide_fail(c, fmi3Error, "fewer values than value references");
+    for (i = 0; i < nvr; i++)
+        if (!glide_float64(c, vr[i], &values[i])) return glide_no_such(instance, "Float64", &vr[i], 1);
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3Float64 values[],
+                          size_t nValues)
+{
+    glide_instance *c = (glide_instance *)instance;
+    glide_state *s = &c->s;
+    int before_start = c->mode == MODE_INSTANTIATED || c->mode == MODE_INIT;
+    size_t i;
+    if (nValues < nvr) return glide_fail(c, fmi3Error, "fewer values than value references");
+    for (i = 0; i < nvr; i++) {
+        double v = values[i];
+        switch (vr[i]) {
+        case VR_pitch: s->pitch = v; break;
+        case VR_mass: s->mass = v; break;
+        case VR_area: s->area = v; break;
+        case VR_chord: s->chord = v; break;
+        case VR_rho: s->rho = v; break;
+        case VR_g: s->g = v; break;
+        case VR_x0: case VR_z0: case VR_vx0: case VR_vz0:
+            if (!before_start)
+                return glide_fail(c, fmi3Error, "the initial values x0, z0, vx0, vz0 are fixed parameters: set them "
+                                  "before initialization ends");
+            if (vr[i] == VR_x0) s->x0 = v; else if (vr[i] == VR_z0) s->z0 = v;
+            else if (vr[i] == VR_vx0) s->vx0 = v; else s->vz0 = v;
+            glide_reset_state(s);
+            break;
+        default:
+            snprintf(c->msg, sizeof c->msg, "value reference %u is not a settable Float64 (inputs and parameters are)",
+                     (unsigned)vr[i]);
+            return glide_fail(c, fmi3Error, c->msg);
+        }
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Boolean values[],
+                          size_t nValues)
+{
+    glide_instance *c = (glide_instance *)instance;
+    size_t i;
+    if (nValues < nvr) return glide_fail(c, fmi3Error, "fewer values than value references");
+    for (i = 0; i < nvr; i++) {
+        switch (vr[i]) {
+        case VR_rescaled: values[i] = c->s.rescaled ? fmi3True : fmi3False; break;
+        case VR_strict: values[i] = c->s.strict ? fmi3True : fmi3False; break;
+        case VR_landed: values[i] = c->s.landed ? fmi3True : fmi3False; break;
+        case VR_in_range: {
+            glide_outputs o;
+            glide_outputs_of(&c->s, &o);
+            values[i] = o.in_range ? fmi3True : fmi3False;
+            break;
+        }
+        default: return glide_no_such(instance, "Boolean", &vr[i], 1);
+        }
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3Boolean values[],
+                          size_t nValues)
+{
+    glide_instance *c = (glide_instance *)instance;
+    size_t i;
+    if (nValues < nvr) return glide_fail(c, fmi3Error, "fewer values than value references");
+    for (i = 0; i < nvr; i++) {
+        if (vr[i] == VR_strict) c->s.strict = values[i] ? 1 : 0;
+        else if (vr[i] == VR_rescaled && (c->mode == MODE_INSTANTIATED || c->mode == MODE_INIT))
+            c->s.rescaled = values[i] ? 1 : 0;
+        else {
+            snprintf(c->msg, sizeof c->msg, "value reference %u is not a settable Boolean now (rescaled is fixed "
+                     "after initialization; strict is tunable)", (unsigned)vr[i]);
+            return glide_fail(c, fmi3Error, c->msg);
+        }
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetFloat32(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Float32 values[],
+                      size_t nValues)
+{
+    (void)values; (void)nValues;
+    return glide_no_such(instance, "Float32", vr, nvr);
+}
+
+fmi3Status fmi3SetFloat32(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3Float32 values[],
+                      size_t nValues)
+{
+    (void)values; (void)nValues;
+    return glide_no_such(instance, "Float32", vr, nvr);
+}
+
+fmi3Status fmi3GetInt8(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Int8 values[],
+                      size_t nValues)
+{
+    (void)values; (void)nValues;
+    return glide_no_such(instance, "Int8", vr, nvr);
+}
+
+fmi3Status fmi3SetInt8(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3Int8 values[],
+                      size_t nValues)
+{
+    (void)values; (void)nValues;
+    return glide_no_such(instance, "Int8", vr, nvr);
+}
+
+fmi3Status fmi3GetUInt8(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3UInt8 values[],
+                      size_t nValues)
+{
+    (void)values; (void)nValues;
+    return glide_no_such(instance, "UInt8", vr, nvr);
+}
+
+fmi3Status fmi3SetUInt8(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3UInt8 values[],
+                      size_t nValues)
+{
+    (void)values; (void)nValues;
+    return glide_no_such(instance, "UInt8", vr, nvr);
+}
+
+fmi3Status fmi3GetInt16(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Int16 values[],
+                      size_t nValues)
+{
+    (void)values; (void)nValues;
+    return glide_no_such(instance, "Int16", vr, nvr);
+}
+
+fmi3Status fmi3SetInt16(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3Int16 values[],
+                      size_t nValues)
+{
+    (void)values; (void)nValues;
+    return glide_no_such(instance, "Int16", vr, nvr);
+}
+
+fmi3Status fmi3GetUInt16(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3UInt16 values[],
+                      size_t nValues)
+{
+    (void)values; (void)nValues;
+    return glide_no_such(instance, "UInt16", vr, nvr);
+}
+
+fmi3Status fmi3SetUInt16(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3UInt16 values[],
+                      size_t nValues)
+{
+    (void)values; (void)nValues;
+    return glide_no_such(instance, "UInt16", vr, nvr);
+}
+
+fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Int32 values[],
+                      size_t nValues)
+{
+    (void)values; (void)nValues;
+    return glide_no_such(instance, "Int32", vr, nvr);
+}
+
+fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3Int32 values[],
+                      size_t nValues)
+{
+    (void)values; (void)nValues;
+    return glide_no_such(instance, "Int32", vr, nvr);
+}
+
+fmi3Status fmi3GetUInt32(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3UInt32 values[],
+                      size_t nValues)
+{
+    (void)values; (void)nValues;
+    return glide_no_such(instance, "UInt32", vr, nvr);
+}
+
+fmi3Status fmi3SetUInt32(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3UInt32 values[],
+                      size_t nValues)
+{
+    (void)values; (void)nValues;
+    return glide_no_such(instance, "UInt32", vr, nvr);
+}
+
+fmi3Status fmi3GetInt64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Int64 values[],
+                      size_t nValues)
+{
+    (void)values; (void)nValues;
+    return glide_no_such(instance, "Int64", vr, nvr);
+}
+
+fmi3Status fmi3SetInt64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3Int64 values[],
+                      size_t nValues)
+{
+    (void)values; (void)nValues;
+    return glide_no_such(instance, "Int64", vr, nvr);
+}
+
+fmi3Status fmi3GetUInt64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3UInt64 values[],
+                      size_t nValues)
+{
+    (void)values; (void)nValues;
+    return glide_no_such(instance, "UInt64", vr, nvr);
+}
+
+fmi3Status fmi3SetUInt64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3UInt64 values[],
+                      size_t nValues)
+{
+    (void)values; (void)nValues;
+    return glide_no_such(instance, "UInt64", vr, nvr);
+}
+
+fmi3Status fmi3GetString(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3String values[],
+                      size_t nValues)
+{
+    (void)values; (void)nValues;
+    return glide_no_such(instance, "String", vr, nvr);
+}
+
+fmi3Status fmi3SetString(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3String values[],
+                      size_t nValues)
+{
+    (void)values; (void)nValues;
+    return glide_no_such(instance, "String", vr, nvr);
+}
+
+fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, size_t valueSizes[],
+                         fmi3Binary values[], size_t nValues)
+{
+    (void)valueSizes; (void)values; (void)nValues;
+    return glide_no_such(instance, "Binary", vr, nvr);
+}
+
+fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const size_t valueSizes[],
+                         const fmi3Binary values[], size_t nValues)
+{
+    (void)valueSizes; (void)values; (void)nValues;
+    return glide_no_such(instance, "Binary", vr, nvr);
+}
+
+fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Clock values[])
+{
+    (void)values;
+    return glide_no_such(instance, "Clock", vr, nvr);
+}
+
+fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3Clock values[])
+{
+    (void)values;
+    return glide_no_such(instance, "Clock", vr, nvr);
+}
+
+static fmi3Status glide_unsupported(fmi3Instance instance, const char *what)
+{
+    glide_instance *c = (glide_instance *)instance;
+    snprintf(c->msg, sizeof c->msg, "%s is not provided by the glide FMU", what);
+    return glide_fail(c, fmi3Error, c->msg);
+}
+
+fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance, fmi3ValueReference valueReference,
+                                               size_t *nDependencies)
+{
+    (void)valueReference; (void)nDependencies;
+    return glide_unsupported(instance, "fmi3GetNumberOfVariableDependencies");
+}
+
+fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference dependent,
+                                       size_t elementIndicesOfDependent[], fmi3ValueReference independents[],
+                                       size_t elementIndicesOfIndependents[], fmi3DependencyKind dependencyKinds[],
+                                       size_t nDependencies)
+{
+    (void)dependent; (void)elementIndicesOfDependent; (void)independents; (void)elementIndicesOfIndependents;
+    (void)dependencyKinds; (void)nDependencies;
+    return glide_unsupported(instance, "fmi3GetVariableDependencies");
+}
+
+/* --- FMU state ---------------------------------------------------------------------------------------- */
+fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *state)
+{
+    glide_instance *c = (glide_instance *)instance;
+    glide_snapshot *snap = *state ? (glide_snapshot *)*state : (glide_snapshot *)malloc(sizeof *snap);
+    if (!snap) return glide_fail(c, fmi3Error, "out of memory for an FMU state");
+    snap->s = c->s; snap->mode = c->mode; snap->stop = c->stop; snap->start_failed = c->start_failed;
+    *state = snap;
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState state)
+{
+    glide_instance *c = (glide_instance *)instance;
+    const glide_snapshot *snap = (const glide_snapshot *)state;
+    if (!snap) return glide_fail(c, fmi3Error, "no FMU state given");
+    c->s = snap->s; c->mode = snap->mode; c->stop = snap->stop; c->start_failed = snap->start_failed;
+    return fmi3OK;
+}
+
+fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *state)
+{
+    (void)instance;
+    if (state && *state) { free(*state); *state = NULL; }
+    return fmi3OK;
+}
+
+static const char GLIDE_MAGIC[8] = {'g', 'l', 'i', 'd', 'e', 'S', '0', '3'};
+
+fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState state, size_t *size)
+{
+    (void)instance; (void)state;
+    *size = sizeof(glide_snapshot) + 8;
+    return fmi3OK;
+}
+
+fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState state, fmi3Byte serializedState[], size_t size)
+{
+    glide_instance *c = (glide_instance *)instance;
+    if (size < sizeof(glide_snapshot) + 8) return glide_fail(c, fmi3Error, "buffer too small for the FMU state");
+    memcpy(serializedState, GLIDE_MAGIC, 8);
+    memcpy(serializedState + 8, state, sizeof(glide_snapshot));
+    return fmi3OK;
+}
+
+fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size,
+                                   fmi3FMUState *state)
+{
+    glide_instance *c = (glide_instance *)instance;
+    glide_snapshot *snap;
+    if (size != sizeof(glide_snapshot) + 8 || memcmp(serializedState, GLIDE_MAGIC, 8) != 0)
+        return glide_fail(c, fmi3Error, "the serialized state was not written by this FMU");
+    snap = *state ? (glide_snapshot *)*state : (glide_snapshot *)malloc(sizeof *snap);
+    if (!snap) return glide_fail(c, fmi3Error, "out of memory for an FMU state");
+    memcpy(snap, serializedState + 8, sizeof *snap);
+    *state = snap;
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns,
+                                        const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],
+                                        size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity)
+{
+    (void)unknowns; (void)nUnknowns; (void)knowns; (void)nKnowns; (void)seed; (void)nSeed; (void)sensitivity;
+    (void)nSensitivity;
+    return glide_unsupported(instance, "fmi3GetDirectionalDerivative");
+}
+
+fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns,
+                                    const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],
+                                    size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity)
+{
+    (void)unknowns; (void)nUnknowns; (void)knowns; (void)nKnowns; (void)seed; (void)nSeed; (void)sensitivity;
+    (void)nSensitivity;
+    return glide_unsupported(instance, "fmi3GetAdjointDerivative");
+}
+
+fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance) { return glide_unsupported(instance, "configuration mode"); }
+fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) { return glide_unsupported(instance, "configuration mode"); }
+
+fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                                  fmi3Float64 intervals[], fmi3IntervalQualifier qualifiers[])
+{
+    (void)intervals; (void)qualifiers;
+    return glide_no_such(instance, "Clock", vr, nvr);
+}
+
+fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                                   fmi3UInt64 counters[], fmi3UInt64 resolutions[], fmi3IntervalQualifier qualifiers[])
+{
+    (void)counters; (void)resolutions; (void)qualifiers;
+    return glide_no_such(instance, "Clock", vr, nvr);
+}
+
+fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 shifts[])
+{
+    (void)shifts;
+    return glide_no_such(instance, "Clock", vr, nvr);
+}
+
+fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3UInt64 counters[],
+                                fmi3UInt64 resolutions[])
+{
+    (void)counters; (void)resolutions;
+    return glide_no_such(instance, "Clock", vr, nvr);
+}
+
+fmi3Status fmi3SetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                                  const fmi3Float64 intervals[])
+{
+    (void)intervals;
+    return glide_no_such(instance, "Clock", vr, nvr);
+}
+
+fmi3Status fmi3SetIntervalFraction(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                                   const fmi3UInt64 counters[], const fmi3UInt64 resolutions[])
+{
+    (void)counters; (void)resolutions;
+    return glide_no_such(instance, "Clock", vr, nvr);
+}
+
+fmi3Status fmi3SetShiftDecimal(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                               const fmi3Float64 shifts[])
+{
+    (void)shifts;
+    return glide_no_such(instance, "Clock", vr, nvr);
+}
+
+fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                                const fmi3UInt64 counters[], const fmi3UInt64 resolutions[])
+{
+    (void)counters; (void)resolutions;
+    return glide_no_such(instance, "Clock", vr, nvr);
+}
+
+fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) { (void)instance; return fmi3OK; }
+
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discreteStatesNeedUpdate,
+                                    fmi3Boolean *terminateSimulation, fmi3Boolean *nominalsOfContinuousStatesChanged,
+                                    fmi3Boolean *valuesOfContinuousStatesChanged, fmi3Boolean *nextEventTimeDefined,
+                                    fmi3Float64 *nextEventTime)
+{
+    glide_instance *c = (glide_instance *)instance;
+    int failed, stop = glide_update_discrete(&c->s, glide_logger, c, c->msg, sizeof c->msg, &failed);
+    *discreteStatesNeedUpdate = fmi3False;
+    *terminateSimulation = (stop || failed) ? fmi3True : fmi3False;
+    *nominalsOfContinuousStatesChanged = fmi3False;
+    *valuesOfContinuousStatesChanged = fmi3False;
+    *nextEventTimeDefined = fmi3False;
+    *nextEventTime = 0.0;
+    if (failed) glide_fail(c, fmi3Error, c->msg);  /* strict and out of range: logged, and the master stops */
+    return fmi3OK;
+}
+
+/* --- model exchange --------------------------------------------------------------------------------------- */
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance)
+{
+    ((glide_instance *)instance)->mode = MODE_CONTINUOUS;
+    return fmi3OK;
+}
+
+fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi3Boolean *enterEventMode, fmi3Boolean *terminateSimulation)
+{
+    (void)instance; (void)noSetFMUStatePriorToCurrentPoint;
+    *enterEventMode = fmi3False;
+    *terminateSimulation = fmi3False;
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) { ((glide_instance *)instance)->s.time = time; return fmi3OK; }
+
+fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 x[], size_t nx)
+{
+    glide_instance *c = (glide_instance *)instance;
+    if (nx != GLIDE_N) return glide_fail(c, fmi3Error, "the glide model has 4 continuous states (x, z, vx, vz)");
+    if (c->s.landed) return fmi3OK;  /* a landed glider stays where it touched down */
+    c->s.x = x[0]; c->s.z = x[1]; c->s.vx = x[2]; c->s.vz = x[3];
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 derivatives[], size_t nx)
+{
+    glide_instance *c = (glide_instance *)instance;
+    if (nx != GLIDE_N) return glide_fail(c, fmi3Error, "the glide model has 4 continuous states (x, z, vx, vz)");
+    if (glide_derivatives(&c->s, derivatives, c->msg, sizeof c->msg)) {
+        /* as the Python FMU: NaN, with the reason logged */
+        derivatives[0] = derivatives[1] = derivatives[2] = derivatives[3] = NAN;
+        glide_fail(c, fmi3Error, c->msg);
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndicators[], size_t ni)
+{
+    glide_instance *c = (glide_instance *)instance;
+    if (ni != 3) return glide_fail(c, fmi3Error, "the glide model has 3 event indicators");
+    glide_event_indicators(&c->s, eventIndicators);
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t nx)
+{
+    glide_instance *c = (glide_instance *)instance;
+    if (nx != GLIDE_N) return glide_fail(c, fmi3Error, "the glide model has 4 continuous states (x, z, vx, vz)");
+    x[0] = c->s.x; x[1] = c->s.z; x[2] = c->s.vx; x[3] = c->s.vz;
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[], size_t nx)
+{
+    size_t i;
+    (void)instance;
+    for (i = 0; i < nx; i++) nominals[i] = 1.0;
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *n) { (void)instance; *n = 3; return fmi3OK; }
+fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *n) { (void)instance; *n = GLIDE_N; return fmi3OK; }
+
+/* --- co-simulation -------------------------------------------------------------------------------------- */
+fmi3Status fmi3EnterStepMode(fmi3Instance instance) { ((glide_instance *)instance)->mode = MODE_STEP; return fmi3OK; }
+
+fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                                    const fmi3Int32 orders[], fmi3Float64 values[], size_t nValues)
+{
+    (void)vr; (void)nvr; (void)orders; (void)values; (void)nValues;
+    return glide_unsupported(instance, "fmi3GetOutputDerivatives");
+}
+
+fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoint, fmi3Float64 communicationStepSize,
+                      fmi3Boolean noSetFMUStatePriorToCurrentPoint, fmi3Boolean *eventHandlingNeeded,
+                      fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime)
+{
+    glide_instance *c = (glide_instance *)instance;
+    int r;
+    (void)noSetFMUStatePriorToCurrentPoint;
+    *eventHandlingNeeded = fmi3False;
+    *terminateSimulation = fmi3False;
+    *earlyReturn = fmi3False;
+    *lastSuccessfulTime = currentCommunicationPoint;
+    if (c->mode != MODE_STEP) return glide_fail(c, fmi3Error, "fmi3DoStep outside step mode");
+    r = c->start_failed ? 1 : glide_do_step(&c->s, currentCommunicationPoint, communicationStepSize, glide_logger, c,
+                                            c->msg, sizeof c->msg);
+    if (r == 1) {  /* refused: the reason is logged and the state stays where the step began */
+        char text[1200];
+        snprintf(text, sizeof text, "step at t = %g refused: %s", currentCommunicationPoint,
+                 c->start_failed ? c->start_msg : c->msg);
+        return glide_fail(c, fmi3Error, text);
+    }
+    *lastSuccessfulTime = currentCommunicationPoint + communicationStepSize;
+    if (r == 3) { c->stop = 1; *terminateSimulation = fmi3True; }
+    return fmi3OK;
+}
+
+fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference clockReference, fmi3Float64 activationTime)
+{
+    (void)clockReference; (void)activationTime;
+    return glide_unsupported(instance, "scheduled execution");
+}
+
+/* --- beyond FMI: the FMU's own coefficient tables, for checks against the fitted splines ------------------ */
+double glide_coefficient(int which, int nu, double alpha) { return glide_coefficient_derivative(which, nu, alpha); }
