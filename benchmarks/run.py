@@ -18,6 +18,9 @@ the ratios, measured back to back, are what to compare.
 4.-6. Velocity polar diagrams, equilibria at 4000 pitches, all figures (:mod:`benchmarks.vpd_bench`).
 7. The species reports, cold and warm, serial against parallel, and the slider's batched basins
    (:mod:`benchmarks.report_bench`).
+8. Native FMU steps: the native FMUs in fmpy and in a C master against the Python FMU and glidecore.simulate
+   (:mod:`benchmarks.native_bench`).
+9. The kinematic squirrel's bootstrap, serial against a 2-worker Dask cluster (:mod:`benchmarks.uncertainty_bench`).
 """
 
 from __future__ import annotations
@@ -145,17 +148,18 @@ def bench_orbits(cases=(("kinematic_squirrel", 0), ("sugar_glider", 0)), max_orb
     return {"ratio": tb / tc, "continuation_s": tc, "baseline_s": tb, "rows": out}
 
 
+ALL = ("bifurcation", "orbits", "fmu", "vpd", "equilibria", "figures", "reports", "native", "uncertainty")
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m benchmarks.run", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--quick", action="store_true", help="smaller baseline grid (400 x 100) and 3 orbits per branch")
     p.add_argument("--out", default=str(Path(__file__).with_name("results.json")), help="where to write JSON")
-    p.add_argument("--only", nargs="*", choices=("bifurcation", "orbits", "fmu", "vpd", "equilibria", "figures",
-                                                       "reports"),
-                   default=None,
+    p.add_argument("--only", nargs="*", choices=ALL, default=None,
                    help="run only these benchmarks (default: all)")
     args = p.parse_args(argv)
-    only = set(args.only or ("bifurcation", "orbits", "fmu", "vpd", "equilibria", "figures", "reports"))
+    only = set(args.only or ALL)
     results = {}
     if "bifurcation" in only:
         print("1. bifurcation diagram: exact branch vs 4000 x 1000 grid + Newton" if not args.quick else
@@ -188,6 +192,16 @@ def main(argv=None) -> int:
 
         print("7. species reports: every species from a cold cache and warm; serial vs parallel", flush=True)
         results["reports"] = bench_reports(full=not args.quick)
+    if "native" in only:
+        from .native_bench import bench_native
+
+        print("8. native FMU steps: fmpy and a C master vs the Python FMU and glidecore.simulate", flush=True)
+        results["native"] = bench_native(repeats=2 if args.quick else 5)
+    if "uncertainty" in only:
+        from .uncertainty_bench import bench_uncertainty
+
+        print("9. bootstrap of the kinematic squirrel: serial vs a 2-worker local Dask cluster", flush=True)
+        results["uncertainty"] = bench_uncertainty(100 if args.quick else 1000)
     Path(args.out).write_text(json.dumps(results, indent=2))
     print(f"wrote {args.out}")
     return 0

@@ -12,7 +12,7 @@ from glidecore import get_species, simulate
 
 
 COMMANDS = ("species", "coefficients", "simulate", "kinematics", "report", "equilibria", "bifurcation",
-            "linearize", "orbits", "basins", "manifolds")
+            "linearize", "orbits", "basins", "manifolds", "uncertainty")
 
 
 def test_entry_point_help_and_version(run_cli):

@@ -329,11 +329,29 @@ def test_cli_builds_native_fmus(cli, tmp_path):
     assert r.returncode == 0 and [Path(p).name for p in json.loads(r.stdout)] == ["snake_native_fmi3.fmu"]
 
 
-def test_every_scenario_passes_on_the_native_fmus(tmp_path):
-    """The scenario library (fmpy and libcosim, FMI 2 and 3, CS and ME, the closed loop) on native FMUs."""
+def _numbers(d, prefix=""):
+    """Every number of a nested expected/measured dict, by its path."""
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_numbers(v, f"{prefix}{k}."))
+        elif isinstance(v, (int, float)) and not isinstance(v, bool):
+            out[prefix + k] = float(v)
+    return out
+
+
+def test_every_scenario_passes_on_the_native_fmus_as_on_the_python_ones(tmp_path):
+    """The scenario library (fmpy and libcosim, FMI 2 and 3, CS and ME, the closed loop) on native FMUs: every
+    run passes, and every measured number equals the Python-based FMU's run to 1e-9 relative."""
     from glidecore.scenarios.run import run_scenarios
 
-    results = run_scenarios(native=True, fmu_folder=tmp_path)
-    assert len(results) >= 80
-    failed = [(r.name, r.host, r.note) for r in results if not r.passed]
-    assert failed == []
+    native = run_scenarios(native=True, fmu_folder=tmp_path / "native")
+    python = run_scenarios(fmu_folder=tmp_path / "python")
+    assert len(native) == len(python) >= 80
+    assert [(r.name, r.host, r.note) for r in native if not r.passed] == []
+    for a, b in zip(native, python):
+        assert (a.name, a.host) == (b.name, b.host)
+        ma, mb = _numbers(a.measured), _numbers(b.measured)
+        assert ma.keys() == mb.keys(), a.name
+        for k in ma:
+            assert abs(ma[k] - mb[k]) <= 1e-9 * max(1.0, abs(mb[k])), (a.name, a.host, k, ma[k], mb[k])

@@ -112,7 +112,7 @@ def test_links_resolve_and_fmu_links_validate(browser, built_reports):
             if target.suffix == ".fmu":
                 assert validate_fmu(str(target)) == [], target
                 checked += 1
-    assert checked == 3 * len(REPORT_SPECIES)  # FMI 2, FMI 3 and the native FMI 2 FMU of every species
+    assert checked == 4 * len(REPORT_SPECIES)  # FMI 2 and FMI 3, Python-based and native, of every species
 
 
 def test_screenshot_of_a_report_is_saved(browser, built_reports):

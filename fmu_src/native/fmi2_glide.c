@@ -7,7 +7,7 @@
 #include <stdlib.h>
 
 #include "fmi2Functions.h"
-#include "glide_core.h"
+#include "glide_values.h"
 
 typedef enum { MODE_INSTANTIATED, MODE_INIT, MODE_STEP, MODE_EVENT, MODE_CONTINUOUS, MODE_TERMINATED,
                MODE_ERROR } glide_mode;
@@ -142,55 +142,12 @@ fmi2Status fmi2Reset(fmi2Component comp)
 }
 
 /* --- values --------------------------------------------------------------------------------------------- */
-static int glide_real(glide_instance *c, fmi2ValueReference vr, double *out)
-{
-    glide_state *s = &c->s;
-    glide_outputs o;
-    switch (vr) {
-    case VR_pitch: *out = s->pitch; return 1;
-    case VR_mass: *out = s->mass; return 1;
-    case VR_area: *out = s->area; return 1;
-    case VR_chord: *out = s->chord; return 1;
-    case VR_rho: *out = s->rho; return 1;
-    case VR_g: *out = s->g; return 1;
-    case VR_x0: *out = s->x0; return 1;
-    case VR_z0: *out = s->z0; return 1;
-    case VR_vx0: *out = s->vx0; return 1;
-    case VR_vz0: *out = s->vz0; return 1;
-    case VR_x: *out = s->x; return 1;
-    case VR_z: *out = s->z; return 1;
-    case VR_vx: *out = s->vx; return 1;
-    case VR_vz: *out = s->vz; return 1;
-    case VR_landing_time: *out = s->landing_time; return 1;
-    case VR_der_x: case VR_der_z: case VR_der_vx: case VR_der_vz: {
-        double f[GLIDE_N];
-        if (glide_derivatives(s, f, c->msg, sizeof c->msg)) { f[0] = f[1] = f[2] = f[3] = NAN; }
-        *out = f[vr == VR_der_x ? 0 : vr == VR_der_z ? 1 : vr == VR_der_vx ? 2 : 3];
-        return 1;
-    }
-    default: break;
-    }
-    glide_outputs_of(s, &o);
-    switch (vr) {
-    case VR_v: *out = o.v; return 1;
-    case VR_gamma: *out = o.gamma; return 1;
-    case VR_alpha: *out = o.alpha; return 1;
-    case VR_ax: *out = o.ax; return 1;
-    case VR_az: *out = o.az; return 1;
-    case VR_lift: *out = o.lift; return 1;
-    case VR_drag: *out = o.drag; return 1;
-    case VR_cl: *out = o.cl; return 1;
-    case VR_cd: *out = o.cd; return 1;
-    default: return 0;
-    }
-}
-
 fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
 {
     glide_instance *c = (glide_instance *)comp;
     size_t i;
     for (i = 0; i < nvr; i++)
-        if (!glide_real(c, vr[i], &value[i])) {
+        if (!glide_get_real(&c->s, vr[i], &value[i])) {
             snprintf(c->msg, sizeof c->msg, "no Real variable has value reference %u", (unsigned)vr[i]);
             return glide_fail(c, fmi2Error, c->msg);
         }
@@ -200,31 +157,12 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
 fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
 {
     glide_instance *c = (glide_instance *)comp;
-    glide_state *s = &c->s;
     int before_start = c->mode == MODE_INSTANTIATED || c->mode == MODE_INIT;
     size_t i;
     for (i = 0; i < nvr; i++) {
-        double v = value[i];
-        switch (vr[i]) {
-        case VR_pitch: s->pitch = v; break;
-        case VR_mass: s->mass = v; break;
-        case VR_area: s->area = v; break;
-        case VR_chord: s->chord = v; break;
-        case VR_rho: s->rho = v; break;
-        case VR_g: s->g = v; break;
-        case VR_x0: case VR_z0: case VR_vx0: case VR_vz0:
-            if (!before_start) {
-                snprintf(c->msg, sizeof c->msg, "the initial values x0, z0, vx0, vz0 are fixed parameters: set them "
-                         "before initialization ends");
-                return glide_fail(c, fmi2Error, c->msg);
-            }
-            if (vr[i] == VR_x0) s->x0 = v; else if (vr[i] == VR_z0) s->z0 = v;
-            else if (vr[i] == VR_vx0) s->vx0 = v; else s->vz0 = v;
-            glide_reset_state(s);
-            break;
-        default:
-            snprintf(c->msg, sizeof c->msg, "value reference %u is not a settable Real (inputs and parameters are)",
-                     (unsigned)vr[i]);
+        const char *why = glide_set_real(&c->s, vr[i], value[i], before_start);
+        if (why) {
+            snprintf(c->msg, sizeof c->msg, "value reference %u: %s", (unsigned)vr[i], why);
             return glide_fail(c, fmi2Error, c->msg);
         }
     }
@@ -250,20 +188,12 @@ fmi2Status fmi2GetBoolean(fmi2Component comp, const fmi2ValueReference vr[], siz
     glide_instance *c = (glide_instance *)comp;
     size_t i;
     for (i = 0; i < nvr; i++) {
-        switch (vr[i]) {
-        case VR_rescaled: value[i] = c->s.rescaled ? fmi2True : fmi2False; break;
-        case VR_strict: value[i] = c->s.strict ? fmi2True : fmi2False; break;
-        case VR_landed: value[i] = c->s.landed ? fmi2True : fmi2False; break;
-        case VR_in_range: {
-            glide_outputs o;
-            glide_outputs_of(&c->s, &o);
-            value[i] = o.in_range ? fmi2True : fmi2False;
-            break;
-        }
-        default:
+        int v;
+        if (!glide_get_boolean(&c->s, vr[i], &v)) {
             snprintf(c->msg, sizeof c->msg, "no Boolean variable has value reference %u", (unsigned)vr[i]);
             return glide_fail(c, fmi2Error, c->msg);
         }
+        value[i] = v ? fmi2True : fmi2False;
     }
     return fmi2OK;
 }
@@ -271,14 +201,12 @@ fmi2Status fmi2GetBoolean(fmi2Component comp, const fmi2ValueReference vr[], siz
 fmi2Status fmi2SetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
 {
     glide_instance *c = (glide_instance *)comp;
+    int before_start = c->mode == MODE_INSTANTIATED || c->mode == MODE_INIT;
     size_t i;
     for (i = 0; i < nvr; i++) {
-        if (vr[i] == VR_strict) c->s.strict = value[i] ? 1 : 0;
-        else if (vr[i] == VR_rescaled && (c->mode == MODE_INSTANTIATED || c->mode == MODE_INIT))
-            c->s.rescaled = value[i] ? 1 : 0;
-        else {
-            snprintf(c->msg, sizeof c->msg, "value reference %u is not a settable Boolean now (rescaled is fixed "
-                     "after initialization; strict is tunable)", (unsigned)vr[i]);
+        const char *why = glide_set_boolean(&c->s, vr[i], value[i] != fmi2False, before_start);
+        if (why) {
+            snprintf(c->msg, sizeof c->msg, "value reference %u: %s", (unsigned)vr[i], why);
             return glide_fail(c, fmi2Error, c->msg);
         }
     }
@@ -485,8 +413,7 @@ fmi2Status fmi2SetContinuousStates(fmi2Component comp, const fmi2Real x[], size_
 {
     glide_instance *c = (glide_instance *)comp;
     if (nx != GLIDE_N) return glide_fail(c, fmi2Error, "the glide model has 4 continuous states (x, z, vx, vz)");
-    if (c->s.landed) return fmi2OK;  /* a landed glider stays where it touched down */
-    c->s.x = x[0]; c->s.z = x[1]; c->s.vx = x[2]; c->s.vz = x[3];
+    glide_set_states(&c->s, x);
     return fmi2OK;
 }
 
@@ -510,7 +437,7 @@ fmi2Status fmi2GetContinuousStates(fmi2Component comp, fmi2Real x[], size_t nx)
 {
     glide_instance *c = (glide_instance *)comp;
     if (nx != GLIDE_N) return glide_fail(c, fmi2Error, "the glide model has 4 continuous states (x, z, vx, vz)");
-    x[0] = c->s.x; x[1] = c->s.z; x[2] = c->s.vx; x[3] = c->s.vz;
+    glide_get_states(&c->s, x);
     return fmi2OK;
 }
 

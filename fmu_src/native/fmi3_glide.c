@@ -11,7 +11,7 @@
 #include <stdlib.h>
 
 #include "fmi3Functions.h"
-#include "glide_core.h"
+#include "glide_values.h"
 
 typedef enum { MODE_INSTANTIATED, MODE_INIT, MODE_STEP, MODE_EVENT, MODE_CONTINUOUS, MODE_TERMINATED } glide_mode;
 
@@ -165,53 +165,6 @@ fmi3Status fmi3Reset(fmi3Instance instance)
 }
 
 /* --- Float64 and Boolean ----------------------------------------------------------------------------------- */
-static int glide_float64(glide_instance *c, fmi3ValueReference vr, double *out)
-{
-    glide_state *s = &c->s;
-    glide_outputs o;
-    double e[3], f[GLIDE_N];
-    switch (vr) {
-    case VR_time: *out = s->time; return 1;
-    case VR_pitch: *out = s->pitch; return 1;
-    case VR_mass: *out = s->mass; return 1;
-    case VR_area: *out = s->area; return 1;
-    case VR_chord: *out = s->chord; return 1;
-    case VR_rho: *out = s->rho; return 1;
-    case VR_g: *out = s->g; return 1;
-    case VR_x0: *out = s->x0; return 1;
-    case VR_z0: *out = s->z0; return 1;
-    case VR_vx0: *out = s->vx0; return 1;
-    case VR_vz0: *out = s->vz0; return 1;
-    case VR_x: *out = s->x; return 1;
-    case VR_z: *out = s->z; return 1;
-    case VR_vx: *out = s->vx; return 1;
-    case VR_vz: *out = s->vz; return 1;
-    case VR_landing_time: *out = s->landing_time; return 1;
-    case VR_ground_indicator: case VR_alpha_above_min: case VR_alpha_below_max:
-        glide_event_indicators(s, e);
-        *out = e[vr == VR_ground_indicator ? 0 : vr == VR_alpha_above_min ? 1 : 2];
-        return 1;
-    case VR_der_x: case VR_der_z: case VR_der_vx: case VR_der_vz:
-        if (glide_derivatives(s, f, c->msg, sizeof c->msg)) f[0] = f[1] = f[2] = f[3] = NAN;
-        *out = f[vr == VR_der_x ? 0 : vr == VR_der_z ? 1 : vr == VR_der_vx ? 2 : 3];
-        return 1;
-    default: break;
-    }
-    glide_outputs_of(s, &o);
-    switch (vr) {
-    case VR_v: *out = o.v; return 1;
-    case VR_gamma: *out = o.gamma; return 1;
-    case VR_alpha: *out = o.alpha; return 1;
-    case VR_ax: *out = o.ax; return 1;
-    case VR_az: *out = o.az; return 1;
-    case VR_lift: *out = o.lift; return 1;
-    case VR_drag: *out = o.drag; return 1;
-    case VR_cl: *out = o.cl; return 1;
-    case VR_cd: *out = o.cd; return 1;
-    default: return 0;
-    }
-}
-
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 values[],
                           size_t nValues)
 {
@@ -219,40 +172,26 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
     size_t i;
     if (nValues < nvr) return glide_fail(c, fmi3Error, "fewer values than value references");
     for (i = 0; i < nvr; i++)
-        if (!glide_float64(c, vr[i], &values[i])) return glide_no_such(instance, "Float64", &vr[i], 1);
+        if (!glide_get_real(&c->s, vr[i], &values[i])) return glide_no_such(instance, "Float64", &vr[i], 1);
     return fmi3OK;
+}
+
+static fmi3Status glide_set_failed(glide_instance *c, fmi3ValueReference vr, const char *why)
+{
+    snprintf(c->msg, sizeof c->msg, "value reference %u: %s", (unsigned)vr, why);
+    return glide_fail(c, fmi3Error, c->msg);
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, const fmi3Float64 values[],
                           size_t nValues)
 {
     glide_instance *c = (glide_instance *)instance;
-    glide_state *s = &c->s;
     int before_start = c->mode == MODE_INSTANTIATED || c->mode == MODE_INIT;
     size_t i;
     if (nValues < nvr) return glide_fail(c, fmi3Error, "fewer values than value references");
     for (i = 0; i < nvr; i++) {
-        double v = values[i];
-        switch (vr[i]) {
-        case VR_pitch: s->pitch = v; break;
-        case VR_mass: s->mass = v; break;
-        case VR_area: s->area = v; break;
-        case VR_chord: s->chord = v; break;
-        case VR_rho: s->rho = v; break;
-        case VR_g: s->g = v; break;
-        case VR_x0: case VR_z0: case VR_vx0: case VR_vz0:
-            if (!before_start)
-                return glide_fail(c, fmi3Error, "the initial values x0, z0, vx0, vz0 are fixed parameters: set them "
-                                  "before initialization ends");
-            if (vr[i] == VR_x0) s->x0 = v; else if (vr[i] == VR_z0) s->z0 = v;
-            else if (vr[i] == VR_vx0) s->vx0 = v; else s->vz0 = v;
-            glide_reset_state(s);
-            break;
-        default:
-            snprintf(c->msg, sizeof c->msg, "value reference %u is not a settable Float64 (inputs and parameters are)",
-                     (unsigned)vr[i]);
-            return glide_fail(c, fmi3Error, c->msg);
-        }
+        const char *why = glide_set_real(&c->s, vr[i], values[i], before_start);
+        if (why) return glide_set_failed(c, vr[i], why);
     }
     return fmi3OK;
 }
@@ -264,18 +203,9 @@ fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], 
     size_t i;
     if (nValues < nvr) return glide_fail(c, fmi3Error, "fewer values than value references");
     for (i = 0; i < nvr; i++) {
-        switch (vr[i]) {
-        case VR_rescaled: values[i] = c->s.rescaled ? fmi3True : fmi3False; break;
-        case VR_strict: values[i] = c->s.strict ? fmi3True : fmi3False; break;
-        case VR_landed: values[i] = c->s.landed ? fmi3True : fmi3False; break;
-        case VR_in_range: {
-            glide_outputs o;
-            glide_outputs_of(&c->s, &o);
-            values[i] = o.in_range ? fmi3True : fmi3False;
-            break;
-        }
-        default: return glide_no_such(instance, "Boolean", &vr[i], 1);
-        }
+        int v;
+        if (!glide_get_boolean(&c->s, vr[i], &v)) return glide_no_such(instance, "Boolean", &vr[i], 1);
+        values[i] = v ? fmi3True : fmi3False;
     }
     return fmi3OK;
 }
@@ -284,17 +214,12 @@ fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], 
                           size_t nValues)
 {
     glide_instance *c = (glide_instance *)instance;
+    int before_start = c->mode == MODE_INSTANTIATED || c->mode == MODE_INIT;
     size_t i;
     if (nValues < nvr) return glide_fail(c, fmi3Error, "fewer values than value references");
     for (i = 0; i < nvr; i++) {
-        if (vr[i] == VR_strict) c->s.strict = values[i] ? 1 : 0;
-        else if (vr[i] == VR_rescaled && (c->mode == MODE_INSTANTIATED || c->mode == MODE_INIT))
-            c->s.rescaled = values[i] ? 1 : 0;
-        else {
-            snprintf(c->msg, sizeof c->msg, "value reference %u is not a settable Boolean now (rescaled is fixed "
-                     "after initialization; strict is tunable)", (unsigned)vr[i]);
-            return glide_fail(c, fmi3Error, c->msg);
-        }
+        const char *why = glide_set_boolean(&c->s, vr[i], values[i] ? 1 : 0, before_start);
+        if (why) return glide_set_failed(c, vr[i], why);
     }
     return fmi3OK;
 }
@@ -665,8 +590,7 @@ fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 x[],
 {
     glide_instance *c = (glide_instance *)instance;
     if (nx != GLIDE_N) return glide_fail(c, fmi3Error, "the glide model has 4 continuous states (x, z, vx, vz)");
-    if (c->s.landed) return fmi3OK;  /* a landed glider stays where it touched down */
-    c->s.x = x[0]; c->s.z = x[1]; c->s.vx = x[2]; c->s.vz = x[3];
+    glide_set_states(&c->s, x);
     return fmi3OK;
 }
 
@@ -694,7 +618,7 @@ fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_
 {
     glide_instance *c = (glide_instance *)instance;
     if (nx != GLIDE_N) return glide_fail(c, fmi3Error, "the glide model has 4 continuous states (x, z, vx, vz)");
-    x[0] = c->s.x; x[1] = c->s.z; x[2] = c->s.vx; x[3] = c->s.vz;
+    glide_get_states(&c->s, x);
     return fmi3OK;
 }
 

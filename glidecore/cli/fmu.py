@@ -19,13 +19,7 @@ def cmd_fmu_build(args) -> int:
         chosen = list(REGISTRY) if args.all else args.species
         if not chosen:
             raise ParameterError("give a SPECIES (an id or a species file) or --all")
-        paths = [build_native_fmu(s, v, args.out, args.data) for s in chosen for v in versions]
-        if args.json:
-            print(dump([str(p) for p in paths]))
-        else:
-            for p in paths:
-                print(p)
-        return 0
+        return _print_paths([build_native_fmu(s, v, args.out, args.data) for s in chosen for v in versions], args.json)
     if args.all:
         if args.species:
             raise ParameterError("give SPECIES or --all, not both")
@@ -34,7 +28,11 @@ def cmd_fmu_build(args) -> int:
         if not args.species:
             raise ParameterError("give a SPECIES (an id or a species file) or --all")
         paths = [build_fmu(s, v, args.out, args.data) for s in args.species for v in versions]
-    if args.json:
+    return _print_paths(paths, args.json)
+
+
+def _print_paths(paths, as_json: bool) -> int:
+    if as_json:
         print(dump([str(p) for p in paths]))
     else:
         for p in paths:

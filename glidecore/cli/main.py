@@ -10,7 +10,7 @@ import sys
 
 from .. import __version__
 from ..errors import GlideError
-from . import commands, dynamics, figures, fmu, scenarios
+from . import commands, dynamics, figures, fmu, scenarios, uncertainty
 from .common import Parser, data_argument
 
 DESCRIPTION = """\
@@ -35,6 +35,7 @@ def build_parser() -> Parser:
     figures.add_parsers(sub)
     fmu.add_parsers(sub)
     scenarios.add_parsers(sub)
+    uncertainty.add_parsers(sub)
     return p
 
 

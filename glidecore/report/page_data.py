@@ -227,12 +227,13 @@ def fmu_section(sp, files_dir: Path, data_dir=None, hosts=None) -> dict:
     from ..fmu.native import build_native_fmu
 
     native_note = ""
-    try:  # the same model as generated C (FMI 2 CS + ME), for hosts without Python
-        dst = build_native_fmu(sp, 2, files_dir, data_dir)
-        md = read_model_description(str(dst))
-        fmus.append({"fmi": 2, "file": dst.name, "bytes": dst.stat().st_size, "version": md.fmiVersion,
-                     "kinds": ["co-simulation", "model exchange", "native C, no Python needed"],
-                     "variables": []})
+    try:  # the same model as generated C (CS + ME), for hosts without Python
+        for fmi in (2, 3):
+            dst = build_native_fmu(sp, fmi, files_dir, data_dir)
+            md = read_model_description(str(dst))
+            fmus.append({"fmi": fmi, "file": dst.name, "bytes": dst.stat().st_size, "version": md.fmiVersion,
+                         "kinds": ["co-simulation", "model exchange", "native C, no Python needed"],
+                         "variables": []})
     except OutputError as exc:  # no C compiler here: the page says so
         native_note = f"No native FMU: {exc}"
     scen = [s for s in library().values() if s.species == sp.id]
