@@ -86,7 +86,31 @@ def test_cli_uncertainty(cli, tmp_path):
     assert json.loads((tmp_path / "uncertainty_kinematic_squirrel.json").read_text())["seed"] == 3
     r = cli("uncertainty", "kinematic_squirrel", "--resamples", "6", "--serial")
     assert r.returncode == 0 and "Hopf point at -0.755 deg" in r.stdout and "unstable periodic orbit" in r.stdout
-    r = cli("uncertainty", "snake", "--resamples", "6")
-    assert r.returncode == 2 and "kinematic_squirrel" in r.stderr
+    r = cli("uncertainty", "constant", "--resamples", "6", "--serial")
+    assert r.returncode == 2 and "no digitised points" in r.stderr
+    r = cli("uncertainty", "snake", "--resamples", "6", "--serial", "--digitisation-error", "1.5")
+    assert r.returncode == 2 and "fraction" in r.stderr
     r = cli("uncertainty", "kinematic_squirrel", "--resamples", "1", "--serial")
     assert r.returncode == 2 and ">= 2" in r.stderr
+
+
+def test_digitisation_check_of_a_wind_tunnel_species(cli):
+    """Zero noise reproduces the fit; 2 % noise moves the folds; serial and Dask agree; the CLI reports it."""
+    from glidecore.analysis.bifurcation import critical_points
+    from glidecore.analysis.uncertainty import digitisation_check
+    from glidecore.species import get_species
+
+    res = digitisation_check("squirrel", 16, fraction=1e-12, seed=0)
+    want = [f.pitch for f in critical_points(get_species("squirrel").coefficients()).folds]
+    for r in res.ok:
+        assert sorted(p for p, _ in r.folds) == pytest.approx(sorted(want), abs=1e-6)
+    a = digitisation_check("sugar_glider", 12, seed=4).as_dict()
+    pytest.importorskip("dask.distributed")
+    b = digitisation_check("sugar_glider", 12, seed=4, executor="dask", workers=2, chunk=5).as_dict()
+    for d in (a, b):
+        d.pop("seconds")
+        d.pop("executor")
+    assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+    assert a["sem_comparison"] is None and a["fraction"] == 0.02
+    r = cli("uncertainty", "squirrel", "--resamples", "8", "--serial")
+    assert r.returncode == 0 and "digitisation errors of 2 %" in r.stdout and "fold point at 2.021 deg" in r.stdout

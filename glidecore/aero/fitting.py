@@ -177,7 +177,11 @@ def fit_spline(alpha_deg, values, degree: int, smoothing: float, path) -> Spline
 
 def build_model(recipe: Recipe, data_dir: Path | None, name: str = "") -> SplineCoefficients:
     """Read, cut, resample and fit: the species' coefficient model."""
-    raw = read_raw(recipe, data_dir)
+    return model_from_raw(recipe, read_raw(recipe, data_dir), name)
+
+
+def model_from_raw(recipe: Recipe, raw: RawCurves, name: str = "") -> SplineCoefficients:
+    """Cut, resample and fit measured points (e.g. perturbed ones, :mod:`glidecore.analysis.uncertainty`)."""
     lp = raw.paths[0]
     dp = raw.paths[-1]
     la, ly = prepare_points(recipe, raw.lift_alpha_deg, raw.lift, lp)

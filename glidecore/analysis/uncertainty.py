@@ -81,8 +81,6 @@ def _trial_data(data_dir=None):
 def one_resample(pick, trials, recipe, alpha_grid) -> Resample:
     """The pipeline and the bifurcation structure for the trials ``pick`` (indices into ``trials``)."""
     from ..aero.kinematics import bin_by_glide_angle, spline_from_bins
-    from .bifurcation import critical_points
-    from .equilibria import equilibria
 
     r = Resample([int(i) for i in pick])
     gam = np.concatenate([trials[i][0] for i in pick])
@@ -91,10 +89,23 @@ def one_resample(pick, trials, recipe, alpha_grid) -> Resample:
     try:
         bins = bin_by_glide_angle(gam, cl, cd, recipe.bin_edges_deg)
         model = spline_from_bins(bins, recipe, "bootstrap resample", "bootstrap resample")
-        diag = critical_points(model)
+        return features_of(model, alpha_grid, r.trials)
     except GlideError as exc:
         r.error = str(exc)
         return r
+
+
+def _chunk(picks, trials, recipe, alpha_grid):
+    return [one_resample(p, trials, recipe, alpha_grid) for p in picks]
+
+
+def features_of(model, alpha_grid, label: list) -> Resample:
+    """The bifurcation features and coefficient curves of one fitted model (see :class:`Resample`)."""
+    from .bifurcation import critical_points
+    from .equilibria import equilibria
+
+    r = Resample(label)
+    diag = critical_points(model)
     r.alpha_range = model.alpha_range
     r.folds = [(f.pitch, f.gamma) for f in diag.folds]
     r.hopf = [(h.pitch, h.gamma, 1 if h.lyapunov > 0 else -1, h.cycle_side) for h in diag.hopf]
@@ -108,22 +119,21 @@ def one_resample(pick, trials, recipe, alpha_grid) -> Resample:
     return r
 
 
-def _chunk(picks, trials, recipe, alpha_grid):
-    return [one_resample(p, trials, recipe, alpha_grid) for p in picks]
-
-
 @dataclass
 class BootstrapResult:
     """All resamples of one bootstrap and their summary (angles in rad; ``as_dict`` in degrees)."""
 
     seed: int
-    trials: list  # the trial numbers of the original selection
+    trials: list  # the trial numbers of the original selection (empty for the digitisation check)
     reference: Resample  # the paper's fit (all trials once)
     resamples: list
     alpha_grid: np.ndarray
-    sem: dict  # per-bin s.e.m. of the original fit: {'alpha': [...], 'cl': [...], 'cd': [...]}
+    sem: dict | None  # per-bin s.e.m. of the original fit: {'alpha': [...], 'cl': [...], 'cd': [...]}
     seconds: float = 0.0
     executor: str = "serial"
+    species: str = "kinematic_squirrel"
+    method: str = "bootstrap over the filmed trials"
+    fraction: float | None = None  # the digitisation check's error, as a fraction of each coefficient's range
 
     @property
     def ok(self) -> list:
@@ -190,8 +200,10 @@ class BootstrapResult:
             out[name]["std"] = np.nanstd(vals, axis=0, ddof=1).tolist()
         return out
 
-    def sem_comparison(self) -> dict:
+    def sem_comparison(self) -> dict | None:
         """Bootstrap standard deviation of CL and CD at each bin's mean angle against the bin's s.e.m."""
+        if self.sem is None:
+            return None
         stack = np.array([r.curves for r in self.ok])
         rows = []
         for a, scl, scd in zip(self.sem["alpha"], self.sem["cl"], self.sem["cd"]):
@@ -209,8 +221,8 @@ class BootstrapResult:
 
     def as_dict(self) -> dict:
         """JSON-ready (``glide uncertainty --json``); angles in degrees."""
-        return {"species": "kinematic_squirrel", "seed": self.seed, "trials": self.trials,
-                "executor": self.executor, "seconds": self.seconds,
+        return {"species": self.species, "method": self.method, "fraction": self.fraction, "seed": self.seed,
+                "trials": self.trials, "executor": self.executor, "seconds": self.seconds,
                 "summary": self.summary(), "features": self.feature_table(), "bands": self.bands(),
                 "sem_comparison": self.sem_comparison(),
                 "resamples": [{"trials": r.trials, "error": r.error or None,
@@ -257,22 +269,30 @@ def bootstrap_kinematic(n: int = 1000, seed: int = 0, executor: str = "serial", 
     sem = {"alpha": [b.gamma_mean + math.radians(recipe.pitch_deg) for b in used], "cl": [b.cl_sem for b in used],
            "cd": [b.cd_sem for b in used]}
     picks = draws(int(n), len(trials), int(seed))
-    chunks = [picks[i:i + chunk] for i in range(0, len(picks), chunk)]
     t0 = time.perf_counter()
-    if executor == "serial":
-        from tqdm import tqdm
-
-        out = []
-        for c in tqdm(chunks, desc="bootstrap", unit="chunk", disable=not progress, leave=False):
-            out.extend(_chunk(c, trials, recipe, alpha_grid))
-    else:
-        out = _on_dask(chunks, trials, recipe, alpha_grid, workers, scheduler, progress)
+    out = run_tasks(_chunk_scattered, picks, (trials, recipe, alpha_grid), executor, workers, scheduler, progress,
+                    chunk)
     seconds = time.perf_counter() - t0
     return BootstrapResult(int(seed), numbers, reference, out, alpha_grid, sem, seconds, executor)
 
 
-def _on_dask(chunks, trials, recipe, alpha_grid, workers, scheduler, progress):
-    """Run the chunks as Dask tasks; the trial data travel to the workers once (scattered, broadcast)."""
+def run_tasks(func, items, shared, executor: str = "serial", workers=None, scheduler=None, progress=False,
+              chunk: int = CHUNK) -> list:
+    """``func(items[i:i + chunk], shared)`` for every chunk, concatenated in order: serially, or as Dask
+    tasks (``shared`` is scattered to the workers once)."""
+    chunks = [items[i:i + chunk] for i in range(0, len(items), chunk)]
+    if executor == "serial":
+        from tqdm import tqdm
+
+        out = []
+        for c in tqdm(chunks, desc="resamples", unit="chunk", disable=not progress, leave=False):
+            out.extend(func(c, shared))
+        return out
+    return _on_dask(func, chunks, shared, workers, scheduler, progress)
+
+
+def _on_dask(func, chunks, shared, workers, scheduler, progress):
+    """Run the chunks as Dask tasks; ``shared`` travels to the workers once (scattered, broadcast)."""
     try:
         from dask.distributed import Client, LocalCluster, as_completed
     except ImportError:
@@ -290,12 +310,12 @@ def _on_dask(chunks, trials, recipe, alpha_grid, workers, scheduler, progress):
                                dashboard_address=None)
         client = Client(cluster)
     try:
-        data = client.scatter((trials, recipe, alpha_grid), broadcast=True)
-        futures = [client.submit(_chunk_scattered, c, data, key=f"glide-bootstrap-{k}-{id(chunks)}")
-                   for k, c in enumerate(chunks)]
+        data = client.scatter(shared, broadcast=True)
+        tag = f"{func.__name__}-{time.time_ns()}"
+        futures = [client.submit(func, c, data, key=f"glide-{tag}-{k}") for k, c in enumerate(chunks)]
         index = {f.key: k for k, f in enumerate(futures)}
         results = [None] * len(futures)
-        bar = tqdm(total=len(futures), desc="bootstrap", unit="chunk", disable=not progress, leave=False)
+        bar = tqdm(total=len(futures), desc="resamples", unit="chunk", disable=not progress, leave=False)
         for f in as_completed(futures):
             results[index[f.key]] = f.result()
             bar.update(1)
@@ -310,3 +330,59 @@ def _on_dask(chunks, trials, recipe, alpha_grid, workers, scheduler, progress):
 def _chunk_scattered(picks, data):
     trials, recipe, alpha_grid = data
     return _chunk(picks, trials, recipe, alpha_grid)
+
+
+# --- the digitisation check of the wind-tunnel species -------------------------------------------------------
+def _perturbed_chunk(noises, shared):
+    """Refit the recipe to the digitised points plus each noise row and take the features (errors counted)."""
+    from ..aero.fitting import RawCurves, model_from_raw
+
+    recipe, raw, scale_l, scale_d, alpha_grid = shared
+    n_l = raw.lift.size
+    out = []
+    for z in noises:
+        pert = RawCurves(raw.lift_alpha_deg, raw.lift + scale_l * z[:n_l], raw.drag_alpha_deg,
+                         raw.drag + scale_d * z[n_l:], raw.paths)
+        try:
+            out.append(features_of(model_from_raw(recipe, pert, "perturbed"), alpha_grid, []))
+        except GlideError as exc:
+            out.append(Resample([], error=str(exc)))
+    return out
+
+
+def digitisation_check(species, n: int = 200, fraction: float = 0.02, seed: int = 0, executor: str = "serial",
+                       workers=None, scheduler=None, data_dir=None, progress: bool = False,
+                       chunk: int = CHUNK) -> BootstrapResult:
+    """How the folds and Hopf points of a wind-tunnel species move when its digitised points are uncertain.
+
+    Each of ``n`` perturbations adds independent Gaussian noise to every digitised CL and CD point, with a
+    standard deviation of ``fraction`` of that coefficient's range (max - min over the points), and refits
+    the species' recipe (cuts, resampling, spline). Returns the same kind of result as the bootstrap (no
+    s.e.m. comparison). Serial and Dask runs are bit-identical for one seed.
+    """
+    from ..aero.fitting import read_raw
+    from ..species import get_species
+
+    sp = get_species(species)
+    if sp.recipe is None:
+        raise ParameterError(f"{sp.id} has no digitised points to perturb (constant or kinematic coefficients)")
+    if not (isinstance(n, (int, np.integer)) and n >= 2):
+        raise ParameterError(f"the number of perturbations must be a whole number >= 2, got {n!r}")
+    if not (math.isfinite(fraction) and 0.0 < fraction < 1.0):
+        raise ParameterError(f"the digitisation error must be a fraction in (0, 1) of the coefficient range, got "
+                             f"{fraction!r}")
+    if executor not in ("serial", "dask"):
+        raise ParameterError(f"executor must be 'serial' or 'dask', got {executor!r}")
+    raw = read_raw(sp.recipe, sp._base(data_dir))
+    model = sp.coefficients(data_dir)
+    lo, hi = model.alpha_range
+    alpha_grid = np.linspace(lo, hi, 241)
+    reference = features_of(model, alpha_grid, [])
+    scale_l = fraction * float(np.ptp(raw.lift))
+    scale_d = fraction * float(np.ptp(raw.drag))
+    noise = np.random.default_rng(int(seed)).standard_normal((int(n), raw.lift.size + raw.drag.size))
+    t0 = time.perf_counter()
+    out = run_tasks(_perturbed_chunk, noise, (sp.recipe, raw, scale_l, scale_d, alpha_grid), executor, workers,
+                    scheduler, progress, chunk)
+    return BootstrapResult(int(seed), [], reference, out, alpha_grid, None, time.perf_counter() - t0, executor,
+                           species=sp.id, method="perturbed digitised points", fraction=float(fraction))

@@ -1,82 +1,95 @@
-"""``glide uncertainty``: bootstrap the kinematic squirrel's bifurcation structure over its filmed glides."""
+"""``glide uncertainty``: how sure the bifurcations are: the kinematic squirrel's bootstrap over its filmed
+glides, or a wind-tunnel species' digitised points perturbed within a digitisation error."""
 
 from __future__ import annotations
 
 from .common import data_argument, dump
 
-JSON_KEYS = ("JSON: {species, seed, trials, executor, seconds, summary: {resamples, succeeded, failed, failures, "
+JSON_KEYS = ("JSON: {species, method, fraction, seed, trials, executor, seconds, summary: {resamples, succeeded, failed, failures, "
              "hopf_between_-2_and_0_deg, unstable_orbit_near_0, unstable_orbit_near_0_reference, hopf_count, "
              "fold_count, stable_gamma_at_0_deg, stable_gamma_at_6_deg}, features: [{feature, pitch_deg, gamma_deg, "
              "frequency, n, pitch_interval_deg, gamma_interval_deg, subcritical_reference, subcritical_fraction}], "
              "bands: {alpha_deg, cl, cd, cl_over_cd: {p5, p50, p95, std}}, sem_comparison: {bins, median_ratio_cl, "
-             "median_ratio_cd}, resamples: [{trials, error, folds_deg, hopf_deg}]}. Angles in degrees; frequencies "
+             "median_ratio_cd} (null for the digitisation check), resamples: [{trials, error, folds_deg, hopf_deg}]}. Angles in degrees; frequencies "
              "are fractions of the resamples that succeeded; intervals are 5-95 % percentiles.")
 
 
 def cmd_uncertainty(args) -> int:
-    from ..analysis.uncertainty import bootstrap_kinematic
-    from ..errors import ParameterError
+    from ..analysis.uncertainty import bootstrap_kinematic, digitisation_check
     from ..io.output import output_folder, write_atomic
+    from ..species import get_species
 
-    if args.species != "kinematic_squirrel":
-        raise ParameterError(f"the bootstrap resamples filmed trials: only kinematic_squirrel has them, got "
-                             f"{args.species!r} (the digitisation check of the wind-tunnel species is not written "
-                             "yet; README: Uncertainty)")
+    sp = get_species(args.species)
     executor = "serial" if args.serial else "dask"
-    r = bootstrap_kinematic(args.resamples, args.seed, executor, args.workers, args.scheduler, args.data,
-                            progress=not args.json)
+    if sp.id == "kinematic_squirrel":
+        r = bootstrap_kinematic(args.resamples, args.seed, executor, args.workers, args.scheduler, args.data,
+                                progress=not args.json)
+    else:
+        r = digitisation_check(sp, args.resamples, args.digitisation_error, args.seed, executor, args.workers,
+                               args.scheduler, args.data, progress=not args.json)
     d = r.as_dict()
     if args.out:
         out = output_folder(args.out)
-        path = write_atomic(out / "uncertainty_kinematic_squirrel.json", dump(d))
+        path = write_atomic(out / f"uncertainty_{sp.id}.json", dump(d))
         if not args.json:
             print(f"wrote {path}")
     if args.json:
         print(dump(d))
         return 0
     s = d["summary"]
-    print(f"kinematic squirrel: {s['resamples']} bootstrap resamples of the {len(d['trials'])} filmed trials "
-          f"(seed {d['seed']}, {d['executor']}, {d['seconds']:.1f} s); {s['failed']} failed")
+    what = (f"{s['resamples']} bootstrap resamples of the {len(d['trials'])} filmed trials" if d["trials"] else
+            f"{s['resamples']} refits with digitisation errors of {100 * d['fraction']:g} % of each coefficient's "
+            "range")
+    print(f"{sp.name}: {what} (seed {d['seed']}, {d['executor']}, {d['seconds']:.1f} s); {s['failed']} failed")
     for f in d["features"]:
         iv = f.get("pitch_interval_deg")
         extra = f", pitch 5-95 % {iv[0]:.2f} to {iv[1]:.2f} deg" if iv else ""
-        if f["feature"] == "Hopf":
-            extra += f", subcritical in {100 * f['subcritical_fraction']:.0f} % (paper's fit: " \
+        if f["feature"] == "Hopf" and f["n"]:
+            extra += f", subcritical in {100 * f['subcritical_fraction']:.0f} % (the fit: " \
                      f"{'sub' if f['subcritical_reference'] else 'super'}critical)"
         print(f"  {f['feature']} point at {f['pitch_deg']:.3f} deg: in {100 * f['frequency']:.0f} % of resamples "
               f"(within 1 deg){extra}")
-    print(f"  a Hopf point between -2 and 0 deg: {100 * s['hopf_between_-2_and_0_deg']:.0f} %")
-    print(f"  the unstable periodic orbit near pitch 0 (Hopf theory): {100 * s['unstable_orbit_near_0']:.0f} % "
-          f"(paper's fit: {'yes' if s['unstable_orbit_near_0_reference'] else 'no'})")
+    if not d["features"]:
+        print("  the fit has no fold or Hopf point")
+    if d["trials"]:
+        print(f"  a Hopf point between -2 and 0 deg: {100 * s['hopf_between_-2_and_0_deg']:.0f} %")
+        print(f"  the unstable periodic orbit near pitch 0 (Hopf theory): {100 * s['unstable_orbit_near_0']:.0f} % "
+              f"(paper's fit: {'yes' if s['unstable_orbit_near_0_reference'] else 'no'})")
     for p in ("0", "6"):
         g = s[f"stable_gamma_at_{p}_deg"]
         iv = g["interval_deg"]
         print(f"  a stable glide at pitch {p} deg in {100 * g['frequency']:.0f} %"
               + (f", glide angle 5-95 % {iv[0]:.2f} to {iv[1]:.2f} deg" if iv else ""))
     c = d["sem_comparison"]
-    print(f"  bootstrap spread of CL, CD vs the per-bin s.e.m.: median ratio {c['median_ratio_cl']:.2f} (CL), "
-          f"{c['median_ratio_cd']:.2f} (CD)")
+    if c:
+        print(f"  bootstrap spread of CL, CD vs the per-bin s.e.m.: median ratio {c['median_ratio_cl']:.2f} (CL), "
+              f"{c['median_ratio_cd']:.2f} (CD)")
     return 0
 
 
 def add_parsers(sub) -> None:
-    s = sub.add_parser("uncertainty", help="bootstrap the kinematic squirrel's bifurcations (Dask)",
-                       description="Resample the kinematic squirrel's 15 filmed trials with replacement, rerun the "
+    s = sub.add_parser("uncertainty", help="how sure the bifurcations are: bootstrap or digitisation check (Dask)",
+                       description="kinematic_squirrel: resample its 15 filmed trials with replacement, rerun the "
                                    "pipeline (pooling, glide-angle bins, the spline) and the bifurcation analysis "
-                                   "for each resample, and report how often each fold and Hopf point of the paper's "
-                                   "fit appears, with intervals, whether the unstable orbit near pitch 0 exists, "
-                                   "the stable glide angles at 0 and 6 deg, and the coefficient bands. Runs on a "
+                                   "for each resample. A wind-tunnel species: add independent Gaussian noise of "
+                                   "--digitisation-error times each coefficient's range to every digitised point "
+                                   "and refit its recipe. Either way: how often each fold and Hopf point of the "
+                                   "fit appears, with intervals, (kinematic) whether the unstable orbit near pitch "
+                                   "0 exists, the stable glide angles at 0 and 6 deg, and the coefficient bands. "
+                                   "Runs on a "
                                    "local Dask cluster (one worker per core) unless --serial; --scheduler sends "
                                    "the same work to an existing cluster. The same --seed gives the same result "
                                    "either way.\n\n" + JSON_KEYS)
-    s.add_argument("species", metavar="SPECIES", help="kinematic_squirrel")
+    s.add_argument("species", metavar="SPECIES", help="kinematic_squirrel, or a species with digitised data")
     data_argument(s)
     s.add_argument("--resamples", type=int, default=1000, metavar="N", help="bootstrap resamples (default 1000)")
     s.add_argument("--seed", type=int, default=0, help="seed of the resample draws (default 0)")
+    s.add_argument("--digitisation-error", type=float, default=0.02, metavar="FRACTION",
+                   help="digitisation check: noise sd as a fraction of each coefficient's range (default 0.02)")
     s.add_argument("--workers", type=int, default=None, metavar="N", help="workers of the local Dask cluster")
     s.add_argument("--scheduler", default=None, metavar="ADDRESS", help="an existing Dask scheduler, e.g. "
                                                                           "tcp://10.0.0.5:8786")
     s.add_argument("--serial", action="store_true", help="no Dask: every resample in this process")
     s.add_argument("--json", action="store_true", help="machine-readable output (keys in the description)")
-    s.add_argument("--out", default=None, metavar="DIR", help="also write uncertainty_kinematic_squirrel.json here")
+    s.add_argument("--out", default=None, metavar="DIR", help="also write uncertainty_<species>.json here")
     s.set_defaults(func=cmd_uncertainty)
