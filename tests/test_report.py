@@ -41,6 +41,7 @@ def test_sections_that_do_not_apply_say_so_in_one_line(built_reports):
     assert "has no physical sizes" in chukar  # section 9: what to supply instead
     trial = (built_reports / "squirrel_trial_54.html").read_text()
     assert "glide orbits squirrel_trial_54" in trial
+    assert "No uncertainty analysis" in html and "No uncertainty analysis" in trial
 
 
 def test_slider_frames_hold_the_equilibria_of_glide_equilibria(built_reports):
@@ -204,3 +205,17 @@ def test_no_id_appears_twice_on_a_page(built_reports):
         body = html.split('<script type="application/json"')[0]  # (the slider's frames are data, not markup)
         dup = [k for k, n in Counter(re.findall(r'\bid="([^"]+)"', body)).items() if n > 1]
         assert dup == [], (sid, dup[:5])
+
+
+def test_uncertainty_on_the_pages(built_reports):
+    """Kinematic squirrel: the bootstrap's feature table; wind-tunnel species: bands on the coefficient figure
+    and interval bars on the bifurcation diagram (SVG keeps the legend's words as text)."""
+    from glidecore.analysis.uncertainty import bootstrap_kinematic
+
+    u = page_data(built_reports, "kinematic_squirrel")["uncertainty"]
+    want = bootstrap_kinematic(200, seed=0).feature_table()  # the page's own numbers, recomputed
+    assert [round(f["frequency"], 12) for f in u["features"]] == [round(f["frequency"], 12) for f in want]
+    html = (built_reports / "kinematic_squirrel.html").read_text()
+    assert 'id="feature-frequencies"' in html and "times the per-bin s.e.m." in html
+    sq = (built_reports / "squirrel.html").read_text()
+    assert "5-95 % band" in sq and "5-95 % interval of the pitch" in sq and "refits with Gaussian" in sq

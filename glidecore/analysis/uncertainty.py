@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import GlideError, ParameterError
+from .tasks import run_tasks
 
 DEG = 180.0 / math.pi
 #: pitches (deg) at which the stable glide angles are recorded (the paper's figure 7c)
@@ -271,60 +272,9 @@ def bootstrap_kinematic(n: int = 1000, seed: int = 0, executor: str = "serial", 
     picks = draws(int(n), len(trials), int(seed))
     t0 = time.perf_counter()
     out = run_tasks(_chunk_scattered, picks, (trials, recipe, alpha_grid), executor, workers, scheduler, progress,
-                    chunk)
+                    chunk, desc="bootstrap")
     seconds = time.perf_counter() - t0
     return BootstrapResult(int(seed), numbers, reference, out, alpha_grid, sem, seconds, executor)
-
-
-def run_tasks(func, items, shared, executor: str = "serial", workers=None, scheduler=None, progress=False,
-              chunk: int = CHUNK) -> list:
-    """``func(items[i:i + chunk], shared)`` for every chunk, concatenated in order: serially, or as Dask
-    tasks (``shared`` is scattered to the workers once)."""
-    chunks = [items[i:i + chunk] for i in range(0, len(items), chunk)]
-    if executor == "serial":
-        from tqdm import tqdm
-
-        out = []
-        for c in tqdm(chunks, desc="resamples", unit="chunk", disable=not progress, leave=False):
-            out.extend(func(c, shared))
-        return out
-    return _on_dask(func, chunks, shared, workers, scheduler, progress)
-
-
-def _on_dask(func, chunks, shared, workers, scheduler, progress):
-    """Run the chunks as Dask tasks; ``shared`` travels to the workers once (scattered, broadcast)."""
-    try:
-        from dask.distributed import Client, LocalCluster, as_completed
-    except ImportError:
-        raise ParameterError("Dask is not installed: pip install 'dask[distributed]' (or use executor='serial')") \
-            from None
-    from tqdm import tqdm
-
-    cluster = None
-    if scheduler:
-        client = Client(scheduler)
-    else:
-        import os
-
-        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
-        client = Client(cluster)
-    try:
-        data = client.scatter(shared, broadcast=True)
-        tag = f"{func.__name__}-{time.time_ns()}"
-        futures = [client.submit(func, c, data, key=f"glide-{tag}-{k}") for k, c in enumerate(chunks)]
-        index = {f.key: k for k, f in enumerate(futures)}
-        results = [None] * len(futures)
-        bar = tqdm(total=len(futures), desc="resamples", unit="chunk", disable=not progress, leave=False)
-        for f in as_completed(futures):
-            results[index[f.key]] = f.result()
-            bar.update(1)
-        bar.close()
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
-    return [r for chunk in results for r in chunk]
 
 
 def _chunk_scattered(picks, data):
@@ -383,6 +333,6 @@ def digitisation_check(species, n: int = 200, fraction: float = 0.02, seed: int 
     noise = np.random.default_rng(int(seed)).standard_normal((int(n), raw.lift.size + raw.drag.size))
     t0 = time.perf_counter()
     out = run_tasks(_perturbed_chunk, noise, (sp.recipe, raw, scale_l, scale_d, alpha_grid), executor, workers,
-                    scheduler, progress, chunk)
+                    scheduler, progress, chunk, desc="refits")
     return BootstrapResult(int(seed), [], reference, out, alpha_grid, None, time.perf_counter() - t0, executor,
                            species=sp.id, method="perturbed digitised points", fraction=float(fraction))

@@ -10,7 +10,7 @@ import sys
 
 from .. import __version__
 from ..errors import GlideError
-from . import commands, dynamics, figures, fmu, scenarios, uncertainty
+from . import commands, dynamics, figures, fmu, scenarios, sweep, uncertainty
 from .common import Parser, data_argument
 
 DESCRIPTION = """\
@@ -36,6 +36,7 @@ def build_parser() -> Parser:
     fmu.add_parsers(sub)
     scenarios.add_parsers(sub)
     uncertainty.add_parsers(sub)
+    sweep.add_parsers(sub)
     return p
 
 

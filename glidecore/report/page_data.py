@@ -211,29 +211,26 @@ def fmu_section(sp, files_dir: Path, data_dir=None, hosts=None) -> dict:
     from ..fmu.build import cached_fmu
     from ..scenarios.spec import library
 
+    def entry(fmi, dst, extra=()):
+        md = read_model_description(str(dst))
+        return {"fmi": fmi, "file": dst.name, "bytes": dst.stat().st_size, "version": md.fmiVersion,
+                "kinds": [k for k, v in (("co-simulation", md.coSimulation), ("model exchange", md.modelExchange))
+                          if v] + list(extra),
+                "variables": [{"name": v.name, "causality": v.causality, "unit": v.unit or "",
+                               "description": v.description or "", "start": v.start} for v in md.modelVariables]}
+
     fmus = []
     for fmi in (2, 3):
-        src = cached_fmu(sp, fmi, data_dir)
         dst = files_dir / f"{sp.id}_fmi{fmi}.fmu"
-        shutil.copyfile(src, dst)
-        md = read_model_description(str(dst))
-        fmus.append({"fmi": fmi, "file": dst.name, "bytes": dst.stat().st_size, "version": md.fmiVersion,
-                     "kinds": [k for k, v in (("co-simulation", md.coSimulation), ("model exchange",
-                                                                                   md.modelExchange)) if v],
-                     "variables": [{"name": v.name, "causality": v.causality, "unit": v.unit or "",
-                                    "description": v.description or "", "start": v.start}
-                                   for v in md.modelVariables]})
+        shutil.copyfile(cached_fmu(sp, fmi, data_dir), dst)
+        fmus.append(entry(fmi, dst))
     from ..errors import OutputError
     from ..fmu.native import build_native_fmu
 
     native_note = ""
     try:  # the same model as generated C (CS + ME), for hosts without Python
         for fmi in (2, 3):
-            dst = build_native_fmu(sp, fmi, files_dir, data_dir)
-            md = read_model_description(str(dst))
-            fmus.append({"fmi": fmi, "file": dst.name, "bytes": dst.stat().st_size, "version": md.fmiVersion,
-                         "kinds": ["co-simulation", "model exchange", "native C, no Python needed"],
-                         "variables": []})
+            fmus.append(entry(fmi, build_native_fmu(sp, fmi, files_dir, data_dir), ["native C, no Python needed"]))
     except OutputError as exc:  # no C compiler here: the page says so
         native_note = f"No native FMU: {exc}"
     scen = [s for s in library().values() if s.species == sp.id]
@@ -331,13 +328,21 @@ def species_page(species, files_dir, data_dir=None, scenario_hosts=None) -> dict
         from ..analysis.orbits import orbit_branches
 
         branches = orbit_branches(model)
-    bifurcation = {"figure": sf.embed(sf.bifurcation_figure(sp.id, model, diag, pitches, branches),
+    unc = uncertainty_section(sp, data_dir)
+    bands = unc.get("bands") if unc else None
+    feats = unc.get("features") if unc else None
+    bifurcation = {"figure": sf.embed(sf.bifurcation_figure(sp.id, model, diag, pitches, branches, feats),
                                       f"{sp.id}-bifurcation"),
                    "folds": _rows(diag.folds), "hopf": _rows(diag.hopf), "edges": _rows(diag.edges),
                    "thumbnail": _thumbnail(sp.id, model, diag, pitches)}
     page = {"id": sp.id, "name": sp.name, "trial": is_trial(sp), "summary": summary,
             "kind_text": KIND_TEXT.get(sp.kind, sp.kind), "headline": headline(sp, model, diag),
-            "coefficients": {"figure": sf.embed(sf.coefficient_figure(sp, model, data_dir), f"{sp.id}-coefficients"),
+            "uncertainty": unc or {"na": "No uncertainty analysis: " + ("constant coefficients have no data."
+                                                                     if sp.kinematics is None else
+                                                                     "a single trial cannot be resampled (the "
+                                                                     "kinematic squirrel's page has the bootstrap).")},
+            "coefficients": {"figure": sf.embed(sf.coefficient_figure(sp, model, data_dir, bands),
+                                                f"{sp.id}-coefficients"),
                              "kinematic": sp.kinematics is not None},
             "bifurcation": bifurcation,
             "slider": _slider(model, diag, pitches),
@@ -346,6 +351,30 @@ def species_page(species, files_dir, data_dir=None, scenario_hosts=None) -> dict
             "fmu": fmu_section(sp, files_dir, data_dir, scenario_hosts),
             "units": units_section(sp, model, data_dir), "provenance": provenance(sp, data_dir)}
     return page
+
+
+#: resamples of the uncertainty shown on a report page (glide uncertainty computes more: default 1000)
+REPORT_RESAMPLES = 200
+
+
+def uncertainty_section(sp, data_dir=None) -> dict | None:
+    """The bootstrap (kinematic squirrel) or the 2 % digitisation check (species fitted to digitised points),
+    with REPORT_RESAMPLES resamples, serially; None where neither applies (constants, single trials)."""
+    from ..analysis.uncertainty import bootstrap_kinematic, digitisation_check
+
+    if sp.kinematics is not None and sp.trial is None:
+        r = bootstrap_kinematic(REPORT_RESAMPLES, seed=0, data_dir=data_dir)
+        what = (f"{REPORT_RESAMPLES} bootstrap resamples of the {len(r.trials)} filmed trials (seed 0; "
+                f"more with: glide uncertainty {sp.id})")
+    elif sp.recipe is not None:
+        r = digitisation_check(sp, REPORT_RESAMPLES, 0.02, seed=0, data_dir=data_dir)
+        what = (f"{REPORT_RESAMPLES} refits with Gaussian digitisation errors of 2 % of each coefficient's range "
+                f"(seed 0; more with: glide uncertainty {sp.id})")
+    else:
+        return None
+    d = r.as_dict()
+    return {"method": what, "summary": d["summary"], "features": d["features"], "bands": d["bands"],
+            "sem_comparison": d["sem_comparison"]}
 
 
 def _slider(model, diag, pitches) -> dict:

@@ -69,9 +69,10 @@ def _prefix_ids(svg: str, prefix: str) -> str:
     return re.sub(r'href="#([^"]+)"', lambda m: f'href="#{prefix}-{m.group(1)}"', svg)
 
 
-def coefficient_figure(sp, model, data_dir=None) -> Figure:
+def coefficient_figure(sp, model, data_dir=None, bands=None) -> Figure:
     """CL, CD (left) and CL/CD (right) against angle of attack (paper figure 4; kinematic species as figure
-    7a with the samples of SI figure 2 behind the bin means +- s.e.m.)."""
+    7a with the samples of SI figure 2 behind the bin means +- s.e.m.). ``bands``: the pointwise 5-95 % bands
+    of :meth:`glidecore.analysis.uncertainty.BootstrapResult.bands`, shaded."""
     fig = Figure(figsize=(9.6, 3.8))
     ax1, ax2 = fig.subplots(1, 2)
     if np.isfinite(model.alpha_min):
@@ -99,6 +100,14 @@ def coefficient_figure(sp, model, data_dir=None) -> Figure:
                  label="$C_L$ data")
         ax1.plot(model.drag.alpha * DEG, model.drag.values, "s", ms=4, mfc="none", color="tab:red",
                  label="$C_D$ data")
+    if bands:
+        ab = np.asarray(bands["alpha_deg"])
+        ax1.fill_between(ab, bands["cl"]["p5"], bands["cl"]["p95"], color="tab:blue", alpha=0.18, lw=0,
+                         label="$C_L$ 5-95 % band")
+        ax1.fill_between(ab, bands["cd"]["p5"], bands["cd"]["p95"], color="tab:red", alpha=0.18, lw=0,
+                         label="$C_D$ 5-95 % band")
+        ax2.fill_between(ab, bands["cl_over_cd"]["p5"], bands["cl_over_cd"]["p95"], color="tab:purple", alpha=0.18,
+                         lw=0, label="5-95 % band")
     ax1.plot(a * DEG, cl, color="tab:blue", label="$C_L$ fit")
     ax1.plot(a * DEG, cd, color="tab:red", label="$C_D$ fit")
     ax2.plot(a * DEG, cl / cd, color="tab:purple", label="$C_L/C_D$ fit")
@@ -125,15 +134,23 @@ def kinematic_bins(sp, data_dir=None):
     return res, [b for b in bins if b.n > 0]
 
 
-def bifurcation_figure(sp_id, model, diag, pitches, orbits=None) -> Figure:
+def bifurcation_figure(sp_id, model, diag, pitches, orbits=None, features=None) -> Figure:
     """Paper figure 6 style: the readable window with the data-range shading, the whole branch in an inset,
     a zoom where features crowd, the pitches of the VPDs dashed, and the periodic orbits' glide-angle
-    extremes (``orbits``: OrbitBranch list)."""
+    extremes (``orbits``: OrbitBranch list). ``features``: the uncertainty's feature table
+    (:meth:`~glidecore.analysis.uncertainty.BootstrapResult.feature_table`): 5-95 % pitch intervals drawn as
+    bars through the fold and Hopf markers."""
     fig = Figure(figsize=(7.6, 5.4))
     ax = fig.subplots()
     window = feature_window(diag, pitches)
     th = diag.branch.theta * DEG
     draw_bifurcation(ax, model, diag, pitches, orbits=orbits, zoom=(window[0], window[1], 0.0, 90.0))
+    for k, f in enumerate(features or []):
+        iv = f.get("pitch_interval_deg")
+        if iv:
+            ax.errorbar([f["pitch_deg"]], [f["gamma_deg"]], xerr=[[f["pitch_deg"] - iv[0]], [iv[1] - f["pitch_deg"]]],
+                        fmt="none", ecolor="black", elinewidth=1.0, capsize=3, zorder=6,
+                        label="5-95 % interval of the pitch" if k == 0 else None)
     ax.legend(fontsize=7, loc="upper right", framealpha=0.9)
     bifurcation_inset(ax, model, diag, [0.05, 0.06, 0.34, 0.28],
                       (float(np.nanmin(th)) - 2, float(np.nanmax(th)) + 2, 0.0, 90.0), "the whole branch")
