@@ -334,22 +334,17 @@ def build_native_fmu(species, fmi: int = 2, out_dir=".", data_dir=None, override
 def cached_native_fmu(species, fmi: int = 2, data_dir=None, folder=None) -> Path:
     """The native FMU of ``species``, built once per content (glide version, the C sources, the species'
     model and defaults) in ``folder`` (default ``$GLIDE_CACHE/native`` or ``~/.cache/glide/native``)."""
-    import hashlib
     import json
 
-    from .build import cache_dir
+    from .build import _hash, cache_dir
 
     spec = model_spec(species, data_dir)
-    h = hashlib.sha256()
-    h.update(__version__.encode())
-    for p in sorted(native_dir().iterdir()):
-        if p.suffix in (".c", ".h"):
-            h.update(p.name.encode() + p.read_bytes())
-    h.update(json.dumps(spec, sort_keys=True).encode())
-    h.update(" ".join(CFLAGS).encode())
+    sources = [p.name + p.read_text(encoding="utf-8") for p in sorted(native_dir().iterdir())
+               if p.suffix in (".c", ".h")]
+    key = _hash(__version__, *sources, json.dumps(spec, sort_keys=True), " ".join(CFLAGS))
     sid = spec["species"]["id"]
     where = Path(folder) if folder is not None else cache_dir() / "native"
-    target = where / f"{sid}_fmi{fmi}_{h.hexdigest()[:12]}" / f"{sid}_native_fmi{fmi}.fmu"
+    target = where / f"{sid}_fmi{fmi}_{key}" / f"{sid}_native_fmi{fmi}.fmu"
     if not target.is_file():
         build_native_fmu(species, fmi, target.parent, data_dir, windows=False)
     return target

@@ -28,6 +28,7 @@ from ..analysis.phaseplane import out_of_data
 from ..analysis.vpd import BOX, launch_velocities
 from ..system import GlideSystem
 from ..trajectories import box_margin
+from .vpd_figure import clip_to_box
 
 DEG = 180.0 / math.pi
 #: the launch grid of the slider's basin fractions (as ``glide basins --vx 0.1 1.2 12 --vz -0.3 0.1 5``)
@@ -71,14 +72,6 @@ def _polyline(vx, vz, box=BOX) -> str:
     return "M" + " ".join(f"{a:.1f},{b:.1f}" for a, b in zip(x, y))
 
 
-def _clip(vx, vz, box=BOX, pad=0.01):
-    ok = (vx >= box[0] - pad) & (vx <= box[1] + pad) & (vz >= box[2] - pad) & (vz <= box[3] + pad)
-    if ok.all():
-        return vx, vz
-    bad = np.flatnonzero(~ok)
-    return vx[: bad[0] + 1], vz[: bad[0] + 1]
-
-
 def _frame_paths(coeffs, pitches_rad, box=BOX, t_max: float = 30.0):
     """Trajectories of every frame, integrated together: the state is (vx, vz, theta) with theta' = 0, so
     that each copy carries its own pitch. Returns per frame a list of (vx, vz) arrays."""
@@ -104,7 +97,7 @@ def _frame_paths(coeffs, pitches_rad, box=BOX, t_max: float = 30.0):
     sol = dop853.solve_many(fun, y0, t_max, RTOL, 1e-12, margin, 20_000)
     for k, j in enumerate(owner):
         _, y = dop853.hermite(sol.t[k], sol.y[k][:2], sol.f[k][:2], 0.01)
-        out[j].append(_clip(y[0], y[1], box))
+        out[j].append(clip_to_box(y[0], y[1], box, pad=0.01))
     return out
 
 
@@ -120,7 +113,7 @@ def _markup(paths, eqs, saddles, wedge, box=BOX) -> str:
     for sm in saddles:
         for cls, branches in (("stable", sm.stable), ("unstable", sm.unstable)):
             for b in branches:
-                vx, vz = _clip(np.asarray(b.vx), np.asarray(b.vz), box)
+                vx, vz = clip_to_box(np.asarray(b.vx), np.asarray(b.vz), box, pad=0.01)
                 if vx.size > 1:
                     parts.append(f'<path class="manifold {cls}" d="{_polyline(vx, vz, box)}"/>')
     for k, e in enumerate(eqs):

@@ -52,7 +52,8 @@ def _arrow(ax, x, y, colour, lw=0.8, at=0.35):
                 arrowprops=dict(arrowstyle="-|>", color=colour, lw=lw, mutation_scale=8, shrinkA=0, shrinkB=0))
 
 
-def _clip_box(vx, vz, box, pad=0.02):
+def clip_to_box(vx, vz, box, pad=0.02):
+    """The polyline (vx, vz) up to and including its first point more than ``pad`` outside ``box``."""
     keep = (vx >= box[0] - pad) & (vx <= box[1] + pad) & (vz >= box[2] - pad) & (vz <= box[3] + pad)
     if keep.all():
         return vx, vz
@@ -84,7 +85,7 @@ def draw_vpd(ax, d, nullclines=("vz",), legend: bool = True, title: str | None =
     first = True
     for sm in d.saddles:
         for b in sm.stable + sm.unstable:
-            vx, vz = _clip_box(b.vx, b.vz, box)
+            vx, vz = clip_to_box(b.vx, b.vz, box)
             ax.plot(vx, vz, color=MANIFOLD_RED, lw=1.3, zorder=4,
                     label="saddle manifolds" if first else None)
             first = False
