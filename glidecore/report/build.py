@@ -200,7 +200,10 @@ def build_reports(out_dir="reports", data_dir=None, species=None, progress: bool
                                      mp_context=multiprocessing.get_context("spawn")) as pool:
                 futs = {pool.submit(_compute, spec, data_dir, key, scenario_hosts): sid for spec, sid, key in todo}
                 for f in as_completed(futs):
-                    results[futs[f]] = f.result()
+                    try:
+                        results[futs[f]] = f.result()
+                    except Exception as exc:  # noqa: BLE001  a worker that died: listed like any failure
+                        results[futs[f]] = (None, f"the worker process failed: {type(exc).__name__}: {exc}", "")
                     bar.update(1)
     finally:
         bar.close()
