@@ -92,6 +92,8 @@ def test_cli_uncertainty(cli, tmp_path):
     assert r.returncode == 2 and "fraction" in r.stderr
     r = cli("uncertainty", "kinematic_squirrel", "--resamples", "1", "--serial")
     assert r.returncode == 2 and ">= 2" in r.stderr
+    r = cli("uncertainty", "kinematic_squirrel", "--resamples", "4", "--workers", "0")
+    assert r.returncode == 2 and "--workers" in r.stderr
 
 
 def test_digitisation_check_of_a_wind_tunnel_species(cli):

@@ -287,7 +287,8 @@ def run_sweep(spec: SweepSpec, out_dir, executor: str = "dask", workers=None, sc
 def open_sweep(path):
     """The results of a sweep folder as one pandas DataFrame indexed by the swept dimensions (only the tasks
     of its current sweep.json): species, cl_scale, cd_scale, alpha_shift_deg, pitch_deg, and user_value and
-    launch (its number in the sweep file; columns launch_vx, launch_vz) when the sweep has them. ``.to_xarray()`` gives the labelled arrays. Tasks that
+    launch (its number in the sweep file; columns launch_vx, launch_vz) when the sweep has them.
+    ``.to_xarray()`` gives the labelled arrays. Tasks that
     failed are left out of the frame and listed in ``df.attrs['errors']`` (also logged)."""
     import logging
 

@@ -39,6 +39,23 @@ def data_argument(parser, top: bool = False) -> None:
                              "the data installed with glide)")
 
 
+def executor_arguments(parser) -> None:
+    """--workers, --scheduler, --serial and --json of the commands that run on Dask (uncertainty, sweep)."""
+    parser.add_argument("--workers", type=int, default=None, metavar="N",
+                        help="workers of the local Dask cluster (default: one per core)")
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                        help="an existing Dask scheduler, e.g. tcp://10.0.0.5:8786 (no local cluster)")
+    parser.add_argument("--serial", action="store_true", help="no Dask: everything in this process")
+    parser.add_argument("--json", action="store_true", help="machine-readable output (keys in the description)")
+
+
+def executor_of(args) -> str:
+    """'serial' or 'dask' from --serial; --workers checked."""
+    if args.workers is not None and args.workers < 1:
+        raise ParameterError(f"--workers must be >= 1, got {args.workers}")
+    return "serial" if args.serial else "dask"
+
+
 def dump(obj) -> str:
     """JSON text of ``obj`` (numpy scalars and arrays become plain numbers and lists; no NaN)."""
     def default(o):

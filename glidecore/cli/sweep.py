@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-from .common import dump
+from .common import dump, executor_arguments, executor_of
 
 
 def cmd_sweep(args) -> int:
     from ..analysis.sweep import load_sweep, open_sweep, run_sweep
 
     spec = load_sweep(args.file)
-    r = run_sweep(spec, args.out, "serial" if args.serial else "dask", args.workers, args.scheduler,
-                  progress=not args.json)
+    r = run_sweep(spec, args.out, executor_of(args), args.workers, args.scheduler, progress=not args.json)
     if args.json:
         print(dump(r))
         return 0
@@ -32,8 +31,5 @@ def add_parsers(sub) -> None:
                                    "\n\nJSON: {out, tasks, computed, reused, failed}.")
     s.add_argument("file", metavar="SWEEP.toml")
     s.add_argument("--out", default="sweep", metavar="DIR", help="results folder (default sweep/)")
-    s.add_argument("--workers", type=int, default=None, metavar="N", help="workers of the local Dask cluster")
-    s.add_argument("--scheduler", default=None, metavar="ADDRESS", help="an existing Dask scheduler")
-    s.add_argument("--serial", action="store_true", help="no Dask")
-    s.add_argument("--json", action="store_true", help="machine-readable output (keys in the description)")
+    executor_arguments(s)
     s.set_defaults(func=cmd_sweep)

@@ -3,15 +3,16 @@ glides, or a wind-tunnel species' digitised points perturbed within a digitisati
 
 from __future__ import annotations
 
-from .common import data_argument, dump
+from .common import data_argument, dump, executor_arguments, executor_of
 
-JSON_KEYS = ("JSON: {species, method, fraction, seed, trials, executor, seconds, summary: {resamples, succeeded, failed, failures, "
-             "hopf_between_-2_and_0_deg, unstable_orbit_near_0, unstable_orbit_near_0_reference, hopf_count, "
-             "fold_count, stable_gamma_at_0_deg, stable_gamma_at_6_deg}, features: [{feature, pitch_deg, gamma_deg, "
-             "frequency, n, pitch_interval_deg, gamma_interval_deg, subcritical_reference, subcritical_fraction}], "
-             "bands: {alpha_deg, cl, cd, cl_over_cd: {p5, p50, p95, std}}, sem_comparison: {bins, median_ratio_cl, "
-             "median_ratio_cd} (null for the digitisation check), resamples: [{trials, error, folds_deg, hopf_deg}]}. Angles in degrees; frequencies "
-             "are fractions of the resamples that succeeded; intervals are 5-95 % percentiles.")
+JSON_KEYS = ("JSON: {species, method, fraction, seed, trials, executor, seconds, summary: {resamples, succeeded, "
+             "failed, failures, hopf_between_-2_and_0_deg, unstable_orbit_near_0, unstable_orbit_near_0_reference, "
+             "hopf_count, fold_count, stable_gamma_at_0_deg, stable_gamma_at_6_deg}, features: [{feature, pitch_deg, "
+             "gamma_deg, frequency, n, pitch_interval_deg, gamma_interval_deg, subcritical_reference, "
+             "subcritical_fraction}], bands: {alpha_deg, cl, cd, cl_over_cd: {p5, p50, p95, std}}, sem_comparison: "
+             "{bins, median_ratio_cl, median_ratio_cd} (null for the digitisation check), resamples: [{trials, error, "
+             "folds_deg, hopf_deg}]}. Angles in degrees; frequencies are fractions of the resamples that succeeded; "
+             "intervals are 5-95 % percentiles.")
 
 
 def cmd_uncertainty(args) -> int:
@@ -20,7 +21,7 @@ def cmd_uncertainty(args) -> int:
     from ..species import get_species
 
     sp = get_species(args.species)
-    executor = "serial" if args.serial else "dask"
+    executor = executor_of(args)
     if sp.id == "kinematic_squirrel":
         r = bootstrap_kinematic(args.resamples, args.seed, executor, args.workers, args.scheduler, args.data,
                                 progress=not args.json)
@@ -86,10 +87,6 @@ def add_parsers(sub) -> None:
     s.add_argument("--seed", type=int, default=0, help="seed of the resample draws (default 0)")
     s.add_argument("--digitisation-error", type=float, default=0.02, metavar="FRACTION",
                    help="digitisation check: noise sd as a fraction of each coefficient's range (default 0.02)")
-    s.add_argument("--workers", type=int, default=None, metavar="N", help="workers of the local Dask cluster")
-    s.add_argument("--scheduler", default=None, metavar="ADDRESS", help="an existing Dask scheduler, e.g. "
-                                                                          "tcp://10.0.0.5:8786")
-    s.add_argument("--serial", action="store_true", help="no Dask: every resample in this process")
-    s.add_argument("--json", action="store_true", help="machine-readable output (keys in the description)")
+    executor_arguments(s)
     s.add_argument("--out", default=None, metavar="DIR", help="also write uncertainty_<species>.json here")
     s.set_defaults(func=cmd_uncertainty)

@@ -10,7 +10,8 @@ It holds:
   search and Horner's rule), the valid range, the defaults, the GUID and the value references (the order
   of :data:`glidecore.fmu.spec.VARIABLES`, as in the Python FMU, then der(x), der(z), der(vx), der(vz));
 * ``sources/glide_core.h``, ``glide_values.h`` and ``fmi2_glide.c`` or ``fmi3_glide.c`` (from
-  ``fmu_src/native/``): the model, the variables by value reference, a C port of ``fmu_src/core.py`` and ``glidecore/stepping.py`` operation for operation, and
+  ``fmu_src/native/``): the model, the variables by value reference, a C port of ``fmu_src/core.py`` and
+  ``glidecore/stepping.py`` operation for operation, and
   the FMI 2 or FMI 3 C API written for glide; with the FMI headers (from fmpy's ``c-code`` folder, the
   standard's release headers), so that any tool can compile the FMU from ``sources/`` (FMI 2
   ``<SourceFiles>`` in the modelDescription, FMI 3 ``sources/buildDescription.xml``);
@@ -110,7 +111,8 @@ def model_header(spec: dict, model_id: str, guid: str, fmi: int = 2) -> str:
             f"#define GLIDE_HAS_PHYSICAL {0 if spec['physical'] is None else 1}"]
     for name in ("mass", "area", "chord", "rho", "g", "x0", "z0", "vx0", "vz0"):
         out.append(f"#define GLIDE_DEF_{name.upper()} {_c(d[name])}")
-    out += [f"#define GLIDE_DEF_RESCALED {int(bool(d['rescaled']))}", f"#define GLIDE_DEF_STRICT {int(bool(d['strict']))}"]
+    out += [f"#define GLIDE_DEF_RESCALED {int(bool(d['rescaled']))}",
+            f"#define GLIDE_DEF_STRICT {int(bool(d['strict']))}"]
     for name, vr in value_references(fmi).items():
         out.append(f"#define VR_{name} {vr}")
     out += ["", "#endif", ""]
@@ -292,7 +294,8 @@ def build_native_fmu(species, fmi: int = 2, out_dir=".", data_dir=None, override
     spec = model_spec(species, data_dir, overrides)
     sid = spec["species"]["id"]
     model_id = f"glide_{sid}_native" + ("_fmi3" if fmi == 3 else "")
-    token = str(uuid.uuid5(uuid.NAMESPACE_URL, f"glide:{__version__}:{model_id}:{model_header(spec, model_id, '', fmi)}"))
+    header = model_header(spec, model_id, "", fmi)
+    token = str(uuid.uuid5(uuid.NAMESPACE_URL, f"glide:{__version__}:{model_id}:{header}"))
     include, _ = fmi_headers(fmi)
     if windows is None:
         windows = shutil.which(MINGW) is not None
