@@ -139,6 +139,18 @@ def _start(v) -> str:
     return ("true" if v["start"] else "false") if v["type"] == "Boolean" else repr(float(v["start"]))
 
 
+def _value_attrs(v) -> dict:
+    """start (inputs and parameters), unit and display unit of one variable of the spec (FMI 2 and 3 alike)."""
+    attrs = {}
+    if v["causality"] in ("input", "parameter"):
+        attrs["start"] = _start(v)
+    if v["unit"]:
+        attrs["unit"] = v["unit"]
+        if v["display_unit"]:
+            attrs["displayUnit"] = v["display_unit"]
+    return attrs
+
+
 def model_description_fmi3(spec: dict, model_id: str, token: str) -> bytes:
     """The FMI 3.0 modelDescription.xml (co-simulation and model exchange) of a native FMU."""
     vrs = value_references(3)
@@ -158,13 +170,7 @@ def model_description_fmi3(spec: dict, model_id: str, token: str) -> bytes:
     outputs = []
     for v in spec["variables"]:
         attrs = {"name": v["name"], "valueReference": str(vrs[v["name"]]), "description": v["description"],
-                 "causality": v["causality"], "variability": v["variability"]}
-        if v["causality"] in ("input", "parameter"):
-            attrs["start"] = _start(v)
-        if v["unit"]:
-            attrs["unit"] = v["unit"]
-            if v["display_unit"]:
-                attrs["displayUnit"] = v["display_unit"]
+                 "causality": v["causality"], "variability": v["variability"], **_value_attrs(v)}
         ET.SubElement(mv, "Float64" if v["type"] == "Real" else "Boolean", attrs)
         if v["causality"] == "output":
             outputs.append(vrs[v["name"]])
@@ -220,14 +226,7 @@ def model_description(spec: dict, model_id: str, guid: str) -> bytes:
     for vr, v in enumerate(spec["variables"]):
         sv = ET.SubElement(mv, "ScalarVariable", name=v["name"], valueReference=str(vr), description=v["description"],
                            causality=v["causality"], variability=v["variability"])
-        attrs = {}
-        if v["causality"] in ("input", "parameter"):
-            attrs["start"] = _start(v)
-        if v["unit"]:
-            attrs["unit"] = v["unit"]
-            if v["display_unit"]:
-                attrs["displayUnit"] = v["display_unit"]
-        ET.SubElement(sv, v["type"], attrs)
+        ET.SubElement(sv, v["type"], _value_attrs(v))
         index[v["name"]] = vr + 1
         if v["causality"] == "output":
             outputs.append(vr + 1)
