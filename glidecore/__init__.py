@@ -7,6 +7,7 @@ The public API of every layer, from the bottom up:
 * species: :func:`get_species`, :func:`species_ids`, :func:`load_species_file`, :func:`coefficients_of`,
   :class:`Species`, :class:`Scales`;
 * system: :class:`GlideSystem` and the equations of motion; :func:`simulate`, :func:`integrate_many`;
+  :class:`Stop`, why an integration ended (the integration layer: :mod:`glidecore.integrate`);
 * analysis: :func:`equilibria`, :func:`branch`, :func:`critical_points`, :func:`continue_orbits`,
   :func:`saddle_manifolds`, :func:`basins`, :func:`verify_linearization` (each accepts a species id, a
   Species or a coefficient model).
@@ -35,6 +36,7 @@ _EXPORTS = {
     "cartesian_rhs": "runtime.system", "glide_angle": "runtime.system", "polar_rhs": "runtime.system", "to_cartesian": "runtime.system",
     "to_polar": "runtime.system", "GlideResult": "simulation", "simulate": "simulation", "Ensemble": "trajectories",
     "integrate_many": "trajectories", "Paths": "trajectories", "integrate_paths": "trajectories",
+    "Stop": "integrate",
     # analysis
     **{name: "analysis" for name in (
         "Basins", "BifurcationDiagram", "Equilibrium", "EquilibriumBranch", "HopfPoint", "LinearizationCheck",

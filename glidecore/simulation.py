@@ -28,30 +28,20 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from .aero.coefficients import CoefficientModel
 from .checks import finite, launch_velocity, positive
 from .errors import OutOfRangeError, ParameterError
+from .integrate import (STOP_REASONS, TOLERANCES, Stop, StopEvent, box_events, data_range_event, ground_event,
+                        solve_one)
 from .scaling import Scales
 from .species import coefficients_of, get_species, species_name
 from .runtime.system import GlideSystem, glide_angle
 
-RTOL = 1e-10
-ATOL = 1e-12
+RTOL, ATOL = TOLERANCES["glide"]
 T_MAX_RESCALED = 30.0
 #: default bound on the integrator's steps: a glide to t = 30 takes a few hundred; 50000 take about 10 s here
 MAX_STEPS = 50_000
-#: why a glide stopped, in words
-STOP_REASONS = {
-    "alpha_range": "the angle of attack left the valid range of the coefficient data",
-    "ground": "the glider reached the ground (z = 0)",
-    "velocity_box": "the velocity left the box",
-    "time_limit": "the time limit was reached",
-    "step_limit": "the step limit was reached (raise max_steps / --max-steps, or lower t_max)",
-}
-
-
 @dataclass
 class GlideResult:
     """A simulated glide.
@@ -66,8 +56,9 @@ class GlideResult:
         Velocity (rescaled, or m/s).
     gamma, alpha, pitch : ndarray
         Glide angle, angle of attack and pitch in radians.
-    status : str
-        Why it stopped: a key of :data:`STOP_REASONS`.
+    status : Stop
+        Why it stopped (a :class:`~glidecore.integrate.Stop`, which is its own string: 'alpha_range', 'ground',
+        'velocity_box', 'time_limit' or 'step_limit'; in words in :data:`~glidecore.integrate.STOP_REASONS`).
     message : str
         The same in words, with the time.
     units : str
@@ -192,26 +183,14 @@ def simulate(
             f"range [{np.rad2deg(lo):.6g}, {np.rad2deg(hi):.6g}] deg; change v0 or pitch"
         )
 
-    events, names = [], []
-
-    def add(fn, name, direction=-1.0):
-        fn.terminal = True
-        fn.direction = direction
-        events.append(fn)
-        names.append(name)
-
-    if np.any(np.isfinite(system.alpha_range)):
-        add(lambda t, y: system.range_margin(y[2], y[3], theta(t)), "alpha_range")
+    events = data_range_event(system, theta)
     if height is not None:
-        add(lambda t, y: system.ground_margin(y), "ground")
+        events += ground_event(system)
     if box is not None:
         (vxl, vxh), (vzl, vzh) = finite("box", box)
         if not (v0[0] >= vxl and v0[0] <= vxh and v0[1] >= vzl and v0[1] <= vzh):
             raise ParameterError(f"v0 = {v0.tolist()} lies outside the velocity box {np.asarray(box).tolist()}")
-        add(lambda t, y: y[2] - vxl, "velocity_box")
-        add(lambda t, y: vxh - y[2], "velocity_box")
-        add(lambda t, y: y[3] - vzl, "velocity_box")
-        add(lambda t, y: vzh - y[3], "velocity_box")
+        events += box_events(((vxl, vxh), (vzl, vzh)))
 
     from tqdm import tqdm
 
@@ -230,25 +209,17 @@ def simulate(
             count["t_limit"] = t
         return count["t_limit"] - t
 
-    add(step_limit, "step_limit")
+    events.append(StopEvent(Stop.STEP_LIMIT, step_limit))
 
     t_eval = None
     if dt is not None:
         t_eval = np.append(np.arange(0.0, t_max, dt), t_max)  # the grid, and the end when no event comes first
     try:
-        sol = solve_ivp(system.rhs, (0.0, t_max), [x0, z0, v0[0], v0[1]], method="RK45", rtol=rtol, atol=atol,
+        one = solve_one(system.rhs, (0.0, t_max), [x0, z0, v0[0], v0[1]], method="RK45", rtol=rtol, atol=atol,
                         events=events, t_eval=t_eval)
     finally:
         bar.close()
-    if sol.status == -1:
-        raise ParameterError(f"integration failed: {sol.message}")
-
-    status, t_end, y_end = "time_limit", t_max, sol.y[:, -1]
-    if sol.status == 1:
-        first = min((te[0], i) for i, te in enumerate(sol.t_events) if te.size)
-        t_end, i = first
-        status = names[i]
-        y_end = sol.y_events[i][0]
+    sol, status, t_end, y_end = one.sol, one.stop, one.t_end, one.y_end
     t, y = sol.t, sol.y
     if dt is not None:
         keep = t < t_end
@@ -261,7 +232,7 @@ def simulate(
     pitch_arr = np.array([theta(ti) for ti in t])
     gam = glide_angle(y[2], y[3])
     msg = f"{STOP_REASONS[status]} at t = {t_end:.6g}"
-    if status == "step_limit":
+    if status is Stop.STEP_LIMIT:
         msg = f"{STOP_REASONS[status]}: {max_steps} steps took the glide to t = {t_end:.6g} of t_max = {t_max:.6g}"
     return GlideResult(t, y[0], y[1], y[2], y[3], gam, gam + pitch_arr, pitch_arr, status, msg,
                        system.units, species_name(species), scales)

@@ -1,7 +1,7 @@
 """Many trajectories at once: one vectorised right-hand side for all of them.
 
 Two integrators. :func:`integrate_paths` is adaptive and accurate (DOP853 at
-rtol 1e-12 per trajectory, error below 1e-9, :mod:`glidecore.dop853`) and returns whole paths
+rtol 1e-12 per trajectory, error below 1e-9, :mod:`glidecore.integrate.dop853`) and returns whole paths
 with exact ends on the edge of a velocity box or of the data range: the
 trajectories of velocity polar diagrams. :func:`integrate_many` is fixed-step
 RK4 sampled on a common time grid, for launch-velocity basins, where
@@ -24,8 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import dop853
 from .errors import ParameterError
+from .integrate import TOLERANCES, Stop, dop853, rk4
+from .integrate.stops import margin_stop, velocity_margin
 from .species import coefficients_of
 from .runtime.system import GlideSystem, check_pitch
 
@@ -42,8 +43,9 @@ class Ensemble:
     """Result of :func:`integrate_many` (rescaled units).
 
     Attributes: t (output times), vx, vz (shape (n_out, n_traj); NaN after a trajectory stopped),
-    stop_time (per trajectory; inf if it ran to t_max), status (per trajectory: 'running' if it reached
-    t_max, 'alpha_range' if its angle of attack left the data range, 'captured' if it reached a target),
+    stop_time (per trajectory; inf if it ran to t_max), status (per trajectory, a :class:`Stop`:
+    'time_limit' if it reached t_max, 'alpha_range' if its angle of attack left the data range, 'captured' if
+    it reached a target),
     target (index of the captured target, -1 otherwise), vx_end, vz_end (last state).
     """
 
@@ -90,13 +92,14 @@ class Paths:
         return t, y[0], y[1]
 
 
-def integrate_paths(species, vx0, vz0, pitch: float, t_max: float = 30.0, box=None, rtol: float = 1e-12,
-                    atol: float = 1e-14, max_steps: int = 20_000) -> Paths:
+def integrate_paths(species, vx0, vz0, pitch: float, t_max: float = 30.0, box=None,
+                    rtol: float = TOLERANCES["paths"][0], atol: float = TOLERANCES["paths"][1],
+                    max_steps: int = 20_000) -> Paths:
     """Integrate eq 2.5-2.6 from every (vx0[i], vz0[i]) at pitch ``pitch`` (rad), adaptively, together.
 
     Each path is a DOP853 solution with its own step control (rtol, atol as in solve_ivp; the default
     rtol 1e-12 keeps the error below 1e-9 where a path crosses a knot of the coefficient splines, see
-    :mod:`glidecore.dop853`), stopped at ``t_max`` (rescaled), where the angle of attack leaves the
+    :mod:`glidecore.integrate.dop853`), stopped at ``t_max`` (rescaled), where the angle of attack leaves the
     data range, or where it leaves ``box`` = (vx_min, vx_max, vz_min, vz_max) (rescaled velocities). A
     stop at an edge is located on the edge to 1e-13 of the step.
 
@@ -134,28 +137,13 @@ def integrate_paths(species, vx0, vz0, pitch: float, t_max: float = 30.0, box=No
     def fun(y):
         return np.asarray(system.accelerations(y[0], y[1], pitch, outside="extend"))
 
-    def data_margin(y):
-        return system.range_margin(y[0], y[1], pitch)
-
-    def margin(y):
-        m = data_margin(y)
-        return m if box is None else np.minimum(m, box_margin(y[0], y[1], box))
-
-    sol = dop853.solve_many(fun, np.vstack([vx_all, vz_all]), t_max, rtol, atol, margin, max_steps)
+    sol = dop853.solve_many(fun, np.vstack([vx_all, vz_all]), t_max, rtol, atol,
+                            velocity_margin(system, pitch, box), max_steps)
     status = np.array(sol.status, dtype=object)
-    status[status == "end"] = "t_max"
-    for k in np.flatnonzero(status == "margin"):
-        y_end = sol.y[k][:, -1:]
-        status[k] = "alpha_range" if data_margin(y_end)[0] <= 1e-12 or not np.isfinite(data_margin(y_end)[0]) \
-            else "box"
+    for k in np.flatnonzero(status == dop853.MARGIN):
+        status[k] = margin_stop(system, sol.y[k][0, -1], sol.y[k][1, -1], pitch)
     return Paths(pitch, box, rtol, atol, sol.t, [y[0] for y in sol.y], [y[1] for y in sol.y],
                  [f[0] for f in sol.f], [f[1] for f in sol.f], status, sol.steps)
-
-
-def box_margin(vx, vz, box):
-    """Distance (rescaled velocity) to the nearest edge of ``box`` = (vx_min, vx_max, vz_min, vz_max):
-    positive inside, negative outside."""
-    return np.minimum(np.minimum(vx - box[0], box[1] - vx), np.minimum(vz - box[2], box[3] - vz))
 
 
 def _launches(vx0, vz0):
@@ -214,7 +202,7 @@ def integrate_many(species, vx0, vz0, pitch, t_max: float = 30.0, dt: float = 0.
     t_out = out_idx * h
     X = np.full((out_idx.size, n), np.nan)
     Z = np.full((out_idx.size, n), np.nan)
-    status = np.full(n, "running", dtype=object)
+    status = np.full(n, Stop.TIME_LIMIT, dtype=object)
     target = np.full(n, -1)
     stop = np.full(n, np.inf)
     vx_end, vz_end = vx_all.copy(), vz_all.copy()
@@ -227,53 +215,8 @@ def integrate_many(species, vx0, vz0, pitch, t_max: float = 30.0, dt: float = 0.
     try:
         for s0 in starts:
             sl = slice(s0, min(n, s0 + chunk))
-            _rk4_chunk(system, theta[sl], vx_end[sl], vz_end[sl], steps, h, out_idx, tg[sl], capture,
+            rk4.ensemble(system, theta[sl], vx_end[sl], vz_end[sl], steps, h, out_idx, tg[sl], capture,
                        X[:, sl], Z[:, sl], status[sl], target[sl], stop[sl], bar)
     finally:
         bar.close()
     return Ensemble(t_out, X, Z, stop, status, target, vx_end, vz_end)
-
-
-def _rk4_chunk(system, theta, vx, vz, steps, h, out_idx, tg, capture, X, Z, status, target, stop, bar):
-    """RK4 on one chunk of trajectories (pitch ``theta`` and targets ``tg`` (m, k, 2) per trajectory);
-    ``vx``, ``vz`` and the output slices are updated in place."""
-    active = np.ones(vx.size, bool)
-    pitch = theta
-
-    def f(x, z, i):
-        return system.accelerations(x, z, theta[i], outside="extend")
-
-    def check(step):
-        bad = active & (system.range_margin(vx, vz, pitch) < 0.0)
-        status[bad] = "alpha_range"
-        stop[bad] = step * h
-        active[bad] = False
-        for j in range(tg.shape[1]):
-            with np.errstate(invalid="ignore"):  # NaN pads a launch's shorter list of targets
-                hit = active & (np.hypot(vx - tg[:, j, 0], vz - tg[:, j, 1]) < capture)
-            status[hit] = "captured"
-            target[hit] = j
-            stop[hit] = step * h
-            active[hit] = False
-
-    check(0)
-    k_out = 0
-    for step in range(steps + 1):
-        if k_out < out_idx.size and out_idx[k_out] == step:
-            keep = active | (stop == step * h)
-            X[k_out, keep] = vx[keep]
-            Z[k_out, keep] = vz[keep]
-            k_out += 1
-        if step == steps or not active.any():
-            bar.update(steps - step)
-            break
-        i = np.flatnonzero(active)
-        x, z = vx[i], vz[i]
-        k1 = f(x, z, i)
-        k2 = f(x + 0.5 * h * k1[0], z + 0.5 * h * k1[1], i)
-        k3 = f(x + 0.5 * h * k2[0], z + 0.5 * h * k2[1], i)
-        k4 = f(x + h * k3[0], z + h * k3[1], i)
-        vx[i] = x + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-        vz[i] = z + h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
-        check(step + 1)
-        bar.update(1)

@@ -119,7 +119,7 @@ def test_integrate_many_matches_solve_ivp():
     c = model("squirrel")
     vx0, vz0 = np.array([0.5, 1.0, 1.5]), np.array([0.0, -0.2, -0.5])
     ens = integrate_many(c, vx0, vz0, 0.0, t_max=5.0, dt=0.01)
-    assert list(ens.status) == ["running"] * 3
+    assert list(ens.status) == ["time_limit"] * 3
     for k in range(3):
         sol = solve_ivp(lambda t, y: cartesian_rhs(y[0], y[1], 0.0, c), (0, 5.0), [vx0[k], vz0[k]],
                         method="DOP853", rtol=1e-11, atol=1e-13, t_eval=ens.t)

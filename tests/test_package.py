@@ -4,6 +4,7 @@ in any directory."""
 import ast
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -20,8 +21,8 @@ REPO = PKG.parent
 SHARED = REPO.parent / "shared" / "data"
 
 #: rank of each layer: a module may import only modules of its own rank or below
-RANKS = {"errors": 0, "checks": 0, "scaling": 0, "io": 0, "runtime": 0, "aero": 1, "species": 2, "simulation": 3,
-         "trajectories": 3, "dop853": 3, "analysis": 4, "fmu": 5, "scenarios": 5, "ssp": 5,
+RANKS = {"errors": 0, "checks": 0, "scaling": 0, "io": 0, "runtime": 0, "integrate": 1, "aero": 1, "species": 2,
+         "simulation": 3, "trajectories": 3, "analysis": 4, "fmu": 5, "scenarios": 5, "ssp": 5,
          "modelica": 5, "design": 6,
          "report": 6, "cli": 7}
 
@@ -77,6 +78,29 @@ def test_dependencies_point_one_way():
                 bad.append(f"{'.'.join(parts)} imports {'.'.join(target)}")
     assert not bad, bad
     assert {p[0] for _, p in _modules() if p} <= set(RANKS) | {"data"}
+
+
+#: what only the integration layer may write: a solve_ivp call, an event made terminal, a many-glide or RK4 solver
+_INTEGRATION = re.compile(r"\bsolve_ivp\s*\(|\.terminal\s*=|\bsolve_many\s*\(|\bensemble\s*\(|def _rk4|RTOL\s*=\s*1e")
+
+
+def test_every_integration_goes_through_the_integration_layer():
+    """No module outside glidecore/integrate/ calls solve_ivp, makes an event terminal, defines an RK4 loop or sets
+    its own tolerance numbers; the many-glide solvers are called only through glidecore.integrate (the FMU
+    runtime, which carries its own float DP5(4) and may import nothing outside itself, keeps its tolerance)."""
+    bad = []
+    for path, parts in _modules():
+        if parts[:1] in (["integrate"], ["runtime"]):
+            continue
+        for n, line in enumerate(path.read_text().splitlines(), 1):
+            code = line.split("#")[0]
+            if _INTEGRATION.search(code) and "dop853.solve_many" not in code and "rk4.ensemble" not in code:
+                bad.append(f"{path.relative_to(PKG)}:{n}: {line.strip()}")
+    assert not bad, bad
+    # and the calls to the many-glide solvers name the layer's modules
+    users = [p for p, parts in _modules() if parts[:1] != ["integrate"] and "solve_many(" in p.read_text()]
+    assert users and all("from ..integrate import" in p.read_text() or "from .integrate import" in p.read_text()
+                         for p in users), users
 
 
 def test_system_module_runs_without_glidecore(tmp_path):

@@ -1,4 +1,4 @@
-"""The vectorised DOP853 (glidecore/dop853.py) and the paths of many glides (trajectories.integrate_paths)."""
+"""The vectorised DOP853 (glidecore/integrate/dop853.py) and the paths of many glides (trajectories.integrate_paths)."""
 
 import math
 
@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import glidecore as g
-from glidecore import dop853
+from glidecore.integrate import dop853
 from glidecore.runtime.system import GlideSystem
 from glidecore.trajectories import integrate_paths
 
@@ -30,7 +30,7 @@ def test_a_damped_rotation_to_its_tolerance_in_about_scipys_steps():
         return (V @ np.diag(np.exp(w * t)) @ np.linalg.solve(V, y)).real
 
     sol = dop853.solve_many(lambda y: M @ y, y0, 10.0, rtol=1e-10, atol=1e-12)
-    assert list(sol.status) == ["end"] * 3 and np.all(sol.t_end == 10.0)
+    assert list(sol.status) == ["time_limit"] * 3 and np.all(sol.t_end == 10.0)
     for k in range(3):
         ys = np.array([exact(t, y0[:, k]) for t in sol.t[k]]).T
         assert np.max(np.abs(sol.y[k] - ys)) < 1e-8  # global error of a 1e-10 local tolerance over 20 rad
@@ -59,7 +59,7 @@ def test_paths_equal_an_independent_integration_and_end_on_their_edges(sid, deg)
     system = GlideSystem(c)
     vx0, vz0 = _seeds(system, pitch)
     P = integrate_paths(c, vx0, vz0, pitch, box=BOX)
-    assert len(P) == vx0.size and set(P.status) <= {"t_max", "box", "alpha_range"}
+    assert len(P) == vx0.size and set(P.status) <= {"time_limit", "velocity_box", "alpha_range"}
     for k in range(len(P)):
         t = P.t[k]
         assert t[0] == 0.0 and P.vx[k][0] == vx0[k] and P.vz[k][0] == vz0[k]
@@ -67,9 +67,9 @@ def test_paths_equal_an_independent_integration_and_end_on_their_edges(sid, deg)
                         method="RK45", rtol=1e-13, atol=1e-15, dense_output=True)
         assert np.max(np.abs(ref.sol(t) - np.vstack([P.vx[k], P.vz[k]]))) < 1e-9, k
         x, z = P.vx[k][-1], P.vz[k][-1]
-        if P.status[k] == "t_max":
+        if P.status[k] == "time_limit":
             assert t[-1] == 30.0
-        elif P.status[k] == "box":
+        elif P.status[k] == "velocity_box":
             assert min(abs(x - BOX[0]), abs(x - BOX[1]), abs(z - BOX[2]), abs(z - BOX[3])) < 1e-12
         else:
             assert abs(system.range_margin(x, z, pitch)) < 1e-12

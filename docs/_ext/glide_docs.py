@@ -145,7 +145,7 @@ def _exported() -> set:
 
 
 #: the subpackages whose ``__all__`` the API reference documents (tests/test_docs.py checks the same list)
-PUBLIC_SUBPACKAGES = ("io", "aero", "species", "analysis", "fmu", "scenarios", "modelica", "design", "report",
+PUBLIC_SUBPACKAGES = ("io", "integrate", "aero", "species", "analysis", "fmu", "scenarios", "modelica", "design", "report",
                       "cli")
 
 

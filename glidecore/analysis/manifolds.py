@@ -33,18 +33,18 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from ..aero.coefficients import CoefficientModel
 from ..errors import ParameterError
+from ..integrate import (TOLERANCES, Stop, capture_events, data_range_event, dop853, solve_one,
+                         velocity_margin)
 from ..species import coefficients_of
 from ..runtime.system import GlideSystem, acceleration_magnitude, to_cartesian, to_polar
 from .equilibria import Equilibrium, equilibria
 from .taylor import combine, polar_taylor, substitute
 
-RTOL = 1e-12
-ATOL = 1e-14
+RTOL, ATOL = TOLERANCES["manifolds"]
 
 
 @dataclass
@@ -168,31 +168,17 @@ def _solve_branch(coeffs, eq, which, sign, delta, t_max, targets=None, capture=1
     direction = 1.0 if which == "unstable" else -1.0
     pitch = eq.pitch
     system = GlideSystem(coeffs, pitch=pitch)
-    bounded = bool(np.any(np.isfinite(system.alpha_range)))
 
-    events = []
-    if bounded:
-        def left(t, y):
-            return system.range_margin(y[0], y[1], pitch)
-
-        left.terminal = True
-        events.append(left)
-    for tgt in targets or []:
-        def near(t, y, tgt=tgt):
-            return np.hypot(y[0] - tgt.vx, y[1] - tgt.vz) - capture
-
-        near.terminal = True
-        events.append(near)
-    sol = solve_ivp(system.rhs, (0.0, direction * t_max), x0, method="DOP853", rtol=RTOL, atol=ATOL,
+    events = data_range_event(system, lambda t: pitch, velocity=(0, 1)) + capture_events(targets or [], capture)
+    one = solve_one(system.rhs, (0.0, direction * t_max), x0, method="DOP853", rtol=RTOL, atol=ATOL,
                     events=events, dense_output=True)
+    sol = one.sol
     end = f"|t| reached t_max = {t_max}"
-    if sol.status == 1:
-        k = next(i for i, te in enumerate(sol.t_events) if te.size)
-        if bounded and k == 0:
-            end = "angle of attack left the data range"
-        else:
-            tgt = targets[k - (1 if bounded else 0)]
-            end = f"reached the {tgt.type} at gamma = {np.rad2deg(tgt.gamma):.3f} deg"
+    if one.stop is Stop.DATA_RANGE:
+        end = "angle of attack left the data range"
+    elif one.stop is Stop.CAPTURED:
+        tgt = targets[one.event.target]
+        end = f"reached the {tgt.type} at gamma = {np.rad2deg(tgt.gamma):.3f} deg"
     return sol, end
 
 
@@ -237,7 +223,7 @@ def saddle_manifolds(species, pitch: float, t_max: float = 40.0, n: int = 400, b
 
     ``species`` is a species id, a Species or a coefficient model. Without ``box``, each branch is one
     :func:`integrate_manifold` (``n`` samples uniform in time). With ``box`` = (vx_min, vx_max, vz_min,
-    vz_max) all branches of all saddles are integrated together by :func:`glidecore.dop853.solve_many`
+    vz_max) all branches of all saddles are integrated together by :func:`glidecore.integrate.dop853.solve_many`
     (the same DOP853 at rtol 1e-12, each branch with its own steps) and also stop at the box edge; their
     samples are the integrator's steps with cubic Hermite points between, at most 0.005 apart (for
     drawing a velocity polar diagram).
@@ -257,8 +243,6 @@ def saddle_manifolds(species, pitch: float, t_max: float = 40.0, n: int = 400, b
 
 
 def _manifolds_together(coeffs, pitch, saddles, attractors, t_max, box, delta, capture):
-    from .. import dop853
-    from ..trajectories import box_margin
 
     if not saddles:
         return []
@@ -280,8 +264,10 @@ def _manifolds_together(coeffs, pitch, saddles, attractors, t_max, box, delta, c
         # each column's own direction of time rides along as y[2] (called on subsets of the columns)
         return np.asarray(system.accelerations(y[0], y[1], pitch, outside="extend")) * y[2]
 
+    in_box = velocity_margin(system, pitch, box)
+
     def margin(y):
-        m = np.minimum(system.range_margin(y[0], y[1], pitch), box_margin(y[0], y[1], box))
+        m = in_box(y)
         if tg.size:
             near = np.min(np.hypot(y[0][:, None] - tg[:, 0], y[1][:, None] - tg[:, 1]), axis=1) - capture
             m = np.where(y[2] > 0, np.minimum(m, near), m)  # forward (unstable) branches stop at an attractor
@@ -297,7 +283,7 @@ def _manifolds_together(coeffs, pitch, saddles, attractors, t_max, box, delta, c
     for k in range(y0.shape[1]):
         t, y = dop853.hermite(sol.t[k], sol.y[k][:2], sol.f[k][:2], 0.005)
         vx, vz = y
-        if sol.status[k] != "margin":
+        if sol.status[k] != dop853.MARGIN:
             end = f"|t| reached t_max = {t_max}"
         elif system.range_margin(vx[-1], vz[-1], pitch) <= 1e-12:
             end = "angle of attack left the data range"

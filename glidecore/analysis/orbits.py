@@ -21,17 +21,16 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ..aero.coefficients import CoefficientModel
 from ..errors import ParameterError
+from ..integrate import TOLERANCES, Stop, StopEvent, solve_one
 from ..species import coefficients_of
 from ..runtime.system import GlideSystem, angle_of_attack, glide_angle
 from .equilibria import branch_slopes, equilibrium_state
 from .hopf import HopfPoint
 
-RTOL = 1e-11
-ATOL = 1e-13
+RTOL, ATOL = TOLERANCES["orbits"]
 
 
 #: a trial orbit whose angle of attack goes this far (rad) past the data range is abandoned (Newton overshoot)
@@ -59,13 +58,15 @@ def _flow(coeffs, pitch, x0, T):
         v = np.hypot(y[0], y[1])
         return min(system.range_margin(y[0], y[1], pitch) + ABANDON_MARGIN, v - 0.05, 20.0 - v)
 
-    stray.terminal = True
     y0 = np.concatenate([x0, np.eye(2).ravel(), [0.0, 0.0]])
-    sol = solve_ivp(rhs, (0.0, T), y0, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=True,
-                    events=stray)
-    if sol.status != 0:
-        raise _Diverged(sol.message)
-    return sol
+    try:
+        one = solve_one(rhs, (0.0, T), y0, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=True,
+                        events=[StopEvent(Stop.DIVERGED, stray, direction=0.0)])
+    except ParameterError as e:  # the integrator failed: as much a lost iterate as a stray one
+        raise _Diverged(str(e)) from None
+    if one.stop is not Stop.TIME_LIMIT:
+        raise _Diverged(one.sol.message)
+    return one.sol
 
 
 def _section(coeffs, alpha_e):

@@ -24,6 +24,7 @@ import numpy as np
 
 from .. import __version__
 from ..errors import GlideError
+from ..integrate import Stop
 from . import species_figures as sf
 
 DEG = 180.0 / math.pi
@@ -93,8 +94,8 @@ def _reading(d) -> str:
                      + " (red) is the separatrix between glides that end at different outcomes")
     st = d.paths.status
     n = len(st)
-    ends = {"t_max": "are still gliding at t = 30 (most near an equilibrium)", "box": "leave the box",
-            "alpha_range": "leave the data range (stall or dive beyond the measured angles)"}
+    ends = {Stop.TIME_LIMIT: "are still gliding at t = 30 (most near an equilibrium)", Stop.BOX: "leave the box",
+            Stop.DATA_RANGE: "leave the data range (stall or dive beyond the measured angles)"}
     counts = [f"{int(np.sum(st == k))} of {n} trajectories {v}" for k, v in ends.items() if np.sum(st == k)]
     if counts:
         parts.append("; ".join(counts))

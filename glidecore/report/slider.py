@@ -25,14 +25,13 @@ import math
 
 import numpy as np
 
-from .. import dop853
 from ..analysis.basins import basins_at_pitches, launch_grid
 from ..analysis.equilibria import equilibria
 from ..analysis.manifolds import saddle_manifolds
 from ..analysis.phaseplane import check_box, out_of_data
 from ..analysis.vpd import BOX, box_for, launch_velocities
 from ..runtime.system import GlideSystem
-from ..trajectories import box_margin
+from ..integrate import TOLERANCES, dop853, velocity_margin
 from .vpd_figure import clip_to_box
 
 DEG = 180.0 / math.pi
@@ -40,8 +39,6 @@ DEG = 180.0 / math.pi
 BASIN_VX, BASIN_VZ = (0.1, 1.2, 12), (-0.3, 0.1, 5)
 #: pixel geometry of the slider's diagram: plot area size and margins (left, top)
 SIZE, LEFT, TOP = 400.0, 52.0, 12.0
-#: the tolerance of the slider's trajectories (drawing accuracy: 1e-9 of a 400-pixel box)
-RTOL = 1e-9
 
 
 def slider_pitches(diagram, paper_pitches=(), step: float = 0.5, fine: float = 0.1,
@@ -121,10 +118,8 @@ def _frame_paths(coeffs, pitches_rad, box=BOX, t_max: float = 30.0):
         ax, az = system.accelerations(y[0], y[1], y[2], outside="extend")
         return np.vstack([ax, az, np.zeros_like(ax)])
 
-    def margin(y):
-        return np.minimum(system.range_margin(y[0], y[1], y[2]), box_margin(y[0], y[1], box))
-
-    sol = dop853.solve_many(fun, y0, t_max, RTOL, 1e-12, margin, 20_000)
+    # (drawing accuracy: 1e-9 of a 400-pixel box); each copy's pitch rides along as y[2]
+    sol = dop853.solve_many(fun, y0, t_max, *TOLERANCES["slider"], velocity_margin(system, None, box), 20_000)
     for k, j in enumerate(owner):
         _, y = dop853.hermite(sol.t[k], sol.y[k][:2], sol.f[k][:2], 0.01)
         out[j].append(clip_to_box(y[0], y[1], box, pad=0.01))

@@ -36,7 +36,7 @@ import math
 import os
 
 from .stepping import Stepper, StepperError
-from .system import PITCH_LIMIT, GlideSystem, glide_angle, range_margin
+from .system import PITCH_LIMIT, GlideSystem, angle_of_attack, glide_angle, range_margin
 from .tables import CoefficientTables
 
 MODEL_FILE = "glide_model.json"
@@ -46,6 +46,7 @@ INITIAL = ("x0", "z0", "vx0", "vz0")
 STATES = ("x", "z", "vx", "vz")
 #: Real outputs besides the states
 DERIVED = ("v", "gamma", "alpha", "ax", "az", "lift", "drag", "cl", "cd", "landing_time")
+#: the FMUs' tolerances (glidecore.integrate.TOLERANCES['fmu'] says the same; the runtime imports nothing outside)
 RTOL, ATOL = 1e-10, 1e-12
 #: the entries of an FMU state (:meth:`FmuModel.state_dict`): numbers and booleans
 STATE_NUMBERS = ("time", "x", "z", "vx", "vz", "pitch", "landing_time", "h") + PHYSICAL + INITIAL
@@ -225,7 +226,7 @@ class FmuModel:
                                       "(in_range = false; set strict = true to stop instead)")
 
     def in_range(self) -> bool:
-        return bool(range_margin(glide_angle(self.vx, self.vz) + self.pitch, self.tables.alpha_range) >= 0.0)
+        return bool(range_margin(angle_of_attack(self.vx, self.vz, self.pitch), self.tables.alpha_range) >= 0.0)
 
     # --- co-simulation ---------------------------------------------------------------------------------------
     def do_step(self, t: float, h: float) -> str:
@@ -244,11 +245,11 @@ class FmuModel:
         f = self._rhs(pitch)
         y0 = [self.x, self.z, self.vx, self.vz]
         ground = self.z0 > 0.0
-        lo, hi = self.tables.alpha_range
+        alpha_range = self.tables.alpha_range
 
-        if self.strict:
+        if self.strict:  # the data range's one rule (system.range_margin), as the C port's glide_range_margin
             def event(tt, y):
-                margin = min(glide_angle(y[2], y[3]) + pitch - lo, hi - glide_angle(y[2], y[3]) - pitch)
+                margin = range_margin(angle_of_attack(y[2], y[3], pitch), alpha_range)
                 return min(y[1], margin) if ground else margin
         else:
             event = (lambda tt, y: y[1]) if ground else None

@@ -33,6 +33,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _tableau
 
+from .stops import Stop
+
 N_STAGES = _tableau.N_STAGES
 A = _tableau.A[:N_STAGES, :N_STAGES]
 B = _tableau.B
@@ -42,6 +44,8 @@ E5 = _tableau.E5
 #: scipy's step-size controller: safety factor, bounds on the change of a step, exponent 1/(order + 1)
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
 EXPONENT = -1.0 / 8.0
+#: the status of a copy whose margin crossed zero: the caller says which edge it was (stops.margin_stop)
+MARGIN = "margin"
 
 
 def _rms(x):
@@ -93,8 +97,9 @@ class ManySolution:
     """Result of :func:`solve_many`.
 
     Attributes: t, y, f (per copy: accepted times (k,), states (d, k) and derivatives (d, k), the first
-    at t = 0 and the last at the copy's end), status (per copy: 'end' at t_end, 'margin' where the margin
-    crossed zero, 'step_limit'), t_end (per copy), steps (accepted steps per copy).
+    at t = 0 and the last at the copy's end), status (per copy: :attr:`Stop.TIME_LIMIT` at t_end,
+    :data:`MARGIN` where the margin crossed zero, :attr:`Stop.STEP_LIMIT`), t_end (per copy), steps (accepted
+    steps per copy).
     """
 
     t: list
@@ -188,7 +193,7 @@ def solve_many(fun, y0, t_end: float, rtol: float = 1e-10, atol: float = 1e-12, 
     margin : callable, optional
         (d, m) -> (m,); a copy stops where it becomes negative (located to 1e-13 of the step).
     max_steps : int
-        Accepted steps per copy before it stops with status 'step_limit'.
+        Accepted steps per copy before it stops with status :attr:`Stop.STEP_LIMIT`.
 
     Returns
     -------
@@ -200,12 +205,12 @@ def solve_many(fun, y0, t_end: float, rtol: float = 1e-10, atol: float = 1e-12, 
     t = np.zeros(n)
     h = initial_step(fun, y, f, np.full(n, float(t_end)), rtol, atol)
     rejected = np.zeros(n, bool)
-    status = np.full(n, "end", dtype=object)
+    status = np.full(n, Stop.TIME_LIMIT, dtype=object)
     steps = np.zeros(n, int)
     active = np.ones(n, bool)
     if margin is not None:
         out = margin(y) < 0
-        status[out] = "margin"
+        status[out] = MARGIN
         active[out] = False
     log_i, log_t, log_y, log_f = [np.arange(n)], [t.copy()], [y.copy()], [f.copy()]
     pending = []
@@ -235,7 +240,7 @@ def solve_many(fun, y0, t_end: float, rtol: float = 1e-10, atol: float = 1e-12, 
                     c = np.flatnonzero(cross)
                     pending.append((acc[c], ti[ok][c], yi[:, ok][:, c], fi[:, ok][:, c], h_try[ok][c],
                                     ya[:, c], fa[:, c]))
-                    status[acc[c]] = "margin"
+                    status[acc[c]] = MARGIN
                     active[acc[c]] = False
                     keep = ~cross
                     acc, t_acc, ya, fa, ok_last = acc[keep], t_acc[keep], ya[:, keep], fa[:, keep], last[ok][keep]
@@ -248,14 +253,14 @@ def solve_many(fun, y0, t_end: float, rtol: float = 1e-10, atol: float = 1e-12, 
             done = acc[ok_last & active[acc]]
             active[done] = False
             limit = acc[(steps[acc] >= max_steps) & active[acc]]
-            status[limit] = "step_limit"
+            status[limit] = Stop.STEP_LIMIT
             active[limit] = False
             log_i.append(acc)
             log_t.append(t_acc.copy())
             log_y.append(ya.copy())
             log_f.append(fa.copy())
         small = active & (h < 10 * np.abs(np.nextafter(t, np.inf) - t))
-        status[small] = "step_limit"
+        status[small] = Stop.STEP_LIMIT
         active[small] = False
     if pending:
         cat = [np.concatenate(x, axis=-1) for x in zip(*pending)]

@@ -1,0 +1,36 @@
+"""The integration layer: every trajectory glide computes is integrated here.
+
+One vocabulary of stops (:class:`Stop`), built once from a :class:`~glidecore.runtime.system.GlideSystem`
+(:mod:`~glidecore.integrate.stops`); one table of tolerances (:data:`TOLERANCES`); and the methods, by name:
+
+``"RK45"``, ``"DOP853"``
+    scipy's adaptive Dormand-Prince 5(4) and 8(5,3) on one trajectory with named stop events
+    (:func:`solve_one`): one glide (:func:`glidecore.simulate`), a manifold branch, the orbit solver's flow;
+``"DOP853-many"``
+    DOP853 on many trajectories at once, each with its own step, stops located on the edge
+    (:func:`glidecore.integrate.dop853.solve_many`): the paths of velocity polar diagrams, all manifold
+    branches of a pitch together, the slider's frames;
+``"RK4-ensemble"``
+    fixed-step classical Runge-Kutta on thousands of launches sampled on one time grid, frozen when they leave
+    the data range or are captured by a target (:func:`glidecore.integrate.rk4.ensemble`): basins;
+``"DP54-float"``
+    Dormand-Prince 5(4) on plain floats with events (:class:`glidecore.runtime.stepping.Stepper`): the FMUs'
+    integrator, which the native FMUs' C port mirrors operation for operation. It lives in
+    :mod:`glidecore.runtime` because every Python FMU carries that package and nothing else.
+
+The pitch-history fit (:mod:`glidecore.analysis.pitch_history`) differentiates its own fixed RK4
+discretisation exactly (its sensitivities are those of the discrete glide), which is a model, not an
+integrator choice; it stops nowhere.
+"""
+
+from ..runtime.stepping import Stepper
+from .dop853 import ManySolution, hermite, solve_many
+from .one import METHODS, OneSolution, solve_one
+from .rk4 import ensemble
+from .stops import (STOP_REASONS, Stop, StopEvent, box_events, box_margin, capture_events, data_range_event,
+                    ground_event, margin_stop, velocity_margin)
+from .tolerances import TOLERANCES
+
+__all__ = ["Stop", "STOP_REASONS", "StopEvent", "TOLERANCES", "OneSolution", "solve_one", "ManySolution",
+           "solve_many", "hermite", "ensemble", "velocity_margin", "box_margin", "margin_stop", "data_range_event",
+           "ground_event", "box_events", "capture_events"]
