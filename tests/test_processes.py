@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from glidecore.errors import GlideError, ParameterError
-from glidecore.io.processes import process_pool, run_isolated, stop_pool
+from glidecore.io.processes import process_pool, run_in_pool, run_isolated, stop_pool
 
 
 def _pid_and_square(x):
@@ -172,3 +172,41 @@ def test_a_pool_inside_a_stopped_pool_worker_ends_with_it(tmp_path):
             break
         time.sleep(0.1)
     assert not any(_alive(p) for p in inner), inner
+
+
+def test_run_in_pool_hands_every_result_to_its_key_from_other_processes():
+    got = {}
+    run_in_pool(2, _pid_and_square, [(k, (k,), {}) for k in range(5)], lambda k, f: got.__setitem__(k, f.result()))
+    assert {k: v[1] for k, v in got.items()} == {k: k * k for k in range(5)}
+    assert os.getpid() not in {v[0] for v in got.values()}
+
+
+def test_run_in_pool_raises_the_calls_exception_and_stops_the_rest():
+    start = time.perf_counter()
+    with pytest.raises(ParameterError, match="bad call"):
+        run_in_pool(2, _raise_or_sleep, [(0, (60,), {}), (1, ("bad call",), {})], lambda k, f: f.result())
+    assert time.perf_counter() - start < 50  # the sleeping call was stopped, not waited for
+
+
+def _raise_or_sleep(x):
+    if isinstance(x, str):
+        raise ParameterError(x)
+    time.sleep(x)
+
+
+def test_run_in_pool_says_what_a_dead_worker_means():
+    with pytest.raises(GlideError, match=r"ended abruptly .*if __name__ == \"__main__\":"):
+        run_in_pool(2, _die, [(0, (3,), {})], lambda k, f: f.result())
+
+
+def test_a_script_without_a_main_guard_gets_the_reason_from_a_pool(tmp_path):
+    """The spawned workers of a pool import the running script again; without a main guard they die starting:
+    the script gets the reason in one message (the workers' own tracebacks go to stderr)."""
+    import subprocess
+    import sys
+
+    script = tmp_path / "unguarded.py"
+    script.write_text("import os\nfrom glidecore.io.processes import run_in_pool\n"
+                      "run_in_pool(2, os.getpid, [(0, (), {})], lambda k, f: print('got', f.result()))\n")
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0 and "if __name__ == \"__main__\":" in r.stderr, r.stderr[-2000:]

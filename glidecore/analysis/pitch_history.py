@@ -1333,20 +1333,17 @@ def trial_histories(trials=None, species=DEFAULT_SPECIES, data_dir=None, progres
                 out.append(pitch_history(n, model, critical=crit, data_dir=data_dir, **kwargs))
                 bar.update(1)
         else:
-            from ..io.processes import process_pool, stop_pool
+            from ..io.processes import run_in_pool
 
-            pool = process_pool(min(jobs, len(numbers)))
-            try:
-                futures = [pool.submit(pitch_history, n, model, critical=crit, data_dir=data_dir, **kwargs)
-                           for n in numbers]
-                out = []
-                for f in futures:  # in the order of the trials
-                    out.append(f.result())
-                    bar.update(1)
-            except BaseException:
-                stop_pool(pool)
-                raise
-            pool.shutdown(wait=True)
+            done = {}
+
+            def collect(n, fut):
+                done[n] = fut.result()
+                bar.update(1)
+
+            run_in_pool(jobs, pitch_history, [(n, (n, model), dict(critical=crit, data_dir=data_dir, **kwargs))
+                                              for n in numbers], collect)
+            out = [done[n] for n in numbers]  # in the order of the trials
     finally:
         bar.close()
     name = species_name(species) or getattr(model, "name", "")

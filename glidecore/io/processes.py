@@ -1,5 +1,7 @@
 """Work in other processes: the one pool of the reports, figure sets and pitch histories, and one isolated call.
 
+* :func:`run_in_pool`: calls shared out between the workers of a :func:`process_pool`, each result handed to
+  the caller as it comes; every parallel job of glide runs this way.
 * :func:`process_pool`: a pool of ``spawn`` worker processes that leave Ctrl-C to the parent and end
   themselves when the parent is gone (killed, or stopped by :func:`stop_pool` of its own parent): a pool
   started inside another pool's worker never outlives it. With :func:`stop_pool` the parent stops its workers
@@ -59,6 +61,36 @@ def process_pool(jobs: int, initializer=ignore_interrupts):
 
     return ProcessPoolExecutor(max_workers=jobs, initializer=initializer,
                                mp_context=multiprocessing.get_context("spawn"))
+
+
+def run_in_pool(jobs: int, func, calls, on_result) -> None:
+    """Run ``func(*args, **kwargs)`` for every ``(key, args, kwargs)`` of ``calls`` in a :func:`process_pool`
+    of at most ``jobs`` workers (submitted in the order given: put the heaviest first), and hand each finished
+    call to ``on_result(key, future)`` as it completes (``future.result()`` returns its value or raises its
+    exception). Ctrl-C, or an exception escaping ``on_result``, stops the workers at once (:func:`stop_pool`).
+
+    A pool whose workers died before they could start (a script that starts the pool at import time: the
+    spawned workers import the script again) is a :class:`GlideError` saying so.
+    """
+    from concurrent.futures import as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    calls = list(calls)
+    pool = process_pool(max(1, min(jobs, len(calls))))
+    try:
+        futures = {pool.submit(func, *args, **kwargs): key for key, args, kwargs in calls}
+        for fut in as_completed(futures):
+            try:
+                on_result(futures[fut], fut)
+            except BrokenProcessPool as exc:
+                raise GlideError(
+                    f"a worker process ended abruptly ({exc}); when glide's parallel work (jobs > 1) is started "
+                    "from a script, put the call under `if __name__ == \"__main__\":` (the workers are spawned "
+                    "and import the script), or use jobs=1") from exc
+    except BaseException:
+        stop_pool(pool)
+        raise
+    pool.shutdown(wait=True)
 
 
 def stop_pool(pool) -> None:

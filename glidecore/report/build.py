@@ -238,24 +238,18 @@ def build_reports(out_dir="reports", data_dir=None, species=None, progress: bool
                 results[sid] = _compute(spec, data_dir, key, scenario_hosts, digitisation)
                 bar.update(1)
         else:
-            from concurrent.futures import as_completed
+            from ..io.processes import run_in_pool
 
-            from ..io.processes import process_pool, stop_pool
+            def done(sid, fut):
+                try:
+                    results[sid] = fut.result()
+                except Exception as exc:  # noqa: BLE001  a worker that died: listed like any failure
+                    results[sid] = (None, f"the worker process failed: {type(exc).__name__}: {exc}", "")
+                bar.update(1)
 
-            pool = process_pool(min(jobs, len(todo)))
-            try:
-                futs = {pool.submit(_compute, spec, data_dir, key, scenario_hosts, digitisation): sid
-                        for spec, sid, key in todo}
-                for f in as_completed(futs):
-                    try:
-                        results[futs[f]] = f.result()
-                    except Exception as exc:  # noqa: BLE001  a worker that died: listed like any failure
-                        results[futs[f]] = (None, f"the worker process failed: {type(exc).__name__}: {exc}", "")
-                    bar.update(1)
-            except BaseException:  # Ctrl-C: stop the workers now (finished pages stay in the cache)
-                stop_pool(pool)
-                raise
-            pool.shutdown(wait=True)
+            # Ctrl-C stops the workers now (finished pages stay in the cache)
+            run_in_pool(jobs, _compute, [(sid, (spec, data_dir, key, scenario_hosts, digitisation), {})
+                                         for spec, sid, key in todo], done)
     finally:
         bar.close()
 

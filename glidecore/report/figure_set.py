@@ -141,9 +141,8 @@ def write_figures(out_dir="figures", only=None, formats=("svg", "png"), data_dir
         for; 1 draws in this process). Figures are independent, so they are shared out between workers.
     """
     import os
-    from concurrent.futures import as_completed
 
-    from ..io.processes import process_pool, stop_pool
+    from ..io.processes import run_in_pool
 
     from tqdm import tqdm
 
@@ -168,19 +167,15 @@ def write_figures(out_dir="figures", only=None, formats=("svg", "png"), data_dir
         else:
             # the heaviest first (figure 7 continues periodic orbits; 5 has twelve diagrams)
             order = sorted(wanted, key=lambda k: {"7": 0, "5": 1, "1": 2}.get(k, 3))
-            pool = process_pool(jobs)
-            try:
-                futures = {pool.submit(_one_figure, k, wanted[k], str(out), formats, data_dir, compose): k
-                           for k in order}
-                for fut in as_completed(futures):
-                    entry = fut.result()
-                    entries[entry["figure"]] = entry
-                    bar.set_postfix_str(f"figure {entry['figure']} done")
-                    bar.update(len(entry["panels"]))
-            except BaseException:  # Ctrl-C or a failed figure: stop the other workers now
-                stop_pool(pool)
-                raise
-            pool.shutdown(wait=True)
+            def done(number, fut):
+                entry = fut.result()
+                entries[entry["figure"]] = entry
+                bar.set_postfix_str(f"figure {entry['figure']} done")
+                bar.update(len(entry["panels"]))
+
+            # a failed figure or Ctrl-C stops the other workers at once
+            run_in_pool(jobs, _one_figure, [(k, (k, wanted[k], str(out), formats, data_dir, compose), {})
+                                            for k in order], done)
     finally:
         bar.close()
     listing = {"figures": [entries[k] for k in wanted], "seconds": round(time.perf_counter() - start, 2)}
