@@ -440,3 +440,34 @@ def test_hostile_text_in_a_species_file_is_escaped_on_its_page(tmp_path):
         assert "<script>alert" not in html and "<img src=x" not in html
         assert "{{ 7*7 }}" in html  # shown as text, not evaluated as a template
         assert "&lt;script&gt;alert" in html or "\\u003cscript\\u003ealert" in html
+
+
+@pytest.mark.parametrize("raised, code, message", [
+    (MemoryError(), 2, "glide: error: out of memory: the job is too large for this machine; make it smaller"),
+    (RecursionError(), 2, "glide: error: the input is nested too deeply to be processed"),
+    (ZeroDivisionError("boom"), 3, "glide: error: internal error (a bug in glide, please report it with the "
+                                   "command): ZeroDivisionError: boom; GLIDE_DEBUG=1 shows the traceback"),
+])
+def test_the_cli_turns_memory_recursion_and_internal_errors_into_one_line(monkeypatch, capsys, raised, code,
+                                                                          message):
+    """cli.main is the one place where exceptions become messages: a command that runs out of memory, recurses
+    without end or hits a bug gives one line and its exit status, never a traceback; GLIDE_DEBUG=1 re-raises
+    a bug (the traceback a report needs)."""
+    import importlib
+
+    from glidecore.cli import commands
+
+    cli_main = importlib.import_module("glidecore.cli.main")  # (glidecore.cli.main is also the function)
+
+    def fail(args):
+        raise raised
+
+    monkeypatch.setattr(commands, "cmd_species", fail)
+    monkeypatch.delenv("GLIDE_DEBUG", raising=False)
+    assert cli_main.main(["species"]) == code
+    err = capsys.readouterr().err
+    assert err.startswith(message) and err.count("\n") == 1 and "Traceback" not in err
+    if code == 3:
+        monkeypatch.setenv("GLIDE_DEBUG", "1")
+        with pytest.raises(ZeroDivisionError, match="boom"):
+            cli_main.main(["species"])

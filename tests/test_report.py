@@ -254,3 +254,32 @@ def test_uncertainty_on_the_pages(built_reports):
     assert 'id="feature-frequencies"' in html and "times the per-bin s.e.m." in html
     sq = (built_reports / "squirrel.html").read_text()
     assert "5-95 % band" in sq and "5-95 % interval of the pitch" in sq and "refits with Gaussian" in sq
+
+
+def test_the_kinematic_squirrels_page_holds_every_trials_pitch_history(built_reports):
+    """Issue 23: the page's pitch-history section has a row for each of the 15 filmed trials with its mean pitch,
+    control effort and fit errors, and the numbers are glide's: trial 54's row equals pitch_history(54) run here
+    (serially, against the report's parallel workers), and the mean pitch is the mean of the rows."""
+    if "kinematic_squirrel" not in REPORT_SPECIES:
+        pytest.skip("the kinematic squirrel's page is not among the test reports")
+    from glidecore.analysis.pitch_history import pitch_history, selected_trials
+
+    s = page_data(built_reports, "kinematic_squirrel")["pitch_histories"]
+    assert "na" not in s, s.get("na")
+    rows = s["rows"]
+    assert sorted(r["trial"] for r in rows) == sorted(selected_trials()) and len(rows) == 15
+    for r in rows:
+        assert -90 < r["min_pitch_deg"] <= r["mean_pitch_deg"] <= r["max_pitch_deg"] < 90, r
+        assert r["range_deg"] == pytest.approx(r["max_pitch_deg"] - r["min_pitch_deg"], abs=1e-12)
+        assert r["total_variation_deg"] >= r["range_deg"] - 1e-12 and r["outside_window_s"] >= 0.0
+        assert 0 < r["rms_v_history_m_s"] and 0 < r["rms_v_pitch_0_m_s"] and 0 < r["rms_v_constant_m_s"]
+    assert s["mean_pitch_deg"] == pytest.approx(np.mean([r["mean_pitch_deg"] for r in rows]), abs=1e-12)
+    lo, hi = s["mean_pitch_interval_deg"]
+    assert lo < s["mean_pitch_deg"] < hi
+    mine = pitch_history(54).summary()
+    row = next(r for r in rows if r["trial"] == 54)
+    for k in ("mean_pitch_deg", "range_deg", "total_variation_deg", "rms_v_history_m_s", "rms_v_pitch_0_m_s",
+              "rms_v_constant_m_s", "error_reduction"):
+        assert row[k] == pytest.approx(mine[k], rel=1e-9, abs=1e-12), k
+    html = (built_reports / "kinematic_squirrel.html").read_text()
+    assert 'id="pitch-histories"' in html and html.count("pitch_histories/trial_") >= 45
