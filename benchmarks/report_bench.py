@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import tempfile
@@ -34,12 +35,28 @@ def _timed_build(species, jobs):
             build_reports(out, species=species, jobs=jobs, progress=False)
             warm = time.perf_counter() - t0
             sizes = [os.path.getsize(os.path.join(out, f)) for f in os.listdir(out) if f.endswith(".html")]
+            with open(os.path.join(out, "species.json")) as f:
+                stages = profile(json.load(f))
         finally:
             if old is None:
                 os.environ.pop("GLIDE_CACHE", None)
             else:
                 os.environ["GLIDE_CACHE"] = old
-    return cold, warm, max(sizes)
+    return cold, warm, max(sizes), stages
+
+
+def profile(summaries) -> dict:
+    """Seconds per section of the pages (summed over species, each in its own worker) and the slowest species,
+    from a report's species.json."""
+    by_stage, by_species = {}, {}
+    for s in summaries:
+        for k, v in (s.get("seconds") or {}).items():
+            by_stage[k] = by_stage.get(k, 0.0) + v
+        if s.get("seconds_total") is not None:
+            by_species[s["id"]] = s["seconds_total"]
+    top = dict(sorted(by_species.items(), key=lambda kv: -kv[1])[:8])
+    return {"stages_s": dict(sorted(by_stage.items(), key=lambda kv: -kv[1])), "slowest_species_s": top,
+            "cpu_s": sum(by_species.values())}
 
 
 def bench_basins(sid="squirrel"):
@@ -67,13 +84,18 @@ def bench_reports(jobs: int = 2, full: bool = True) -> dict:
 
     out = {}
     if full:
-        cold, warm, biggest = _timed_build(list(REGISTRY), jobs)
+        cold, warm, biggest, stages = _timed_build(list(REGISTRY), jobs)
         out["all"] = {"species": len(REGISTRY), "jobs": jobs, "cold_s": cold, "warm_s": warm,
-                      "largest_page_MB": biggest / 1e6}
+                      "largest_page_MB": biggest / 1e6, "profile": stages}
         print(f"   all {len(REGISTRY)} species, {jobs} workers: cold cache {cold:.0f} s (aim 60 s), warm "
               f"{warm:.1f} s; largest page {biggest / 1e6:.1f} MB", flush=True)
-    serial, _, _ = _timed_build(list(SUBSET), 1)
-    parallel, _, _ = _timed_build(list(SUBSET), jobs)
+        print("   by section (s, summed over species): " + ", ".join(f"{k} {v:.0f}" for k, v in
+                                                              stages["stages_s"].items()), flush=True)
+        print("   slowest species (s): " + ", ".join(f"{k} {v:.0f}" for k, v in stages["slowest_species_s"].items()),
+              flush=True)
+    serial, _, _, stages = _timed_build(list(SUBSET), 1)
+    parallel, _, _, _ = _timed_build(list(SUBSET), jobs)
+    out["subset_profile"] = stages
     out["subset"] = {"species": list(SUBSET), "serial_s": serial, "parallel_s": parallel, "jobs": jobs,
                      "speedup": serial / parallel}
     print(f"   {len(SUBSET)} species cold: serial {serial:.1f} s, {jobs} workers {parallel:.1f} s: "

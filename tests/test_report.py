@@ -283,3 +283,17 @@ def test_the_kinematic_squirrels_page_holds_every_trials_pitch_history(built_rep
         assert row[k] == pytest.approx(mine[k], rel=1e-9, abs=1e-12), k
     html = (built_reports / "kinematic_squirrel.html").read_text()
     assert 'id="pitch-histories"' in html and html.count("pitch_histories/trial_") >= 45
+
+
+def test_each_page_records_the_time_of_its_sections(built_reports):
+    """Issue 21's profile by stage: every page's provenance lists the seconds of its sections, the total is
+    their sum, species.json carries them (benchmarks/report_bench.py sums them), and the page shows them."""
+    summaries = {s["id"]: s for s in json.loads((built_reports / "species.json").read_text())}
+    for sid in REPORT_SPECIES:
+        pv = page_data(built_reports, sid)["provenance"]
+        sec = pv["seconds"]
+        assert {"fit", "bifurcation", "slider", "vpds", "fmu", "units"} <= set(sec), sec
+        assert all(v >= 0 for v in sec.values()) and pv["seconds_total"] == pytest.approx(sum(sec.values()),
+                                                                                          abs=0.01 * len(sec))
+        assert summaries[sid]["seconds"] == sec
+        assert "computing time" in (built_reports / f"{sid}.html").read_text()

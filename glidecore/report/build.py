@@ -295,7 +295,9 @@ def _summary(item) -> dict:
     p = item["page"]
     return {"id": p["id"], "name": p["name"], "summary": p["summary"], "headline": p["headline"],
             "folds": p["bifurcation"]["folds"], "hopf": p["bifurcation"]["hopf"], "edges": p["bifurcation"]["edges"],
-            "page_bytes": item["bytes"]}
+            "page_bytes": item["bytes"],
+            # the profile of the page's computation (s per section; from the cache, when the page was computed)
+            "seconds": p["provenance"].get("seconds"), "seconds_total": p["provenance"].get("seconds_total")}
 
 
 def index_context(items, data_dir=None) -> dict:

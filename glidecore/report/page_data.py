@@ -340,49 +340,66 @@ def species_page(species, files_dir, data_dir=None, scenario_hosts=None, digitis
     from ..analysis.bifurcation import critical_points
     from ..analysis.robustness import robustness
     from ..species import get_species
+    import time
+
     sp = get_species(species)
     files_dir = Path(files_dir)
     files_dir.mkdir(parents=True, exist_ok=True)
-    model = sp.coefficients(data_dir)
-    diag = critical_points(model)
+    seconds = {}
+
+    def stage(name, fn, *args):
+        # each section's own time (s, wall clock, this process): the page's profile in its provenance
+        t0 = time.perf_counter()
+        out = fn(*args)
+        seconds[name] = seconds.get(name, 0.0) + time.perf_counter() - t0
+        return out
+
+    model = stage("fit", sp.coefficients, data_dir)
+    diag = stage("bifurcation", critical_points, model)
     summary = sp.as_dict(data_dir)
     vpds = sf.vpd_pitches(sp.id, diag)
     pitches = [p for p, _ in vpds]
     with_orbits = bool(diag.hopf) and not is_trial(sp)
-    orbits = orbit_section(sp, model, diag)
+    orbits = stage("orbits", orbit_section, sp, model, diag)
     branches = None
     if with_orbits:
         from ..analysis.orbits import orbit_branches
 
-        branches = orbit_branches(model)
-    unc = uncertainty_section(sp, data_dir, digitisation)
+        branches = stage("orbits", orbit_branches, model)
+    unc = stage("uncertainty", uncertainty_section, sp, data_dir, digitisation)
     bands = unc.get("bands") if unc else None
     feats = unc.get("features") if unc else None
-    rob = robustness(model, diag)
-    bifurcation = {"figure": sf.embed(sf.bifurcation_figure(sp.id, model, diag, pitches, branches, feats),
-                                      f"{sp.id}-bifurcation"),
-                   "folds": _with_verdicts(_rows(diag.folds), "fold", rob),
-                   "hopf": _with_verdicts(_rows(diag.hopf), "hopf", rob), "edges": _rows(diag.edges),
-                   "robustness_warnings": [] if rob is None else rob.warnings,
-                   "thumbnail": _thumbnail(sp.id, model, diag, pitches)}
-    quality = fit_quality(model)
+    rob = stage("robustness", robustness, model, diag)
+
+    def bifurcation_part():
+        return {"figure": sf.embed(sf.bifurcation_figure(sp.id, model, diag, pitches, branches, feats),
+                                   f"{sp.id}-bifurcation"),
+                "folds": _with_verdicts(_rows(diag.folds), "fold", rob),
+                "hopf": _with_verdicts(_rows(diag.hopf), "hopf", rob), "edges": _rows(diag.edges),
+                "robustness_warnings": [] if rob is None else rob.warnings,
+                "thumbnail": _thumbnail(sp.id, model, diag, pitches)}
+
+    bifurcation = stage("bifurcation", bifurcation_part)
+    quality = stage("fit", fit_quality, model)
     page = {"id": sp.id, "name": sp.name, "trial": is_trial(sp), "summary": summary,
             "kind_text": KIND_TEXT.get(sp.kind, sp.kind), "headline": headline(sp, model, diag),
             "uncertainty": unc or {"na": "No uncertainty analysis: " + ("constant coefficients have no data."
                                                                      if sp.kinematics is None else
                                                                      "a single trial cannot be resampled (the "
                                                                      "kinematic squirrel's page has the bootstrap).")},
-            "coefficients": {"figure": sf.embed(sf.coefficient_figure(sp, model, data_dir, bands),
-                                                f"{sp.id}-coefficients"),
+            "coefficients": {"figure": stage("fit", lambda: sf.embed(sf.coefficient_figure(sp, model, data_dir, bands),
+                                                                     f"{sp.id}-coefficients")),
                              "kinematic": sp.kinematics is not None,
                              "fit": None if quality is None else quality.as_dict()},
             "bifurcation": bifurcation,
-            "slider": _slider(model, diag, pitches),
-            "vpds": vpd_section(sp, model, diag, vpds, with_orbits, data_dir),
-            "pitch_histories": pitch_history_section(sp, model, diag, files_dir, data_dir),
-            "orbits": orbits, "linear": linear_section(sp, model, diag),
-            "fmu": fmu_section(sp, files_dir, data_dir, scenario_hosts),
-            "units": units_section(sp, model, data_dir), "provenance": provenance(sp, data_dir)}
+            "slider": stage("slider", _slider, model, diag, pitches),
+            "vpds": stage("vpds", vpd_section, sp, model, diag, vpds, with_orbits, data_dir),
+            "pitch_histories": stage("pitch_histories", pitch_history_section, sp, model, diag, files_dir, data_dir),
+            "orbits": orbits, "linear": stage("linear", linear_section, sp, model, diag),
+            "fmu": stage("fmu", fmu_section, sp, files_dir, data_dir, scenario_hosts),
+            "units": stage("units", units_section, sp, model, data_dir), "provenance": provenance(sp, data_dir)}
+    page["provenance"]["seconds"] = {k: round(v, 2) for k, v in seconds.items()}
+    page["provenance"]["seconds_total"] = round(sum(seconds.values()), 2)
     return page
 
 
