@@ -176,3 +176,38 @@ def test_launch_grid_and_bad_pitch():
     assert vx.size == 6 and set(np.round(vx, 12)) == {0.1, 0.55, 1.0}
     with pytest.raises(ParameterError):
         basins(model("squirrel"), float("inf"))
+
+
+@pytest.mark.parametrize("sid", ["snake", "squirrel"])
+def test_branches_of_many_pitches_together_equal_them_pitch_by_pitch(sid):
+    """The slider's frames integrate the manifold branches of all their pitches in one solve_many call. Each
+    branch has its own steps, but the products of the stage coefficients with the stages are BLAS calls whose
+    rounding depends on how many branches run together, so the two agree to the integrator's accuracy, not
+    bit for bit: the same ends, end states within 1e-8 (measured 7e-10 over the snake's 89 frames), and the
+    same curves (linear interpolation between the drawn points, 0.005 apart, is good to 1e-4)."""
+    import math
+
+    from glidecore.analysis.bifurcation import critical_points
+    from glidecore.analysis.manifolds import saddle_manifolds, saddle_manifolds_at_pitches
+    from glidecore.report.slider import slider_box, slider_pitches
+    from glidecore.species import coefficients_of
+
+    c = coefficients_of(sid)
+    pitches = slider_pitches(critical_points(c), ())[::6]
+    box = slider_box(c, pitches)
+    rad = [math.radians(p) for p in pitches]
+    together = saddle_manifolds_at_pitches(c, rad, box)
+    n = 0
+    for r, many in zip(rad, together):
+        one = saddle_manifolds(c, r, box=box)
+        assert [s.saddle.gamma for s in one] == [s.saddle.gamma for s in many]
+        for sa, sb in zip(one, many):
+            for x, y in zip(sa.unstable + sa.stable, sb.unstable + sb.stable):
+                assert (x.kind, x.sign, x.end) == (y.kind, y.sign, y.end)
+                assert abs(x.t[-1] - y.t[-1]) < 1e-7
+                assert np.hypot(x.vx[-1] - y.vx[-1], x.vz[-1] - y.vz[-1]) < 1e-8
+                o = np.argsort(y.t)
+                gap = np.hypot(np.interp(x.t, y.t[o], y.vx[o]) - x.vx, np.interp(x.t, y.t[o], y.vz[o]) - x.vz)
+                assert np.max(gap) < 1e-4
+                n += 1
+    assert n >= 8  # the pitches have saddles (4 branches each): the comparison compared branches

@@ -233,7 +233,7 @@ def saddle_manifolds(species, pitch: float, t_max: float = 40.0, n: int = 400, b
     attractors = [e for e in eqs if e.type.startswith("stable")]
     saddles = [e for e in eqs if e.type == "saddle"]
     if box is not None:
-        return _manifolds_together(coeffs, pitch, saddles, attractors, t_max, box, delta, capture)
+        return _manifolds_together(coeffs, [(pitch, saddles, attractors)], t_max, box, delta, capture)[0]
     out = []
     for e in saddles:
         un = [integrate_manifold(coeffs, e, "unstable", s, t_max=t_max, n=n, targets=attractors) for s in (1, -1)]
@@ -242,60 +242,82 @@ def saddle_manifolds(species, pitch: float, t_max: float = 40.0, n: int = 400, b
     return out
 
 
-def _manifolds_together(coeffs, pitch, saddles, attractors, t_max, box, delta, capture):
+def saddle_manifolds_at_pitches(species, pitches, box, t_max: float = 40.0, delta: float = 1e-6,
+                                capture: float = 1e-6) -> list[list[SaddleManifolds]]:
+    """:func:`saddle_manifolds` with ``box`` at each of ``pitches`` (rad), all branches of all pitches
+    integrated together (one :func:`glidecore.integrate.dop853.solve_many`, each branch with its pitch): the
+    same branches as pitch by pitch, in a fraction of the time (the report's slider frames)."""
+    coeffs = coefficients_of(species)
+    jobs = []
+    for p in pitches:
+        eqs = equilibria(coeffs, p)
+        jobs.append((p, [e for e in eqs if e.type == "saddle"], [e for e in eqs if e.type.startswith("stable")]))
+    return _manifolds_together(coeffs, jobs, t_max, box, delta, capture)
 
-    if not saddles:
-        return []
-    system = GlideSystem(coeffs, pitch=pitch)
-    starts, kinds, signs, aps = [], [], [], []
-    for e in saddles:
-        ap_u, ap_s = approximate_manifold(coeffs, e, "unstable"), approximate_manifold(coeffs, e, "stable")
-        aps.append(ap_u)
-        for kind, ap in (("unstable", ap_u), ("stable", ap_s)):
-            for sign in (1, -1):
-                starts.append(np.array(ap.cartesian(sign * delta, order=3), float))
-                kinds.append(kind)
-                signs.append(sign)
+
+def _manifolds_together(coeffs, jobs, t_max, box, delta, capture):
+    """The branches of every saddle of every (pitch, saddles, attractors) of ``jobs``: a list per job."""
+    system = GlideSystem(coeffs)
+    starts, kinds, signs, owner, aps = [], [], [], [], []
+    for j, (pitch, saddles, attractors) in enumerate(jobs):
+        for e in saddles:
+            ap_u, ap_s = approximate_manifold(coeffs, e, "unstable"), approximate_manifold(coeffs, e, "stable")
+            aps.append(ap_u)
+            for kind, ap in (("unstable", ap_u), ("stable", ap_s)):
+                for sign in (1, -1):
+                    starts.append(np.array(ap.cartesian(sign * delta, order=3), float))
+                    kinds.append(kind)
+                    signs.append(sign)
+                    owner.append(j)
+    if not starts:
+        return [[] for _ in jobs]
     y0 = np.array(starts).T
     direction = np.array([1.0 if k == "unstable" else -1.0 for k in kinds])
-    tg = np.array([[a.vx, a.vz] for a in attractors]).reshape(-1, 2)
+    pitch_of = np.array([jobs[j][0] for j in owner], float)
+    # each branch's attractors (padded with inf: never within the capture distance)
+    k_max = max(len(a) for _, _, a in jobs)
+    tg = np.full((len(owner), k_max, 2), np.inf)
+    for c, j in enumerate(owner):
+        for k, a in enumerate(jobs[j][2]):
+            tg[c, k] = a.vx, a.vz
+    in_box = velocity_margin(system, None, box)
 
-    def fun(y):
-        # each column's own direction of time rides along as y[2] (called on subsets of the columns)
-        return np.asarray(system.accelerations(y[0], y[1], pitch, outside="extend")) * y[2]
+    def fun(y, cols):
+        # each column's own direction of time rides along as y[2], its pitch is pitch_of[cols]
+        f = np.asarray(system.accelerations(y[0], y[1], pitch_of[cols], outside="extend")) * y[2]
+        return np.vstack([f, np.zeros(y.shape[1])])  # the direction is a constant component
 
-    in_box = velocity_margin(system, pitch, box)
-
-    def margin(y):
-        m = in_box(y)
-        if tg.size:
-            near = np.min(np.hypot(y[0][:, None] - tg[:, 0], y[1][:, None] - tg[:, 1]), axis=1) - capture
+    def margin(y, cols):
+        m = in_box(np.vstack([y[0], y[1], pitch_of[cols]]))
+        if k_max:
+            near = np.min(np.hypot(y[0][:, None] - tg[cols, :, 0], y[1][:, None] - tg[cols, :, 1]), axis=1) - capture
             m = np.where(y[2] > 0, np.minimum(m, near), m)  # forward (unstable) branches stop at an attractor
         return m
 
-    # the direction rides along as a third, constant component (its derivative is 0)
-    def fun3(y):
-        f = fun(y)
-        return np.vstack([f, np.zeros(y.shape[1])])
-
-    sol = dop853.solve_many(fun3, np.vstack([y0, direction]), t_max, RTOL, ATOL, margin)
+    sol = dop853.solve_many(fun, np.vstack([y0, direction]), t_max, RTOL, ATOL, margin, indexed=True)
     branches = []
     for k in range(y0.shape[1]):
+        pitch, _, attractors = jobs[owner[k]]
         t, y = dop853.hermite(sol.t[k], sol.y[k][:2], sol.f[k][:2], 0.005)
         vx, vz = y
+        near = np.hypot(vx[-1] - tg[k, :len(attractors), 0], vz[-1] - tg[k, :len(attractors), 1])
         if sol.status[k] != dop853.MARGIN:
             end = f"|t| reached t_max = {t_max}"
         elif system.range_margin(vx[-1], vz[-1], pitch) <= 1e-12:
             end = "angle of attack left the data range"
-        elif kinds[k] == "unstable" and tg.size and np.min(np.hypot(vx[-1] - tg[:, 0], vz[-1] - tg[:, 1])) <= 2 * capture:
-            a = attractors[int(np.argmin(np.hypot(vx[-1] - tg[:, 0], vz[-1] - tg[:, 1])))]
+        elif kinds[k] == "unstable" and near.size and np.min(near) <= 2 * capture:
+            a = attractors[int(np.argmin(near))]
             end = f"reached the {a.type} at gamma = {np.rad2deg(a.gamma):.3f} deg"
         else:
             end = "left the box"
         acc = acceleration_magnitude(vx, vz, pitch, coeffs, outside="nan")
         branches.append(ManifoldBranch(kinds[k], signs[k], t * direction[k], vx, vz, end, acc))
-    return [SaddleManifolds(e, aps[i], branches[4 * i:4 * i + 2], branches[4 * i + 2:4 * i + 4])
-            for i, e in enumerate(saddles)]
+    out, i = [], 0
+    for pitch, saddles, _ in jobs:
+        out.append([SaddleManifolds(e, aps[i + n], branches[4 * (i + n):4 * (i + n) + 2],
+                                    branches[4 * (i + n) + 2:4 * (i + n) + 4]) for n, e in enumerate(saddles)])
+        i += len(saddles)
+    return out
 
 
 def slow_directions(species, pitch: float, t_max: float = 1.0, n: int = 200) -> list[ManifoldBranch]:

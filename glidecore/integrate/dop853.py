@@ -177,13 +177,14 @@ def _locate(fun, margin, t, y, f, h, y_end, f_end):
 
 
 def solve_many(fun, y0, t_end: float, rtol: float = 1e-10, atol: float = 1e-12, margin=None,
-               max_steps: int = 100_000) -> ManySolution:
+               max_steps: int = 100_000, indexed: bool = False) -> ManySolution:
     """Integrate y' = fun(y) from each column of ``y0`` (d, n) over [0, t_end] with DOP853.
 
     Parameters
     ----------
     fun : callable
-        (d, m) -> (d, m), autonomous right-hand side.
+        (d, m) -> (d, m), autonomous right-hand side; with ``indexed``, ``fun(y, cols)`` where ``cols`` (m,)
+        are the copies' column numbers in ``y0`` (for per-copy parameters: a pitch, targets).
     y0 : array, shape (d, n)
         Initial states.
     t_end : float
@@ -191,9 +192,13 @@ def solve_many(fun, y0, t_end: float, rtol: float = 1e-10, atol: float = 1e-12, 
     rtol, atol : float
         Tolerances, as in solve_ivp.
     margin : callable, optional
-        (d, m) -> (m,); a copy stops where it becomes negative (located to 1e-13 of the step).
+        (d, m) -> (m,) (with ``indexed``, ``margin(y, cols)``); a copy stops where it becomes negative
+        (located to 1e-13 of the step).
     max_steps : int
         Accepted steps per copy before it stops with status :attr:`Stop.STEP_LIMIT`.
+    indexed : bool
+        Pass the copies' column numbers to ``fun`` and ``margin``. Each copy's arithmetic is the same as in a
+        call of its own.
 
     Returns
     -------
@@ -201,15 +206,22 @@ def solve_many(fun, y0, t_end: float, rtol: float = 1e-10, atol: float = 1e-12, 
     """
     y = np.array(y0, float)
     d, n = y.shape
-    f = fun(y)
+    if indexed:
+        def on(g, cols):  # g restricted to the copies ``cols``
+            return None if g is None else (lambda z: g(z, cols))
+    else:
+        def on(g, cols):
+            return g
+    every = np.arange(n)
+    f = on(fun, every)(y)
     t = np.zeros(n)
-    h = initial_step(fun, y, f, np.full(n, float(t_end)), rtol, atol)
+    h = initial_step(on(fun, every), y, f, np.full(n, float(t_end)), rtol, atol)
     rejected = np.zeros(n, bool)
     status = np.full(n, Stop.TIME_LIMIT, dtype=object)
     steps = np.zeros(n, int)
     active = np.ones(n, bool)
     if margin is not None:
-        out = margin(y) < 0
+        out = on(margin, every)(y) < 0
         status[out] = MARGIN
         active[out] = False
     log_i, log_t, log_y, log_f = [np.arange(n)], [t.copy()], [y.copy()], [f.copy()]
@@ -219,7 +231,7 @@ def solve_many(fun, y0, t_end: float, rtol: float = 1e-10, atol: float = 1e-12, 
         ti, yi, fi, hi = t[i], y[:, i], f[:, i], h[i]
         h_try = np.minimum(hi, t_end - ti)
         last = h_try >= t_end - ti
-        y_new, f_new, K = step(fun, yi, fi, h_try)
+        y_new, f_new, K = step(on(fun, i), yi, fi, h_try)
         scale = atol + np.maximum(np.abs(yi), np.abs(y_new)) * rtol
         err = error_norm(K, h_try, scale)
         ok = err < 1
@@ -234,7 +246,7 @@ def solve_many(fun, y0, t_end: float, rtol: float = 1e-10, atol: float = 1e-12, 
             t_acc = np.where(last[ok], t_end, ti[ok] + h_try[ok])
             ya, fa = y_new[:, ok], f_new[:, ok]
             if margin is not None:
-                cross = margin(ya) < 0
+                cross = on(margin, acc)(ya) < 0
                 if cross.any():
                     # the crossing is located after the loop, for all copies together
                     c = np.flatnonzero(cross)
@@ -264,7 +276,8 @@ def solve_many(fun, y0, t_end: float, rtol: float = 1e-10, atol: float = 1e-12, 
         active[small] = False
     if pending:
         cat = [np.concatenate(x, axis=-1) for x in zip(*pending)]
-        ci, tc, yc, fc = cat[0], *_locate(fun, margin, *cat[1:])
+        ci = cat[0]
+        tc, yc, fc = _locate(on(fun, ci), on(margin, ci), *cat[1:])
         t[ci], y[:, ci], f[:, ci] = tc, yc, fc
         steps[ci] += 1
         log_i.append(ci)
@@ -286,19 +299,22 @@ def solve_many(fun, y0, t_end: float, rtol: float = 1e-10, atol: float = 1e-12, 
 def hermite(t, y, f, max_gap: float):
     """Points along a solution for drawing: cubic Hermite between accepted steps (values and slopes exact
     at the steps, error O(h^4) between), subdivided so that consecutive points are at most ``max_gap``
-    apart in the state space. Returns (t, y) with every accepted step among the points."""
+    apart in the state space. Returns (t, y) with every accepted step among the points.
+
+    All segments at once: segment k gets m_k = ceil(|y_{k+1} - y_k| / max_gap) points at s = 1/m_k, ..., 1
+    (the same arithmetic, element by element, as a loop over the segments)."""
     if t.size < 2:
         return t.copy(), y.copy()
-    ts, ys = [t[:1]], [y[:, :1]]
-    for k in range(t.size - 1):
-        h = t[k + 1] - t[k]
-        m = max(1, int(np.ceil(np.linalg.norm(y[:, k + 1] - y[:, k]) / max_gap)))
-        s = np.arange(1, m + 1) / m
-        h00, h10 = 2 * s ** 3 - 3 * s ** 2 + 1, s ** 3 - 2 * s ** 2 + s
-        h01, h11 = -2 * s ** 3 + 3 * s ** 2, s ** 3 - s ** 2
-        seg = (np.outer(y[:, k], h00) + np.outer(f[:, k], h10 * h) + np.outer(y[:, k + 1], h01)
-               + np.outer(f[:, k + 1], h11 * h))
-        seg[:, -1] = y[:, k + 1]
-        ts.append(t[k] + s * h)
-        ys.append(seg)
-    return np.concatenate(ts), np.concatenate(ys, axis=1)
+    dist = np.array([np.linalg.norm(y[:, k + 1] - y[:, k]) for k in range(t.size - 1)])
+    m = np.maximum(1, np.ceil(dist / max_gap).astype(int))
+    seg = np.repeat(np.arange(t.size - 1), m)  # the segment of each new point
+    ends = np.cumsum(m)
+    j = np.arange(seg.size) - np.repeat(ends - m, m) + 1  # 1..m_k within its segment
+    s = j / m[seg]
+    h = (t[1:] - t[:-1])[seg]
+    h00, h10 = 2 * s ** 3 - 3 * s ** 2 + 1, s ** 3 - 2 * s ** 2 + s
+    h01, h11 = -2 * s ** 3 + 3 * s ** 2, s ** 3 - s ** 2
+    y0, y1, f0, f1 = y[:, seg], y[:, seg + 1], f[:, seg], f[:, seg + 1]
+    pts = y0 * h00 + f0 * (h10 * h) + y1 * h01 + f1 * (h11 * h)
+    pts[:, ends - 1] = y[:, 1:]  # each segment ends exactly on its step
+    return np.concatenate([t[:1], t[seg] + s * h]), np.concatenate([y[:, :1], pts], axis=1)

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..analysis.basins import basins_at_pitches, launch_grid
 from ..analysis.equilibria import equilibria
-from ..analysis.manifolds import saddle_manifolds
+from ..analysis.manifolds import saddle_manifolds_at_pitches
 from ..analysis.phaseplane import check_box, out_of_data
 from ..analysis.vpd import BOX, box_for, launch_velocities
 from ..runtime.system import GlideSystem
@@ -181,10 +181,10 @@ def pitch_frames(coeffs, diagram, paper_pitches=(), progress=None, box=None, pit
     paths = _frame_paths(coeffs, rad, box)
     vx, vz = launch_grid(BASIN_VX, BASIN_VZ)
     bas = basins_at_pitches(coeffs, rad, vx, vz)
+    manifolds = saddle_manifolds_at_pitches(coeffs, rad, box)  # all frames' branches together
     frames = []
-    for p, r, pth, b in zip(pitches, rad, paths, bas):
+    for p, r, pth, b, sads in zip(pitches, rad, paths, bas, manifolds):
         eqs = equilibria(coeffs, r)
-        sads = saddle_manifolds(coeffs, r, box=box)
         fr = b.fractions()
         basin = {"n_launches": int(b.outcome.size),
                  "attractors": [{"type": e.type, "gamma_deg": e.gamma * DEG, "fraction": fr[f"equilibrium_{k}"]}
