@@ -21,7 +21,8 @@ REPO = PKG.parent
 SHARED = REPO.parent / "shared" / "data"
 
 #: rank of each layer: a module may import only modules of its own rank or below
-RANKS = {"errors": 0, "checks": 0, "scaling": 0, "io": 0, "runtime": 0, "integrate": 1, "aero": 1, "species": 2,
+RANKS = {"errors": 0, "checks": 0, "scaling": 0, "io": 0, "runtime": 0, "integrate": 1, "kernels": 1, "aero": 1,
+         "species": 2,
          "simulation": 3, "trajectories": 3, "analysis": 4, "fmu": 5, "scenarios": 5, "ssp": 5,
          "modelica": 5, "design": 6,
          "report": 6, "cli": 7}
@@ -103,6 +104,21 @@ def test_every_integration_goes_through_the_integration_layer():
                          for p in users), users
 
 
+def test_every_subpackage_and_its_sources_go_into_the_wheel():
+    """pyproject lists the packages by name (templates/ and fmu_src/ are mapped into glidecore): a new subpackage
+    missing from the list would import here, in the source tree, and be missing from every installed glide."""
+    import tomllib
+
+    conf = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]
+    listed = set(conf["packages"])
+    found = {"glidecore." + ".".join(p.parent.relative_to(PKG).parts) if p.parent != PKG else "glidecore"
+             for p in PKG.rglob("__init__.py") if "__pycache__" not in p.parts and p.parent.name != "data"}
+    found = {f for f in found if not f.startswith(("glidecore.templates", "glidecore.fmu_src"))}
+    assert found <= listed, f"packages missing from pyproject.toml: {sorted(found - listed)}"
+    # the C sources of the kernels travel with them
+    assert "*.c" in conf["package-data"]["glidecore.kernels"]
+
+
 def test_system_module_runs_without_glidecore(tmp_path):
     """An FMU carries a copy of the runtime package: it must import with numpy alone, outside glidecore."""
     shutil.copytree(PKG / "runtime", tmp_path / "rt_copy", ignore=shutil.ignore_patterns("__pycache__"))
@@ -180,6 +196,7 @@ def test_json_and_reports_name_no_absolute_path(cli, tmp_path):
     assert "glider.csv" in (out / "glider.html").read_text()
 
 
+@pytest.mark.slow
 def test_plotting_leaves_matplotlib_alone():
     code = ("import sys, matplotlib\n"
             "before = dict.__getitem__(matplotlib.rcParams, 'backend')  # without resolving it\n"
