@@ -67,7 +67,9 @@ from ..errors import ParameterError
 from ..io.limits import check_size
 from ..scaling import RHO_AIR, G, Scales
 from ..species import coefficients_of, species_name
+from .. import kernels
 from ..runtime.system import GlideSystem, glide_angle
+from ..runtime.tables import CoefficientTables
 
 DEG = 180.0 / math.pi
 #: spacing of the pitch spline's knots (s): 4 knots per second resolve pitch changes of up to ~1 Hz,
@@ -548,12 +550,24 @@ class _Drive:
     def run(self, pitch: _Pitch, c, p_launch, sens: bool = True):
         """States (n, 4) at the sample times and, with ``sens``, their derivatives (n, 4, P)."""
         th = [pitch.values(c, ts) for ts in self.t_stage]
-        th1, th2, th3 = (a.tolist() for a in th)
-        acc = self.system.accelerations
-        hs = self.h.tolist()
         x, z, vx, vz = (float(v) for v in self.launch)
         if self.fit_launch:
             vx, vz = float(p_launch[0]), float(p_launch[1])
+        compiled = None
+        if isinstance(self.system.coefficients, CoefficientTables):  # the same loop in C (glidecore.kernels)
+            compiled = kernels.drive_rk4(self.system.coefficients, self.system.units == "rescaled", self.system.k,
+                                         self.system.g, self.h, th[0], th[1], th[2], (x, z, vx, vz))
+        if compiled is not None:
+            Y, V = compiled
+        else:
+            Y, V = self._run_python(th, x, z, vx, vz)
+        return self._sensitivities(pitch, th, Y, V, sens)
+
+    def _run_python(self, th, x, z, vx, vz):
+        """The RK4 loop on Python floats (what the compiled kernel does, operation for operation)."""
+        th1, th2, th3 = (a.tolist() for a in th)
+        acc = self.system.accelerations
+        hs = self.h.tolist()
         K = len(hs)
         Y = np.empty((K + 1, 4))
         Y[0] = (x, z, vx, vz)
@@ -576,6 +590,10 @@ class _Drive:
             vx += h6 * (a1x + 2 * a2x + 2 * a3x + a4x)
             vz += h6 * (a1z + 2 * a2z + 2 * a3z + a4z)
             Y[k + 1] = (x, z, vx, vz)
+        return Y, V
+
+    def _sensitivities(self, pitch, th, Y, V, sens):
+        K = self.h.size
         if not (np.all(np.isfinite(Y))):
             raise ParameterError("the glide could not be integrated (the state is no longer finite)")
         states = Y[self.samples]

@@ -1,0 +1,50 @@
+/* glide's compiled kernels: hot loops of the library in C, on the model of the native FMUs (glide_core.h, with
+ * the species' tables in a generated glide_model.h). Each kernel performs the operations of its Python loop in
+ * the same order (the build forbids contracting a * b + c into one fused operation), so both give the same
+ * numbers; glidecore/kernels/__init__.py builds, caches and calls them. */
+#include "glide_core.h"
+
+/* A state whose glide_k is exactly k (rho S / (2 m) in 1/m) and whose gravity is g: k = (k * 1 * 1 / (2 * 0.5)) / 1 */
+static glide_state glide_kernel_state(int rescaled, double k, double g)
+{
+    glide_state s;
+    memset(&s, 0, sizeof s);
+    s.rescaled = rescaled;
+    s.rho = k;
+    s.chord = 1.0;
+    s.area = 1.0;
+    s.mass = 0.5;
+    s.g = g;
+    return s;
+}
+
+/* glidecore.analysis.pitch_history._Drive.run: classical RK4 over K steps h[i] with the stage pitches th1[i],
+ * th2[i] (both middle stages) and th3[i] (rad), CL and CD held past the data range. y0: x, z, vx, vz.
+ * Y (K + 1, 4): the states; V (4, 2, K): the stage velocities (vx, vz) of every step. */
+void glide_drive_rk4(int rescaled, double k, double g, int K, const double *h, const double *th1,
+                     const double *th2, const double *th3, const double *y0, double *Y, double *V)
+{
+    glide_state s = glide_kernel_state(rescaled, k, g);
+    double x = y0[0], z = y0[1], vx = y0[2], vz = y0[3];
+    int i;
+    Y[0] = x; Y[1] = z; Y[2] = vx; Y[3] = vz;
+    for (i = 0; i < K; i++) {
+        double hh = h[i], h2 = 0.5 * hh, h6;
+        double a1x, a1z, a2x, a2z, a3x, a3z, a4x, a4z, v2x, v2z, v3x, v3z, v4x, v4z;
+        glide_accelerations(&s, vx, vz, th1[i], &a1x, &a1z);
+        v2x = vx + h2 * a1x; v2z = vz + h2 * a1z;
+        glide_accelerations(&s, v2x, v2z, th2[i], &a2x, &a2z);
+        v3x = vx + h2 * a2x; v3z = vz + h2 * a2z;
+        glide_accelerations(&s, v3x, v3z, th2[i], &a3x, &a3z);
+        v4x = vx + hh * a3x; v4z = vz + hh * a3z;
+        glide_accelerations(&s, v4x, v4z, th3[i], &a4x, &a4z);
+        V[0 * K + i] = vx;  V[1 * K + i] = vz;  V[2 * K + i] = v2x; V[3 * K + i] = v2z;
+        V[4 * K + i] = v3x; V[5 * K + i] = v3z; V[6 * K + i] = v4x; V[7 * K + i] = v4z;
+        h6 = hh / 6.0;
+        x += h6 * (vx + 2 * v2x + 2 * v3x + v4x);
+        z += h6 * (vz + 2 * v2z + 2 * v3z + v4z);
+        vx += h6 * (a1x + 2 * a2x + 2 * a3x + a4x);
+        vz += h6 * (a1z + 2 * a2z + 2 * a3z + a4z);
+        Y[4 * (i + 1) + 0] = x; Y[4 * (i + 1) + 1] = z; Y[4 * (i + 1) + 2] = vx; Y[4 * (i + 1) + 3] = vz;
+    }
+}

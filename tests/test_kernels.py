@@ -1,0 +1,119 @@
+"""The compiled kernels (glidecore.kernels): the same numbers as their Python loops, bit for bit, a cache that
+verifies what it returns, and the Python loops when there is no compiler."""
+
+import logging
+
+import numpy as np
+import pytest
+
+from glidecore import kernels
+from glidecore.analysis import pitch_history as ph
+from glidecore.runtime.system import GlideSystem
+from glidecore.scaling import Scales
+from glidecore.species import coefficients_of
+
+
+@pytest.fixture
+def fresh(monkeypatch, tmp_path):
+    """An empty kernel cache and no library remembered by this process."""
+    monkeypatch.setenv("GLIDE_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr(kernels, "_loaded", {})
+    monkeypatch.setattr(kernels, "_of_tables", kernels.weakref.WeakKeyDictionary())
+    monkeypatch.setattr(kernels, "_said", set())
+    return tmp_path / "cache" / "kernels"
+
+
+def _drive(sid="kinematic_squirrel"):
+    """A pitch-history drive of a 1.6 s glide sampled at 125 Hz whose pitch is a spline through wild values (the
+    glide leaves the data range, where CL and CD are held)."""
+    system = GlideSystem(ph.hold_model(coefficients_of(sid)), "physical",
+                         Scales.from_mass_area(0.2, 0.15, 0.03, 1.2, 9.81))
+    tau = np.arange(201) * 0.008
+    spline = ph.PitchSpline.uniform(tau[-1], 0.25)
+    c = np.radians(np.linspace(-12.0, 25.0, spline.coefficients.size)) * np.cos(np.arange(spline.coefficients.size))
+    return ph._Drive(system, tau, (0.0, 10.0, 7.5, -1.2), True), ph._Pitch("spline", spline), c
+
+
+def test_the_drive_kernel_is_the_python_loop_bit_for_bit(fresh, monkeypatch):
+    drive, pitch, c = _drive()
+    launch = (7.6, -1.1)
+    on = drive.run(pitch, c, launch)
+    assert any(p.name.endswith(".so") for p in fresh.iterdir())  # the kernel ran
+    monkeypatch.setenv("GLIDE_KERNELS", "0")
+    off = drive.run(pitch, c, launch)
+    assert np.array_equal(on[0], off[0]) and np.array_equal(on[1], off[1])
+    gamma = -np.arctan2(off[0][:, 3], off[0][:, 2])
+    lo, hi = drive.system.alpha_range
+    alpha = gamma + pitch.values(c, drive.tau)
+    assert np.any((alpha < lo) | (alpha > hi))  # the glide leaves the data range (CL, CD held), and returns
+    assert np.any((alpha > lo) & (alpha < hi))
+    # the kernel's own output: the stage velocities of every step
+    monkeypatch.delenv("GLIDE_KERNELS")
+    th_st = [pitch.values(c, ts) for ts in drive.t_stage]
+    Y, V = kernels.drive_rk4(drive.system.coefficients, False, drive.system.k, drive.system.g, drive.h, *th_st,
+                             (0.0, 10.0, 7.6, -1.1))
+    Yp, Vp = drive._run_python(th_st, 0.0, 10.0, 7.6, -1.1)
+    assert np.array_equal(Y, Yp) and np.array_equal(V, Vp)
+
+
+def test_a_pitch_history_is_the_same_with_and_without_kernels(fresh, monkeypatch):
+    traj = ph.synthetic_glide(lambda t: np.radians(3.0) * np.sin(np.pi * t), duration=1.2, factor=1.0, seed=3)
+    a = ph.pitch_history(traj).as_dict()
+    monkeypatch.setenv("GLIDE_KERNELS", "0")
+    b = ph.pitch_history(traj).as_dict()
+    a["method"].pop("seconds", None)
+    b["method"].pop("seconds", None)
+    assert a == b
+
+
+def test_without_a_compiler_the_python_loop_runs_and_says_so_once(fresh, monkeypatch, caplog):
+    monkeypatch.setenv("CC", "")
+    monkeypatch.setenv("PATH", str(fresh))  # no cc, no gcc
+    drive, pitch, c = _drive()
+    with caplog.at_level(logging.INFO, logger="glidecore.kernels"):
+        a = drive.run(pitch, c, (7.6, -1.1))
+        drive.run(pitch, c, (7.6, -1.1))
+    said = [r.getMessage() for r in caplog.records if r.name == "glidecore.kernels"]
+    assert len(said) == 1 and said[0].startswith("no C compiler") and "same numbers" in said[0]
+    assert not fresh.exists()
+    monkeypatch.undo()
+    assert np.array_equal(a[0], _drive()[0].run(pitch, c, (7.6, -1.1))[0])
+
+
+def test_a_compiler_that_fails_is_one_line_and_the_python_loop(fresh, monkeypatch, caplog, tmp_path):
+    bad = tmp_path / "cc"
+    bad.write_text("#!/bin/sh\necho 'broken compiler' >&2\nexit 1\n")
+    bad.chmod(0o755)
+    monkeypatch.setenv("CC", str(bad))
+    drive, pitch, c = _drive()
+    with caplog.at_level(logging.INFO, logger="glidecore.kernels"):
+        assert kernels.library(drive.system.coefficients) is None
+        drive.run(pitch, c, (7.6, -1.1))
+    said = [r.getMessage() for r in caplog.records if r.name == "glidecore.kernels"]
+    assert len(said) == 1 and "broken compiler" in said[0] and "Python" in said[0]
+
+
+def test_the_cached_library_is_verified_and_rebuilt_when_corrupt(fresh, monkeypatch, caplog):
+    tables = ph.hold_model(coefficients_of("snake"))
+    assert kernels.library(tables) is not None
+    (so,) = [p for p in fresh.iterdir() if p.suffix == ".so"]
+    assert (fresh / (so.name + ".sha256")).is_file()
+    data = so.read_bytes()
+    so.unlink()  # (a new file: this process has the library mapped)
+    so.write_bytes(data[:100])  # truncated (an interrupted write, a full disk)
+    monkeypatch.setattr(kernels, "_loaded", {})
+    monkeypatch.setattr(kernels, "_of_tables", kernels.weakref.WeakKeyDictionary())
+    with caplog.at_level(logging.WARNING):
+        lib = kernels.library(ph.hold_model(coefficients_of("snake")))
+    assert lib is not None and so.stat().st_size > 1000
+    assert any("rebuil" in r.getMessage() or "corrupt" in r.getMessage() or "seal" in r.getMessage()
+               for r in caplog.records), [r.getMessage() for r in caplog.records]
+
+
+def test_the_generated_header_holds_the_tables_exactly():
+    tables = ph.hold_model(coefficients_of("snake"))
+    text = kernels.model_header(tables)
+    for name, pw in (("lift", tables.lift), ("drag", tables.drag)):
+        body = text.split(f"glide_{name}_breaks[")[1].split("};")[0].split("{")[1]
+        assert [float(v) for v in body.replace("\n", " ").split(",")] == list(pw.breaks)
+    assert f"#define GLIDE_ALPHA_MIN {tables.alpha_min!r}" in text
