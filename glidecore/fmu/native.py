@@ -9,12 +9,14 @@ It holds:
   polynomials of :mod:`glidecore.runtime.tables`: breakpoints and coefficients, evaluated in C by binary
   search and Horner's rule), the valid range, the defaults, the GUID and the value references (the order
   of :data:`glidecore.fmu.spec.VARIABLES`, as in the Python FMU, then der(x), der(z), der(vx), der(vz));
-* ``sources/glide_core.h``, ``glide_values.h`` and ``fmi2_glide.c`` or ``fmi3_glide.c`` (from
-  ``fmu_src/native/``): the model, the variables by value reference, a C port of ``glidecore/runtime/core.py`` and
-  ``glidecore/runtime/stepping.py`` operation for operation, and
-  the FMI 2 or FMI 3 C API written for glide; with the FMI headers (from fmpy's ``c-code`` folder, the
+* ``sources/glide_core.h``, ``glide_values.h``, ``glide_instance.h`` and ``fmi2_glide.c`` or ``fmi3_glide.c``
+  (from ``fmu_src/native/``): the model, a C port of ``glidecore/runtime/core.py`` and
+  ``glidecore/runtime/stepping.py`` operation for operation; the variables by value reference; the instance
+  (modes, logging, values, FMU states) shared by both APIs; and the FMI 2 or FMI 3 C API written for glide
+  (its signatures and the glue to the instance); with the FMI headers (from fmpy's ``c-code`` folder, the
   standard's release headers), so that any tool can compile the FMU from ``sources/`` (FMI 2
-  ``<SourceFiles>`` in the modelDescription, FMI 3 ``sources/buildDescription.xml``);
+  ``<SourceFiles>`` in the modelDescription, FMI 3 ``sources/buildDescription.xml``: the one source file,
+  ``fmi<n>_glide.c``, which includes the headers from ``sources/``);
 * ``modelDescription.xml`` with the variables, units and display units of the Python FMU, the model
   structure (outputs, derivatives, initial unknowns) and three event indicators (the ground, both ends
   of the data range); FMI 3 with the value references of the Python-based FMI 3 FMU.
@@ -320,7 +322,7 @@ def build_native_fmu(species, fmi: int = 2, out_dir=".", data_dir=None, override
         src = tmp / "sources"
         src.mkdir()
         (src / "glide_model.h").write_text(model_header(spec, model_id, token, fmi), encoding="utf-8")
-        for name in ("glide_core.h", "glide_values.h", f"fmi{fmi}_glide.c"):
+        for name in ("glide_core.h", "glide_values.h", "glide_instance.h", f"fmi{fmi}_glide.c"):
             shutil.copyfile(native_dir() / name, src / name)
         for h in HEADERS[fmi]:
             shutil.copyfile(include / h, src / h)
