@@ -19,9 +19,9 @@ report: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q $(PYTEST_ARGS)
 
-# the quick loop while working: everything but the slow and wheel tests
+# the quick loop while working: everything but the slow and wheel tests, in one process per core (pytest-xdist)
 check: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not slow and not wheel" $(PYTEST_ARGS)
+	$(BIN)/python -m pytest -q -n auto -m "not slow and not wheel" $(PYTEST_ARGS)
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks.run

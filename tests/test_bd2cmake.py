@@ -56,6 +56,7 @@ def rebuilt(tmp_path_factory):
     return {"original": original, "rebuilt": fmu, "tree": tree}
 
 
+@pytest.mark.slow
 def test_the_build_description_declares_libm_and_the_generated_build_links_it(rebuilt):
     tree = rebuilt["tree"]
     bd = (tree / "sources" / "buildDescription.xml").read_text()

@@ -15,6 +15,7 @@ COMMANDS = ("species", "coefficients", "simulate", "kinematics", "report", "equi
             "linearize", "orbits", "basins", "manifolds", "uncertainty")
 
 
+@pytest.mark.slow
 def test_entry_point_help_and_version(run_cli):
     # the real entry point, in a subprocess: help, version, and an error's exit status
     r = run_cli("--help")

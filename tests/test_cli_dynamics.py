@@ -43,6 +43,7 @@ def test_linearize_json(cli):
     assert d["max_pole_rel_error"] <= 1e-8 and d["max_gain_rel_error"] <= 1e-6
 
 
+@pytest.mark.slow
 def test_orbits_json(cli):
     r = cli("orbits", "sugar_glider", "--json")
     assert r.returncode == 0, r.stderr

@@ -344,6 +344,7 @@ def test_output_folder_of_someone_else_is_refused(glide, tmp_path):
 
 
 # --- robustness, the switch, the command line ---------------------------------------------------------------
+@pytest.mark.slow
 def test_robustness_frequencies(squirrel):
     from glidecore.design.verify import robustness, smooth_noise
 
@@ -359,6 +360,7 @@ def test_robustness_frequencies(squirrel):
     assert lo < 20.0 < hi and hi - lo < 1.0
 
 
+@pytest.mark.slow
 def test_switch_scenario_on_the_native_fmu_in_fmpy_and_libcosim(squirrel, tmp_path):
     from glidecore.design.switch import run_switch, scenario_text, states
     from glidecore.scenarios.spec import parse_scenario
@@ -390,6 +392,7 @@ def test_examples_are_listed(glide):
     assert r.returncode == 2 and "--workers" in r.stderr
 
 
+@pytest.mark.slow
 def test_design_without_out_writes_nothing(glide, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     r = glide("design", "snake_takeoff", "--serial", "--starts", "1", "--skip", "robustness", "--json")
@@ -460,6 +463,7 @@ def test_examples_from_the_wheel(tmp_path):
     assert p.stdout.split() == ["snake_takeoff", "met", "squirrel_switch", "met"]
 
 
+@pytest.mark.slow
 def test_dask_gives_the_serial_result():
     spec = example("snake_takeoff")
     P = prepare(spec)
@@ -509,6 +513,7 @@ def test_each_kind_of_target_is_designed_and_verified(kind):
         assert sol.best.x[2 * sol.problem.n + sol.problem.extras.index(m)] > 0.5
 
 
+@pytest.mark.slow
 def test_the_actuation_objective_narrows_the_window():
     spec = example("squirrel_switch")
     text = spec.text.replace("[solve]", '[objective]\nkind = "actuation"\nmin_width_deg = 0.5\n\n[solve]')

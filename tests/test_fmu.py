@@ -36,6 +36,7 @@ def _rel(a, b):
     return np.max(np.abs(np.asarray(a) - np.asarray(b)) / np.maximum(np.abs(np.asarray(b)), 1.0))
 
 
+@pytest.mark.slow
 def test_every_species_builds_and_validates_clean(tmp_path, cli):
     paths = build_all(out_dir=tmp_path)
     assert len(paths) == 2 * len(g.species_ids())

@@ -390,6 +390,7 @@ def child(kind, fmu_paths) -> dict:
 
 
 @pytest.mark.parametrize("kind", KINDS)
+@pytest.mark.slow
 def test_unknown_value_references_are_refused_without_a_crash(fmu_paths, kind):
     d = child(kind, fmu_paths)["vr"]
     refused = _refused(kind)

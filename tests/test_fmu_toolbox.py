@@ -71,6 +71,7 @@ def _assert_compliant(r, fmi: int, what):
 
 @pytest.mark.parametrize("species", ["snake", "user"])
 @pytest.mark.parametrize("kind", ["py2", "py3", "nat2", "nat3"])
+@pytest.mark.slow
 def test_fmutool_check_finds_every_fmu_compliant(kind, species, user_species):
     path = _fmu(kind, user_species if species == "user" else species)
     _assert_compliant(_tool("fmutool", "-input", path, "-check"), int(kind[-1]), (kind, species))
@@ -144,12 +145,14 @@ def closed_loop(tmp_path_factory):
             "gv": gv, "cv": cv, "containers": containers, "logs": logs}
 
 
+@pytest.mark.slow
 def test_fmutool_check_finds_the_controller_and_the_containers_compliant(closed_loop):
     _assert_compliant(_tool("fmutool", "-input", closed_loop["controller"], "-check"), 2, "controller")
     for fmi, path in closed_loop["containers"].items():
         _assert_compliant(_tool("fmutool", "-input", path, "-check"), fmi, f"container FMI {fmi}")
 
 
+@pytest.mark.slow
 def test_container_of_glider_and_controller_equals_the_closed_loop_scenario(closed_loop):
     sc, design = closed_loop["scenario"], closed_loop["design"]
     arg = json.dumps({"glider": str(closed_loop["glider"]), "controller": str(closed_loop["controller"]),

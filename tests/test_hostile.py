@@ -326,6 +326,7 @@ def test_size_limits_refuse_and_force_lifts(monkeypatch):
     assert check_size("things", 1000, 100) == 1000
 
 
+@pytest.mark.slow
 def test_force_lifts_the_table_limit(cli, tmp_path):
     (tmp_path / "t.csv").write_text(GOOD_TABLE)
     r = cli("coefficients", tmp_path / "t.csv", "--step", "0.00005", "--csv", "--force")
@@ -334,6 +335,7 @@ def test_force_lifts_the_table_limit(cli, tmp_path):
 
 # --- caches verify what they return -----------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_a_truncated_cached_fmu_is_rebuilt_with_one_warning(caplog):
     from glidecore.fmu.build import cached_fmu
     from glidecore.fmu.native import cached_native_fmu
@@ -382,6 +384,7 @@ def test_a_corrupt_cached_page_is_computed_again(tmp_path, caplog):
 
 # --- the real process: a full disk, Ctrl-C, one-line warnings -------------------------------------------
 
+@pytest.mark.slow
 def test_output_to_a_full_disk_is_one_line(run_cli):
     with open("/dev/full", "w") as full:
         for args in (["equilibria", "snake", "--pitch", "0", "--json"], ["coefficients", "snake", "--csv"]):
@@ -391,6 +394,7 @@ def test_output_to_a_full_disk_is_one_line(run_cli):
             assert p.stderr.strip() == "glide: error: cannot write the output: No space left on device"
 
 
+@pytest.mark.slow
 def test_angles_in_radians_get_a_hint(run_cli, tmp_path):
     a = np.linspace(-0.17, 1.0, 12)
     (tmp_path / "rad.csv").write_text("alpha_deg,cl,cd\n" + "".join(f"{x:.5f},{0.5 + x:.4f},{0.3 + x * x:.4f}\n"

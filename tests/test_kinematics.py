@@ -146,6 +146,7 @@ def test_trial_velocity_in_rescaled_units(data_dir):
     assert 0.3 < np.median(np.hypot(vx, vz)) < 1.5  # rescaled speeds of order one
 
 
+@pytest.mark.slow
 def test_kinematics_cli_json(run_cli):
     import json
 

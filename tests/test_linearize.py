@@ -11,7 +11,12 @@ from glidecore.analysis.linearize import _pair_error, glide_iosys, linearize_acc
 from glidecore.runtime.system import cartesian_jacobian, cartesian_pitch_derivative
 
 
-@pytest.mark.parametrize("sid", ALL_SPECIES)
+#: the species make check linearises (a saddle and a node, a species with Hopf points, a filmed trial); make test all
+QUICK_SPECIES = ("snake", "sugar_glider", "squirrel_trial_54")
+
+
+@pytest.mark.parametrize("sid", [s if s in QUICK_SPECIES else pytest.param(s, marks=pytest.mark.slow)
+                                 for s in ALL_SPECIES])
 def test_poles_and_gain_match_the_analytic_formulas(sid):
     chk = verify_linearization(model(sid), n=600)
     assert chk.n_equilibria >= 500

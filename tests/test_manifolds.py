@@ -139,6 +139,7 @@ def test_integrate_many_bad_input():
         integrate_many(c, [1.0], [0.0], 0.0, dt=-1)
 
 
+@pytest.mark.slow
 def test_basins_of_the_squirrel_at_zero_pitch():
     c = model("squirrel")
     b = basins(c, 0.0)

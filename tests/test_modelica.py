@@ -256,6 +256,7 @@ def test_package_text_structure_units_and_no_msl(packages):
     assert "Holden et al. 2014" in info and "Yeaton" in info and "der(vx) = -v (CL vz + CD vx)" in info
 
 
+@pytest.mark.slow
 def test_tables_are_the_native_fmus_exactly(packages, tmp_path):
     """The Lift and Drag blocks as CasADi evaluates them (pymoca) equal the tables the FMU evaluates, bit for
     bit, at 20000 angles inside and outside the data range and at every breakpoint."""
@@ -278,6 +279,7 @@ def test_tables_are_the_native_fmus_exactly(packages, tmp_path):
             assert np.array_equal(got, want), (species, block, np.max(np.abs(got - want)))
 
 
+@pytest.mark.slow
 def test_glider_equations_equal_the_native_fmus(tmp_path):
     """At random states and pitches (also outside the data range), the derivatives and outputs of the
     Glider as pymoca compiles it equal the native FMU's (model exchange): the same model, operation for
@@ -331,6 +333,7 @@ def test_snake_glide_pymoca_agrees_with_the_native_fmu(packages):
     assert max(err.values()) <= RTOL_AGREE, err
 
 
+@pytest.mark.slow
 def test_snake_glide_modelica_package_agrees_with_the_native_fmu(packages, modelica_py):
     from glidecore.modelica.compilers import simulate_modelica
 
@@ -391,6 +394,7 @@ def test_closed_loop_pymoca_agrees_with_the_native_fmu(packages, closed_loop):
     _check_loop(got, ref)
 
 
+@pytest.mark.slow
 def test_closed_loop_modelica_package_agrees_with_the_native_fmu(packages, closed_loop, modelica_py):
     from glidecore.modelica.compilers import simulate_modelica
 
@@ -400,6 +404,7 @@ def test_closed_loop_modelica_package_agrees_with_the_native_fmu(packages, close
     _check_loop(got, ref)
 
 
+@pytest.mark.slow
 def test_functions_are_exact_in_the_modelica_package(packages, modelica_py, tmp_path):
     """The functions CL, CD, dCL, dCD, d2CL, d2CD and glideAngle, evaluated by the modelica package along
     time = the argument, equal glide's tables (and atan2) at 400 points."""
@@ -484,6 +489,7 @@ def test_hostile_species_text_only_inside_escaped_strings(hostile_package):
     assert np.isfinite(r["glider.gamma"]).all() and r["glider.gamma"][-1] != r["glider.gamma"][0]
 
 
+@pytest.mark.slow
 def test_hostile_species_compiles_in_the_modelica_package(hostile_package, modelica_py):
     from glidecore.modelica.compilers import simulate_modelica
 

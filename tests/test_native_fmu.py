@@ -53,6 +53,7 @@ def _library(fmu: Path, tmp: Path) -> Path:
     return tmp / name
 
 
+@pytest.mark.slow
 def test_native_fmus_validate_and_carry_their_sources(native_both):
     for (sid, v), path in native_both.items():
         assert validate_fmu(str(path)) == [], (sid, v)
@@ -69,6 +70,7 @@ def test_native_fmus_validate_and_carry_their_sources(native_both):
         assert not any(n.endswith(".py") for n in names)
 
 
+@pytest.mark.slow
 def test_every_species_builds_native_fmus(tmp_path):
     from glidecore.species import REGISTRY
 
@@ -76,6 +78,7 @@ def test_every_species_builds_native_fmus(tmp_path):
         assert validate_fmu(str(build_native_fmu(sid, 3, out_dir=tmp_path, windows=False))) == [], sid
 
 
+@pytest.mark.slow
 def test_the_sources_compile_standalone_with_strict_flags(native_both, tmp_path):
     """A tool that compiles the FMU from sources/ alone (its own headers) with -std=c99 -Wall -Wextra -Werror."""
     cc = shutil.which("cc") or shutil.which("gcc")
@@ -91,6 +94,7 @@ def test_the_sources_compile_standalone_with_strict_flags(native_both, tmp_path)
 
 @pytest.mark.skipif(shutil.which("x86_64-w64-mingw32-gcc") is None,
                     reason="no mingw-w64 (apt-get install gcc-mingw-w64-x86-64)")
+@pytest.mark.slow
 def test_win64_cross_build_exports_the_fmi_functions(tmp_path):
     for v, folder, sym in ((2, "win64", "fmi2DoStep"), (3, "x86_64-windows", "fmi3InstantiateCoSimulation")):
         path = build_native_fmu("snake", v, out_dir=tmp_path, windows=True)
@@ -268,6 +272,7 @@ def test_pitch_beyond_90_deg_is_refused(native):
         assert any(s == "error" and "beyond +-90 deg" in m for s, m in f.messages)
 
 
+@pytest.mark.slow
 def test_cli_builds_native_fmus(cli, tmp_path):
     import json
 

@@ -23,6 +23,7 @@ def _independent_return_error(c, o):
     return np.abs(sol.y[:, -1] - o.x0).max()
 
 
+@pytest.mark.slow
 def test_stable_branch_joins_the_hopf_points_at_5_6_and_6_2_deg(kinematic):
     c, hopf, br = kinematic
     assert br.end.startswith("amplitude returned to zero")
@@ -32,12 +33,14 @@ def test_stable_branch_joins_the_hopf_points_at_5_6_and_6_2_deg(kinematic):
     assert all(hopf[1].pitch - 1e-9 <= o.pitch <= hopf[2].pitch + 1e-9 for o in br.orbits)
 
 
+@pytest.mark.slow
 def test_orbits_are_periodic_under_an_independent_integrator(kinematic):
     c, hopf, br = kinematic
     for o in br.orbits[:: max(1, len(br.orbits) // 5)]:
         assert _independent_return_error(c, o) < 1e-8
 
 
+@pytest.mark.slow
 def test_floquet_multiplier_is_the_exponential_of_the_trace_integral(kinematic):
     c, hopf, br = kinematic
     for o in br.orbits[1::4]:
@@ -71,6 +74,7 @@ def test_first_orbit_matches_the_hopf_prediction(sid):
         assert o.stable == (h.criticality == "supercritical")
 
 
+@pytest.mark.slow
 def test_sugar_glider_unstable_cycle_below_its_subcritical_hopf_point():
     c = model("sugar_glider")
     (h,) = critical_points(c).hopf

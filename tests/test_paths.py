@@ -53,6 +53,7 @@ def test_a_margin_stops_each_copy_on_its_edge():
 
 
 @pytest.mark.parametrize("sid, deg", [("snake", 5), ("squirrel", 0), ("sugar_glider", 10), ("kinematic_squirrel", 0)])
+@pytest.mark.slow
 def test_paths_equal_an_independent_integration_and_end_on_their_edges(sid, deg):
     c = g.get_species(sid).coefficients()
     pitch = math.radians(deg)

@@ -141,6 +141,7 @@ RUNS = [(c, f) for c in CASES for f in FACTORS if not (c == "step" and f == 4)]
 
 
 @pytest.mark.parametrize("case,factor", RUNS)
+@pytest.mark.slow
 def test_synthetic_glide_recovers_the_pitch(case, factor, noise):
     h, truth, core = recovered(case, factor, noise)
     err = h.theta - truth
@@ -154,6 +155,7 @@ def test_synthetic_glide_recovers_the_pitch(case, factor, noise):
 
 
 @pytest.mark.parametrize("case", ["constant", "ramp", "sine"])
+@pytest.mark.slow
 def test_error_shrinks_with_the_noise(case, noise):
     """For the smooth truths the error falls with the noise (the step's is its smoothing: the same at every level)."""
     errs = []
@@ -345,6 +347,7 @@ def _parser():
     return p
 
 
+@pytest.mark.slow
 def test_cli_on_a_users_file(tmp_path, capsys, noise):
     tr = ph.synthetic_glide(CASES["ramp"], noise=noise, factor=4, seed=2)
     p = tf.write_trajectory_csv(tmp_path / "my glide.csv", tr)

@@ -64,6 +64,7 @@ def test_exit_without_an_fmu_is_sys_exit():
     assert (r.returncode, r.stdout) == (0, "atexit ran\n")  # a normal exit: Python's atexit handlers run
 
 
+@pytest.mark.slow
 def test_glide_command_exits_with_its_status_after_an_fmu_ran(tmp_path, run_cli):
     r = run_cli("scenarios", "run", "settle_constant", "--host", "fmpy", "--json", "--out", tmp_path,
                 env={"GLIDE_CACHE": str(tmp_path / "cache")})

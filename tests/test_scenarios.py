@@ -45,6 +45,7 @@ def test_scenario(name, host, library_runs):
         assert (library_runs.folder / f).stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_closed_loop_gives_the_same_result_in_libcosim_and_fmpy(fmu_cache, tmp_path):
     sc = LIB["closed_loop_squirrel"]
     runs = {}
@@ -59,6 +60,7 @@ def test_closed_loop_gives_the_same_result_in_libcosim_and_fmpy(fmu_cache, tmp_p
         assert np.max(np.abs(a[k] - b[k])) < 1e-12, k  # the same Jacobi loop: the same numbers
 
 
+@pytest.mark.slow
 def test_crosscheck_files_reproduce_with_fmpy_simulate(tmp_path):
     from glidecore.scenarios.crosscheck import compare, write_crosscheck
 

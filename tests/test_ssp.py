@@ -143,6 +143,7 @@ def test_the_parameter_sets_values_are_the_ones_libcosim_applies(folder):
 
 @pytest.mark.skipif(shutil.which("cc") is None and shutil.which("gcc") is None,
                     reason="no C compiler for the native FMU (apt-get install gcc)")
+@pytest.mark.slow
 def test_the_native_glider_in_an_ssp(folder, snake_ssp):
     path = build_ssp("snake", folder, native=True)
     assert path == folder / "snake_native.ssp"
@@ -175,6 +176,7 @@ def _osp_run(sc, tmp_path) -> dict:
     return run, design
 
 
+@pytest.mark.slow
 def test_closed_loop_ssp_equals_the_osp_closed_loop_run(loop_ssp, tmp_path):
     sc, path = loop_ssp
     info = read_ssp(path)
@@ -194,6 +196,7 @@ def test_closed_loop_ssp_equals_the_osp_closed_loop_run(loop_ssp, tmp_path):
     assert abs(r["gamma"][-1] - design.gamma_ref) < 1e-4 and max(np.abs(r["pitch"])) > 0
 
 
+@pytest.mark.slow
 def test_the_gains_come_from_the_controllers_parameter_set(loop_ssp, tmp_path):
     # a hand-edited gain changes the run: libcosim applies controller.ssv, not the FMU's built-in defaults
     sc, path = loop_ssp

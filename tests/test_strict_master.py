@@ -98,6 +98,7 @@ def _rel(a, b) -> float:
 
 @pytest.mark.parametrize("scenario", sorted(SCENARIOS))
 @pytest.mark.parametrize("kind", list(KINDS))
+@pytest.mark.slow
 def test_strict_master_runs_every_fmu_kind(fmus, kind, scenario):
     r = result(fmus, kind, scenario)
     assert "error" not in r, r["error"]

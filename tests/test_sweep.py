@@ -63,6 +63,7 @@ def test_sweep_file_errors_name_the_entry(tmp_path):
         load_sweep(tmp_path / "none.toml")
 
 
+@pytest.mark.slow
 def test_rows_hold_glide_equilibria_and_the_store_opens_in_one_call(tmp_path):
     from glidecore.analysis.equilibria import equilibria
     from glidecore.species import coefficients_of
@@ -86,6 +87,7 @@ def test_rows_hold_glide_equilibria_and_the_store_opens_in_one_call(tmp_path):
     assert (c["n_folds"] == 0).all() and c["stable_gamma_deg"].nunique() == 2  # one per cl_scale
 
 
+@pytest.mark.slow
 def test_an_interrupted_sweep_keeps_its_finished_tasks_and_a_rerun_computes_only_the_rest(tmp_path, monkeypatch):
     from glidecore.analysis import sweep as sw
 
@@ -107,6 +109,7 @@ def test_an_interrupted_sweep_keeps_its_finished_tasks_and_a_rerun_computes_only
     assert (r["computed"], r["reused"]) == (6, 2)
 
 
+@pytest.mark.slow
 def test_a_user_transform_from_a_python_file(tmp_path):
     f = tmp_path / "curves.py"
     f.write_text("def boost(alpha, cl, cd, value):\n    return cl * (1 + value), cd\n")
@@ -132,6 +135,7 @@ def test_a_user_transform_from_a_python_file(tmp_path):
         open_sweep(tmp_path / "nothing")
 
 
+@pytest.mark.slow
 def test_serial_and_dask_write_the_same_store(tmp_path):
     pytest.importorskip("dask.distributed")
     spec = parse_sweep(SWEEP.replace('["squirrel", "constant"]', '["constant"]'))

@@ -104,6 +104,7 @@ def test_cli_prints_the_estimate_refuses_a_huge_sweep_and_force_lifts_the_limit(
 
 
 # --- 2. timeouts, exceptions, processes that die ---------------------------------------------------------------
+@pytest.mark.slow
 def test_serial_tasks_that_hang_exit_or_raise_fail_alone_and_a_rerun_retries_the_hung_one(cli, tmp_path):
     toml = user_sweep(tmp_path, "[0.0, 1.0, 2.0, 3.0]", timeout_s=2)
     t0 = time.perf_counter()
@@ -127,6 +128,7 @@ def test_serial_tasks_that_hang_exit_or_raise_fail_alone_and_a_rerun_retries_the
     assert [f["user_value"] for f in d["failures"]] == [3.0]
 
 
+@pytest.mark.slow
 def test_task_timeout_option_overrides_the_file(cli, tmp_path):
     toml = user_sweep(tmp_path, "[1.0]", timeout_s=600)
     t0 = time.perf_counter()
@@ -139,6 +141,7 @@ def test_task_timeout_option_overrides_the_file(cli, tmp_path):
         parse_sweep(SMALL + "timeout_s = -5\n")
 
 
+@pytest.mark.slow
 def test_dask_tasks_that_hang_exit_or_raise_fail_alone(tmp_path):
     pytest.importorskip("dask.distributed")
     spec = load_sweep(user_sweep(tmp_path, "[0.0, 1.0, 2.0, 3.0]", timeout_s=2))
@@ -164,6 +167,7 @@ def _sleep_on_one(chunk, shared):
     return list(chunk)
 
 
+@pytest.mark.slow
 def test_a_dask_worker_killed_by_its_task_is_a_failed_task_not_a_hang():
     pytest.importorskip("dask.distributed")
     failed = {}
@@ -261,6 +265,7 @@ SLOW_USER = "import time\ndef f(alpha, cl, cd, value):\n    time.sleep(1.0)\n   
 
 @pytest.mark.skipif(sys.platform == "win32", reason="process groups and SIGINT are POSIX")
 @pytest.mark.parametrize("executor", ["serial", "dask"])
+@pytest.mark.slow
 def test_ctrl_c_stops_with_one_line_exit_130_and_complete_files_only(tmp_path, executor):
     if executor == "dask":
         pytest.importorskip("dask.distributed")
@@ -331,6 +336,7 @@ def test_workers_or_a_scheduler_with_serial_are_refused(cli, tmp_path):
 
 
 # --- 7. paths --------------------------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_nothing_is_written_outside_the_output_folder(cli, tmp_path):
     work = tmp_path / "work"
     work.mkdir()

@@ -59,6 +59,7 @@ def test_summary_frequencies_and_intervals_are_consistent():
     assert c["bins"] and all(r["cl_bootstrap_std"] > 0 and r["cl_sem"] > 0 for r in c["bins"])
 
 
+@pytest.mark.slow
 def test_serial_and_a_two_worker_local_cluster_agree_bit_for_bit():
     pytest.importorskip("dask.distributed")
     serial = bootstrap_kinematic(20, seed=7, executor="serial").as_dict()
@@ -69,6 +70,7 @@ def test_serial_and_a_two_worker_local_cluster_agree_bit_for_bit():
     assert json.dumps(serial, sort_keys=True) == json.dumps(dask, sort_keys=True)
 
 
+@pytest.mark.slow
 def test_an_existing_scheduler_gets_the_same_work():
     dd = pytest.importorskip("dask.distributed")
     with dd.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
@@ -96,6 +98,7 @@ def test_cli_uncertainty(cli, tmp_path):
     assert r.returncode == 2 and "--workers" in r.stderr
 
 
+@pytest.mark.slow
 def test_digitisation_check_of_a_wind_tunnel_species(cli):
     """Zero noise reproduces the fit; 2 % noise moves the folds; serial and Dask agree; the CLI reports it."""
     from glidecore.analysis.bifurcation import critical_points

@@ -128,6 +128,7 @@ def test_the_trial_track_is_the_pipelines_velocity_in_rescaled_units():
     assert velocity_polar_diagram("squirrel", 0.0, orbits=False, n_edge=2).trial is None
 
 
+@pytest.mark.slow
 def test_the_periodic_orbit_of_a_species_with_hopf_points():
     pitch = math.radians(10.7)
     d = velocity_polar_diagram("sugar_glider", pitch, n_edge=2, grid=101)
@@ -166,6 +167,7 @@ def test_bad_requests_are_refused(kwargs, match):
         velocity_polar_diagram("constant", args.pop("pitch"), **args)
 
 
+@pytest.mark.slow
 def test_cli_vpd_json_and_figures(cli, tmp_path):
     svg = tmp_path / "vpd.svg"
     r = cli("vpd", "snake", "--pitch", "5", "--json", "--out", svg, "--inset", "--n-edge", "6")

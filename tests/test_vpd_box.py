@@ -87,6 +87,7 @@ def test_the_papers_box_stays_for_every_builtin_species_where_it_holds_the_equil
 # --- high-L/D polars ----------------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("path", HIGH_LD, ids=lambda p: p.stem)
+@pytest.mark.slow
 def test_a_high_ld_polar_gets_a_box_with_every_equilibrium_drawn(path):
     c = polar(path)
     outside_paper = 0
@@ -126,6 +127,7 @@ def test_the_box_of_several_pitches_holds_the_equilibria_of_each(path):
 
 # --- glide vpd --box ----------------------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_cli_uses_a_valid_box_and_says_which_box(cli):
     r = cli("vpd", "snake", "--pitch", "5", "--box", "0", "2", "-1.5", "0.25", "--json", "--no-orbits",
             "--n-edge", "3", "--grid", "41")
@@ -189,6 +191,7 @@ def test_the_slider_keeps_the_papers_box_where_it_holds_every_frames_equilibria(
 
 
 @pytest.mark.parametrize("path", HIGH_LD[:1], ids=lambda p: p.stem)
+@pytest.mark.slow
 def test_slider_frames_of_a_high_ld_polar_draw_the_stable_equilibrium_inside_the_plot(path):
     c = polar(path)
     diag = critical_points(c)
