@@ -117,3 +117,53 @@ def test_the_generated_header_holds_the_tables_exactly():
         body = text.split(f"glide_{name}_breaks[")[1].split("};")[0].split("{")[1]
         assert [float(v) for v in body.replace("\n", " ").split(",")] == list(pw.breaks)
     assert f"#define GLIDE_ALPHA_MIN {tables.alpha_min!r}" in text
+
+
+def _python_orbit_rhs(c, pitch):
+    from glidecore.runtime.system import GlideSystem
+
+    system = GlideSystem(c)
+
+    def rhs(t, y):
+        f, J, f_th = system.linearization(y[0], y[1], pitch)
+        return np.concatenate([f, (J @ y[2:6].reshape(2, 2)).ravel(), J @ y[6:8] + f_th])
+
+    return rhs
+
+
+@pytest.mark.parametrize("sid", ["kinematic_squirrel", "sugar_glider", "snake", "constant"])
+def test_the_orbit_right_hand_side_in_c_equals_the_python_one(sid):
+    """The variational system of the orbit solver: the kernel evaluates CL, CD and their slopes on the exact
+    tables, Python on the fitted model itself; equal to rounding (1e-13 relative) inside and past the data range
+    (both continue the end pieces)."""
+    c = coefficients_of(sid)
+    rng = np.random.default_rng(4)
+    lo, hi = c.alpha_range
+    for pitch in np.radians([-10.0, 0.0, 7.0]):
+        k, p = kernels.orbit_rhs(c, pitch), _python_orbit_rhs(c, pitch)
+        assert k is not None
+        for _ in range(50):
+            v = rng.uniform(0.3, 3.0)
+            gamma = rng.uniform(max(lo, -1.4) - 0.2, min(hi, 1.4) + 0.2) - pitch
+            y = np.concatenate([[v * np.cos(gamma), -v * np.sin(gamma)], rng.normal(size=6)])
+            a, b = k(0.0, y), p(0.0, y)
+            assert np.allclose(a, b, rtol=1e-13, atol=1e-13 * np.max(np.abs(b))), (sid, pitch, y)
+
+
+@pytest.mark.slow
+def test_orbits_with_and_without_kernels_agree_to_the_shooting_tolerance(monkeypatch):
+    """The sugar glider's branch continued with the compiled right-hand side and with the Python one: the same
+    orbits (pitch, period, amplitude, start) to 1e-9, the shooting's own tolerance (measured: 5e-12; the
+    kinematic squirrel's branch from -0.755 deg, near its Hopf point, 5e-9)."""
+    from glidecore.analysis.bifurcation import critical_points
+    from glidecore.analysis.orbits import continue_orbits
+
+    c = coefficients_of("sugar_glider")
+    hopf = sorted(critical_points(c).hopf, key=lambda h: h.pitch)[0]
+    fast = continue_orbits(c, hopf)
+    monkeypatch.setenv("GLIDE_KERNELS", "0")
+    slow = continue_orbits(c, hopf)
+    assert len(fast.orbits) == len(slow.orbits) >= 3 and fast.end == slow.end
+    for a, b in zip(fast.orbits, slow.orbits):
+        assert abs(a.pitch - b.pitch) < 1e-9 and abs(a.period - b.period) < 1e-9 and abs(a.s - b.s) < 1e-9
+        assert np.max(np.abs(np.asarray(a.x0) - np.asarray(b.x0))) < 1e-9

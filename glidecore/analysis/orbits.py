@@ -24,6 +24,7 @@ import numpy as np
 
 from ..aero.coefficients import CoefficientModel
 from ..errors import ParameterError
+from .. import kernels
 from ..integrate import TOLERANCES, Stop, StopEvent, solve_one
 from ..species import coefficients_of
 from ..runtime.system import GlideSystem, angle_of_attack, glide_angle
@@ -53,6 +54,9 @@ def _flow(coeffs, pitch, x0, T):
         f, J, f_th = system.linearization(y[0], y[1], pitch)
         Phi = y[2:6].reshape(2, 2)
         return np.concatenate([f, (J @ Phi).ravel(), J @ y[6:8] + f_th])
+
+    # the same equations compiled, on the model's exact tables (glidecore.kernels), when a compiler is there
+    rhs = kernels.orbit_rhs(coeffs, pitch) or rhs
 
     def stray(t, y):
         v = np.hypot(y[0], y[1])

@@ -153,6 +153,8 @@ def _declare(lib) -> None:
     lib.glide_drive_rk4.restype = None
     lib.glide_drive_rk4.argtypes = [ctypes.c_int, ctypes.c_double, ctypes.c_double, ctypes.c_int, _D, _D, _D, _D,
                                     _D, _D, _D]
+    lib.glide_orbit_rhs.restype = None
+    lib.glide_orbit_rhs.argtypes = [ctypes.c_double, ctypes.c_void_p, ctypes.c_void_p]
 
 
 def _ptr(a: np.ndarray):
@@ -176,3 +178,55 @@ def drive_rk4(tables, rescaled: bool, k: float, g: float, h, th1, th2, th3, y0):
     V = np.empty((4, 2, K))
     lib.glide_drive_rk4(int(bool(rescaled)), float(k), float(g), K, *(_ptr(a) for a in arrays), _ptr(Y), _ptr(V))
     return Y, V
+
+
+def orbit_rhs(model, pitch: float):
+    """The right-hand side (t, y) -> dy/dt of the orbit solver's variational system (state, monodromy and pitch
+    sensitivity: 8 components; :func:`glidecore.analysis.orbits._flow`) in C, on the exact tables of ``model``
+    (continued past the data range); None when kernels are off or ``model`` has no tables (then use the Python
+    right-hand side: the same equations on the model itself, equal to rounding)."""
+    tables = tables_of(model)
+    lib = None if tables is None else library(tables)
+    if lib is None:
+        return None
+    fn = lib.glide_orbit_rhs
+    th = ctypes.c_double(float(pitch))
+
+    def rhs(t, y):
+        y = np.ascontiguousarray(y, dtype=float)
+        if y.shape != (8,):
+            raise ValueError(f"the orbit system has 8 components, got shape {y.shape}")
+        out = np.empty(8)
+        fn(th, y.ctypes.data, out.ctypes.data)
+        return out
+
+    return rhs
+
+
+def tables_of(model):
+    """The exact piecewise-polynomial tables of ``model`` (itself when it is tables), or None when it has none;
+    remembered per model object."""
+    from ..runtime.tables import CoefficientTables
+
+    if isinstance(model, CoefficientTables):
+        return model
+    hit = _tables.get(id(model))
+    if hit is not None and hit[0]() is model:
+        return hit[1]
+    from ..aero.tabulate import tables_from_model
+    from ..errors import ParameterError
+
+    try:
+        t = tables_from_model(model)
+    except ParameterError:  # a model without a piecewise-polynomial form: the Python path
+        t = None
+    try:
+        ref = weakref.ref(model, lambda _, key=id(model): _tables.pop(key, None))
+    except TypeError:  # not weakly referable: not remembered
+        return t
+    _tables[id(model)] = (ref, t)
+    return t
+
+
+#: id(model) -> (weak reference to the model, its tables or None)
+_tables: dict = {}

@@ -48,3 +48,26 @@ void glide_drive_rk4(int rescaled, double k, double g, int K, const double *h, c
         Y[4 * (i + 1) + 0] = x; Y[4 * (i + 1) + 1] = z; Y[4 * (i + 1) + 2] = vx; Y[4 * (i + 1) + 3] = vz;
     }
 }
+
+/* glidecore.analysis.orbits._flow's right-hand side (rescaled, eq 2.5-2.6, CL and CD continued past the data
+ * range): y = (vx, vz, Phi (2 x 2, row major), w) -> (f, J Phi, J w + f_theta), with f the accelerations, J their
+ * Jacobian d f / d(vx, vz) and f_theta = d f / d theta at pitch theta (rad), as
+ * glidecore.runtime.system.cartesian_linearization. */
+void glide_orbit_rhs(double pitch, const double *y, double *dy)
+{
+    double vx = y[0], vz = y[1], v = hypot(vx, vz), a = glide_gamma(vx, vz) + pitch;
+    double L = glide_piecewise(glide_lift_breaks, glide_lift_coeffs, GLIDE_LIFT_N, GLIDE_LIFT_K, a);
+    double D = glide_piecewise(glide_drag_breaks, glide_drag_coeffs, GLIDE_DRAG_N, GLIDE_DRAG_K, a);
+    double Lp = glide_coefficient_derivative(0, 1, a), Dp = glide_coefficient_derivative(1, 1, a);
+    double p = L * vz + D * vx, q = L * vx - D * vz, pp = Lp * vz + Dp * vx, qq = Lp * vx - Dp * vz;
+    double J00 = -(vx / v) * p - pp * vz / v - v * D, J01 = -(vz / v) * p + pp * vx / v - v * L;
+    double J10 = (vx / v) * q + qq * vz / v + v * L, J11 = (vz / v) * q - qq * vx / v - v * D;
+    dy[0] = -v * p;
+    dy[1] = v * q - 1.0;
+    dy[2] = J00 * y[2] + J01 * y[4];
+    dy[3] = J00 * y[3] + J01 * y[5];
+    dy[4] = J10 * y[2] + J11 * y[4];
+    dy[5] = J10 * y[3] + J11 * y[5];
+    dy[6] = J00 * y[6] + J01 * y[7] + -v * pp;
+    dy[7] = J10 * y[6] + J11 * y[7] + v * qq;
+}
