@@ -167,3 +167,34 @@ def test_orbits_with_and_without_kernels_agree_to_the_shooting_tolerance(monkeyp
     for a, b in zip(fast.orbits, slow.orbits):
         assert abs(a.pitch - b.pitch) < 1e-9 and abs(a.period - b.period) < 1e-9 and abs(a.s - b.s) < 1e-9
         assert np.max(np.abs(np.asarray(a.x0) - np.asarray(b.x0))) < 1e-9
+
+
+@pytest.mark.parametrize("sid", ["snake", "squirrel", "constant"])
+def test_the_rk4_ensemble_in_c_gives_the_numpy_ensembles_glides(sid, monkeypatch):
+    """Basins' RK4 ensemble: the C loop (tables) and numpy's (the fitted model) give the same statuses, targets,
+    stop times and outcomes, and states equal to rounding (1e-13), for glides that run on, leave the data
+    range (some at launch) or are captured, over several pitches at once."""
+    import math
+
+    from glidecore.analysis.basins import basins_at_pitches, launch_grid
+    from glidecore.trajectories import integrate_many
+
+    c = coefficients_of(sid)
+    vx, vz = launch_grid((0.1, 1.6, 9), (-1.2, 0.1, 7))
+    pitches = [math.radians(p) for p in (-5.0, 0.0, 4.0, 12.0)]
+    th = np.repeat(pitches, vx.size)
+    tg = [(0.9, -0.4), (0.6, -0.2)]
+    runs = []
+    for on in ("1", "0"):
+        monkeypatch.setenv("GLIDE_KERNELS", on)
+        e = integrate_many(c, np.tile(vx, 4), np.tile(vz, 4), th, t_max=15, targets=tg, capture=2e-2, n_out=31)
+        b = basins_at_pitches(c, pitches, vx, vz, t_max=20)
+        runs.append((e, b))
+    (e1, b1), (e0, b0) = runs
+    assert list(e1.status) == list(e0.status) and np.array_equal(e1.target, e0.target)
+    assert np.array_equal(e1.stop_time, e0.stop_time)
+    assert np.array_equal(np.isnan(e1.vx), np.isnan(e0.vx))
+    for a, b in ((e1.vx, e0.vx), (e1.vz, e0.vz), (e1.vx_end, e0.vx_end), (e1.vz_end, e0.vz_end)):
+        assert np.nanmax(np.abs(a - b)) < 1e-13
+    assert len(set(e1.status)) >= 2  # glides that end differently were compared
+    assert all(np.array_equal(x.outcome, y.outcome) for x, y in zip(b1, b0))

@@ -58,6 +58,14 @@ static void glide_clcd(double a, double *cl, double *cd)
     *cd = glide_piecewise(glide_drag_breaks, glide_drag_coeffs, GLIDE_DRAG_N, GLIDE_DRAG_K, a);
 }
 
+/* CL and CD at a with the end pieces continued past the data range (the library's outside='extend', which its
+ * integrators use for trial stages just past an edge; glidecore/kernels/kernel.c) */
+static void glide_clcd_extended(double a, double *cl, double *cd)
+{
+    *cl = glide_piecewise(glide_lift_breaks, glide_lift_coeffs, GLIDE_LIFT_N, GLIDE_LIFT_K, a);
+    *cd = glide_piecewise(glide_drag_breaks, glide_drag_coeffs, GLIDE_DRAG_N, GLIDE_DRAG_K, a);
+}
+
 /* the derivative of order nu (0..3) of CL (which = 0) or CD (which = 1) at a, extending the end pieces */
 static double glide_coefficient_derivative(int which, int nu, double a)
 {
@@ -98,20 +106,29 @@ static double glide_k(const glide_state *s)
 
 static double glide_gravity(const glide_state *s) { return s->rescaled ? 1.0 : s->g; }
 
-static void glide_accelerations(const glide_state *s, double vx, double vz, double pitch, double *ax, double *az)
+/* the accelerations, CL and CD held past the data range (the FMUs) or, with extend, continued (the kernels) */
+static void glide_accelerations_at(const glide_state *s, double vx, double vz, double pitch, int extend, double *ax,
+                                   double *az)
 {
     double cl, cd;
     if (s->rescaled) {
         double v = hypot(vx, vz);
-        glide_clcd(glide_gamma(vx, vz) + pitch, &cl, &cd);
+        if (extend) glide_clcd_extended(glide_gamma(vx, vz) + pitch, &cl, &cd);
+        else glide_clcd(glide_gamma(vx, vz) + pitch, &cl, &cd);
         *ax = -v * (cl * vz + cd * vx);
         *az = v * (cl * vx - cd * vz) - 1.0;
     } else {
         double k = glide_k(s), v2 = vx * vx + vz * vz, gam = glide_gamma(vx, vz);
-        glide_clcd(gam + pitch, &cl, &cd);
+        if (extend) glide_clcd_extended(gam + pitch, &cl, &cd);
+        else glide_clcd(gam + pitch, &cl, &cd);
         *ax = k * v2 * (cl * sin(gam) - cd * cos(gam));
         *az = k * v2 * (cl * cos(gam) + cd * sin(gam)) - s->g;
     }
+}
+
+static void glide_accelerations(const glide_state *s, double vx, double vz, double pitch, double *ax, double *az)
+{
+    glide_accelerations_at(s, vx, vz, pitch, 0, ax, az);
 }
 
 static void glide_rhs(const glide_state *s, double pitch, const double *y, double *f)

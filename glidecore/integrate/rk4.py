@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import kernels
 from .stops import Stop
 
 
@@ -17,6 +18,16 @@ def ensemble(system, theta, vx, vz, steps, h, out_idx, tg, capture, X, Z, status
     ``X``, ``Z`` (the states at the output steps ``out_idx``), ``status``, ``target`` and ``stop`` (the time
     it stopped) are updated in place; ``bar`` is a tqdm bar advanced by the steps.
     """
+    compiled = kernels.rk4_ensemble(system.coefficients, theta, vx, vz, steps, h, out_idx, tg, capture, X, Z) \
+        if system.units == "rescaled" else None
+    if compiled is not None:  # the same loop in C (glidecore.kernels), glide by glide
+        code, tgt, when = compiled
+        for c, stop_ in ((1, Stop.DATA_RANGE), (2, Stop.CAPTURED)):
+            status[code == c] = stop_
+        target[code == 2] = tgt[code == 2]
+        stop[code != 0] = when[code != 0]
+        bar.update(steps)
+        return
     active = np.ones(vx.size, bool)
     pitch = theta
 

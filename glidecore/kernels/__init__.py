@@ -155,6 +155,10 @@ def _declare(lib) -> None:
                                     _D, _D, _D]
     lib.glide_orbit_rhs.restype = None
     lib.glide_orbit_rhs.argtypes = [ctypes.c_double, ctypes.c_void_p, ctypes.c_void_p]
+    p = ctypes.c_void_p
+    lib.glide_rk4_ensemble.restype = None
+    lib.glide_rk4_ensemble.argtypes = [ctypes.c_int, p, p, p, ctypes.c_int, ctypes.c_double, ctypes.c_int, p,
+                                       ctypes.c_int, p, ctypes.c_double, p, p, ctypes.c_longlong, p, p, p]
 
 
 def _ptr(a: np.ndarray):
@@ -230,3 +234,34 @@ def tables_of(model):
 
 #: id(model) -> (weak reference to the model, its tables or None)
 _tables: dict = {}
+
+
+def rk4_ensemble(model, theta, vx, vz, steps: int, h: float, out_idx, tg, capture: float, X, Z):
+    """:func:`glidecore.integrate.rk4.ensemble` in C on the exact tables of ``model`` (rescaled units; CL and CD
+    continued past the data range): ``theta`` (m,) pitches in rad, ``vx``, ``vz`` (m,) launches (replaced by the
+    last states), ``out_idx`` the output steps, ``tg`` (m, k, 2) targets, ``X``, ``Z`` views (n_out, m) of
+    C-ordered arrays for the states at the output steps. Returns (status (m,) 0 running, 1 left the data range,
+    2 captured; target (m,); stop (m,) times, inf when running) or None when kernels are not available."""
+    tables = tables_of(model)
+    lib = None if tables is None else library(tables)
+    if lib is None:
+        return None
+    m = int(np.size(vx))
+    for a in (vx, vz, X, Z):
+        if a.dtype != np.float64 or a.strides[-1] != 8:
+            raise ValueError("rk4_ensemble: vx, vz, X and Z must be float64 with unit stride along the glides")
+    if X.shape != Z.shape or X.shape[1] != m or X.strides != Z.strides:
+        raise ValueError("rk4_ensemble: X and Z must be alike, one column per glide")
+    th = np.ascontiguousarray(theta, dtype=float)
+    out = np.ascontiguousarray(out_idx, dtype=np.int64)
+    targets = np.ascontiguousarray(tg, dtype=float)
+    if th.shape != (m,) or targets.ndim != 3 or targets.shape[0] != m or targets.shape[2] != 2:
+        raise ValueError("rk4_ensemble: theta needs one pitch per glide and tg the shape (m, k, 2)")
+    status = np.zeros(m, dtype=np.intc)
+    target = np.full(m, -1, dtype=np.int64)
+    stop = np.full(m, np.inf)
+    ld = X.strides[0] // 8 if X.shape[0] > 1 else m
+    lib.glide_rk4_ensemble(m, th.ctypes.data, vx.ctypes.data, vz.ctypes.data, int(steps), float(h), out.size,
+                           out.ctypes.data, targets.shape[1], targets.ctypes.data, float(capture), X.ctypes.data,
+                           Z.ctypes.data, ld, status.ctypes.data, target.ctypes.data, stop.ctypes.data)
+    return status, target, stop

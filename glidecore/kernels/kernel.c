@@ -55,13 +55,18 @@ void glide_drive_rk4(int rescaled, double k, double g, int K, const double *h, c
  * glidecore.runtime.system.cartesian_linearization. */
 void glide_orbit_rhs(double pitch, const double *y, double *dy)
 {
-    double vx = y[0], vz = y[1], v = hypot(vx, vz), a = glide_gamma(vx, vz) + pitch;
-    double L = glide_piecewise(glide_lift_breaks, glide_lift_coeffs, GLIDE_LIFT_N, GLIDE_LIFT_K, a);
-    double D = glide_piecewise(glide_drag_breaks, glide_drag_coeffs, GLIDE_DRAG_N, GLIDE_DRAG_K, a);
+    double vx = y[0], vz = y[1], v = hypot(vx, vz), a = glide_gamma(vx, vz) + pitch, L, D;
     double Lp = glide_coefficient_derivative(0, 1, a), Dp = glide_coefficient_derivative(1, 1, a);
-    double p = L * vz + D * vx, q = L * vx - D * vz, pp = Lp * vz + Dp * vx, qq = Lp * vx - Dp * vz;
-    double J00 = -(vx / v) * p - pp * vz / v - v * D, J01 = -(vz / v) * p + pp * vx / v - v * L;
-    double J10 = (vx / v) * q + qq * vz / v + v * L, J11 = (vz / v) * q - qq * vx / v - v * D;
+    double p, q, pp, qq, J00, J01, J10, J11;
+    glide_clcd_extended(a, &L, &D);
+    p = L * vz + D * vx;
+    q = L * vx - D * vz;
+    pp = Lp * vz + Dp * vx;
+    qq = Lp * vx - Dp * vz;
+    J00 = -(vx / v) * p - pp * vz / v - v * D;
+    J01 = -(vz / v) * p + pp * vx / v - v * L;
+    J10 = (vx / v) * q + qq * vz / v + v * L;
+    J11 = (vz / v) * q - qq * vx / v - v * D;
     dy[0] = -v * p;
     dy[1] = v * q - 1.0;
     dy[2] = J00 * y[2] + J01 * y[4];
@@ -70,4 +75,61 @@ void glide_orbit_rhs(double pitch, const double *y, double *dy)
     dy[5] = J10 * y[3] + J11 * y[5];
     dy[6] = J00 * y[6] + J01 * y[7] + -v * pp;
     dy[7] = J10 * y[6] + J11 * y[7] + v * qq;
+}
+
+/* glidecore.integrate.rk4.ensemble: classical RK4 on m glides of eq 2.5-2.6 (rescaled), each with its pitch
+ * theta[j] (rad), steps steps of h, CL and CD continued past the data range for trial stages. A glide stops where
+ * its angle of attack leaves the data range (status 1) or where it comes within capture of one of its k targets
+ * (tg: m x k x 2, NaN pads; status 2, target its index), checked at every step, in that order; status 0 runs to
+ * the end. stop: the time it stopped (untouched otherwise). The states at the steps out_idx[0..n_out) go into
+ * X, Z (n_out rows of ld values; column j; untouched after a glide stopped). vx, vz: the launch in, the last
+ * state out. */
+void glide_rk4_ensemble(int m, const double *theta, double *vx, double *vz, int steps, double h, int n_out,
+                        const long long *out_idx, int k, const double *tg, double capture, double *X, double *Z,
+                        long long ld,
+                        int *status, long long *target, double *stop)
+{
+    glide_state s = glide_kernel_state(1, 1.0, 1.0);
+    int j;
+    for (j = 0; j < m; j++) {
+        double x = vx[j], z = vz[j], th = theta[j];
+        int step, k_out = 0, active = 1;
+        for (step = 0; step <= steps; step++) {
+            if (step > 0) {  /* one RK4 step */
+                double a1x, a1z, a2x, a2z, a3x, a3z, a4x, a4z;
+                glide_accelerations_at(&s, x, z, th, 1, &a1x, &a1z);
+                glide_accelerations_at(&s, x + 0.5 * h * a1x, z + 0.5 * h * a1z, th, 1, &a2x, &a2z);
+                glide_accelerations_at(&s, x + 0.5 * h * a2x, z + 0.5 * h * a2z, th, 1, &a3x, &a3z);
+                glide_accelerations_at(&s, x + h * a3x, z + h * a3z, th, 1, &a4x, &a4z);
+                x = x + h / 6 * (a1x + 2 * a2x + 2 * a3x + a4x);
+                z = z + h / 6 * (a1z + 2 * a2z + 2 * a3z + a4z);
+            }
+            {   /* the checks after the step (and at the launch) */
+                int i;
+                double alpha = glide_gamma(x, z) + th;
+                if (glide_range_margin(alpha) < 0.0) {
+                    status[j] = 1;
+                    stop[j] = step * h;
+                    active = 0;
+                }
+                for (i = 0; active && i < k; i++) {
+                    double dx = x - tg[(j * k + i) * 2], dz = z - tg[(j * k + i) * 2 + 1];
+                    if (hypot(dx, dz) < capture) {
+                        status[j] = 2;
+                        target[j] = i;
+                        stop[j] = step * h;
+                        active = 0;
+                    }
+                }
+            }
+            if (k_out < n_out && out_idx[k_out] == step) {
+                X[k_out * ld + j] = x;
+                Z[k_out * ld + j] = z;
+                k_out++;
+            }
+            if (!active) break;
+        }
+        vx[j] = x;
+        vz[j] = z;
+    }
 }
