@@ -21,6 +21,8 @@ the ratios, measured back to back, are what to compare.
 8. Native FMU steps: the native FMUs in fmpy and in a C master against the Python FMU and glidecore.simulate
    (:mod:`benchmarks.native_bench`).
 9. The kinematic squirrel's bootstrap, serial against a 2-worker Dask cluster (:mod:`benchmarks.uncertainty_bench`).
+10. The compiled kernels against the Python loops they replace: a pitch history, orbit branches, the slider's
+    basins (:mod:`benchmarks.kernels_bench`).
 """
 
 from __future__ import annotations
@@ -148,7 +150,7 @@ def bench_orbits(cases=(("kinematic_squirrel", 0), ("sugar_glider", 0)), max_orb
     return {"ratio": tb / tc, "continuation_s": tc, "baseline_s": tb, "rows": out}
 
 
-ALL = ("bifurcation", "orbits", "fmu", "vpd", "equilibria", "figures", "reports", "native", "uncertainty")
+ALL = ("bifurcation", "orbits", "fmu", "vpd", "equilibria", "figures", "reports", "native", "uncertainty", "kernels")
 
 
 def main(argv=None) -> int:
@@ -202,6 +204,11 @@ def main(argv=None) -> int:
 
         print("9. bootstrap of the kinematic squirrel: serial vs a 2-worker local Dask cluster", flush=True)
         results["uncertainty"] = bench_uncertainty(100 if args.quick else 1000)
+    if "kernels" in only:
+        from .kernels_bench import bench_kernels
+
+        print("10. compiled kernels vs the Python loops: a pitch history, orbit branches, the slider's basins", flush=True)
+        results["kernels"] = bench_kernels(quick=args.quick)
     Path(args.out).write_text(json.dumps(results, indent=2))
     print(f"wrote {args.out}")
     return 0

@@ -1,0 +1,87 @@
+"""Benchmark 10: the compiled kernels (glidecore.kernels) against the Python loops they replace, in the same run.
+
+Each workload runs twice in this process, with ``GLIDE_KERNELS=0`` (the Python loops, the baseline) and with the
+kernels (a species' library is built once per machine, ~0.2 s, and then taken from the cache), and the results
+are compared:
+
+* a pitch history (trial 54: the RK4 glide of the fits; bit for bit);
+* the periodic-orbit branches of the kinematic squirrel (both Hopf points) and the sugar glider (the orbit
+  solver's variational system; orbits to the shooting tolerance);
+* the slider's basins of the snake (all its frames in one RK4 ensemble; the same outcomes).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+
+import numpy as np
+
+
+def _timed(fn):
+    t0 = time.perf_counter()
+    out = fn()
+    return time.perf_counter() - t0, out
+
+
+def _both(fn):
+    old = os.environ.get("GLIDE_KERNELS")
+    try:
+        os.environ["GLIDE_KERNELS"] = "0"
+        slow, a = _timed(fn)
+        os.environ["GLIDE_KERNELS"] = "1"
+        fast, b = _timed(fn)  # (a species' first kernel build, ~0.2 s once per machine, counts here)
+    finally:
+        if old is None:
+            os.environ.pop("GLIDE_KERNELS", None)
+        else:
+            os.environ["GLIDE_KERNELS"] = old
+    return slow, fast, a, b
+
+
+def bench_kernels(quick: bool = False) -> dict:
+    from glidecore import kernels
+    from glidecore.analysis.basins import basins_at_pitches, launch_grid
+    from glidecore.analysis.bifurcation import critical_points
+    from glidecore.analysis.orbits import continue_orbits
+    from glidecore.analysis.pitch_history import pitch_history
+    from glidecore.report.slider import BASIN_VX, BASIN_VZ, slider_pitches
+    from glidecore.species import coefficients_of
+
+    if not kernels.enabled():
+        print("   no C compiler: the kernels cannot be measured", flush=True)
+        return {"available": False}
+    out = {"available": True}
+
+    def history():
+        d = pitch_history(54).as_dict()
+        d["method"].pop("seconds", None)
+        return d
+
+    slow, fast, a, b = _both(history)
+    out["pitch_history_54"] = {"python_s": slow, "kernel_s": fast, "ratio": slow / fast, "identical": a == b}
+
+    for sid in ("sugar_glider",) if quick else ("kinematic_squirrel", "sugar_glider"):
+        c = coefficients_of(sid)
+        hopf = sorted(critical_points(c).hopf, key=lambda h: h.pitch)[:2]
+        slow, fast, a, b = _both(lambda: [continue_orbits(c, h) for h in hopf])
+        err = max(max(abs(x.period - y.period), abs(x.pitch - y.pitch), abs(x.s - y.s),
+                      float(np.max(np.abs(np.asarray(x.x0) - np.asarray(y.x0)))))
+                  for p, q in zip(a, b) for x, y in zip(p.orbits, q.orbits))
+        out[f"orbits_{sid}"] = {"python_s": slow, "kernel_s": fast, "ratio": slow / fast,
+                                "orbits": [len(p.orbits) for p in b], "max_difference": err,
+                                "same_count": [len(p.orbits) for p in a] == [len(p.orbits) for p in b]}
+
+    c = coefficients_of("snake")
+    rad = [math.radians(p) for p in slider_pitches(critical_points(c), ())]
+    vx, vz = launch_grid(BASIN_VX, BASIN_VZ)
+    slow, fast, a, b = _both(lambda: basins_at_pitches(c, rad, vx, vz))
+    out["slider_basins_snake"] = {"python_s": slow, "kernel_s": fast, "ratio": slow / fast, "frames": len(rad),
+                                  "same_outcomes": all(np.array_equal(x.outcome, y.outcome) for x, y in zip(a, b))}
+    for k, v in out.items():
+        if isinstance(v, dict):
+            extra = {kk: vv for kk, vv in v.items() if kk not in ("python_s", "kernel_s", "ratio")}
+            print(f"   {k}: Python {v['python_s']:.2f} s, kernel {v['kernel_s']:.2f} s: {v['ratio']:.1f}x; {extra}",
+                  flush=True)
+    return out
