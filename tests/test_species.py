@@ -91,3 +91,26 @@ def test_data_dir_resolution_order(tmp_path, monkeypatch):
     monkeypatch.setenv("GLIDE_DATA", str(tmp_path / "missing"))
     with pytest.raises(DataDirectoryError, match="GLIDE_DATA"):
         resolve_data_dir()
+
+
+def test_reproduce_commands_name_a_users_file_and_a_built_in_by_its_id(tmp_path):
+    """A report page's "how to reproduce" commands run in the species file's folder: a user's species is named
+    by its file (quoted for a shell), a built-in by its id; every command names the file, never the species'
+    id (which no command accepts for a user's species) nor the folder of the machine it was made on."""
+    from glidecore.report.page_data import command_name, provenance
+
+    a = np.arange(0, 41, 5.0)
+    folder = tmp_path / "my data"
+    folder.mkdir()
+    (folder / "l.csv").write_text("\n".join(f"{x}, {0.02 * x}" for x in a) + "\n")
+    (folder / "d.csv").write_text("\n".join(f"{x}, {0.1 + 0.0002 * x * x}" for x in a) + "\n")
+    t = folder / "my glider.toml"
+    t.write_text('id = "toy"\nname = "Toy glider"\n[data]\nlift = "l.csv"\ndrag = "d.csv"\n'
+                 '[fit]\ndegree = 2\nsmoothing = 0.0\nrange_deg = [5, 35]\n')
+    sp = load_species_file(t)
+    assert command_name(sp) == "'my glider.toml'"
+    pv = provenance(sp)
+    assert pv["user_file"] == "my glider.toml" and str(tmp_path) not in " ".join(pv["commands"])
+    assert len(pv["commands"]) >= 5 and all("'my glider.toml'" in c and " toy " not in c + " "
+                                            for c in pv["commands"]), pv["commands"]
+    assert command_name(get_species("snake")) == "snake"
