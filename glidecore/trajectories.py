@@ -65,8 +65,8 @@ class Paths:
 
     Attributes: pitch, box ((vx_min, vx_max, vz_min, vz_max) or None), rtol, atol, t, vx, vz (per path:
     the accepted integrator steps, from the launch to the end), ax, az (the accelerations there), status
-    (per path: 't_max', 'box' (left the box), 'alpha_range' (the angle of attack left the data range) or
-    'step_limit'), steps (accepted steps per path).
+    (per path, a :class:`~glidecore.integrate.Stop`: 'time_limit', 'velocity_box' (left the box), 'alpha_range'
+    (the angle of attack left the data range) or 'step_limit'), steps (accepted steps per path).
     """
 
     pitch: float

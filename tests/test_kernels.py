@@ -13,6 +13,10 @@ from glidecore.scaling import Scales
 from glidecore.species import coefficients_of
 
 
+#: the tests that need the compiled path; without a C compiler they skip (the Python loops are tested everywhere)
+needs_cc = pytest.mark.skipif(not kernels.enabled(), reason="no C compiler: the compiled kernels are not built")
+
+
 @pytest.fixture
 def fresh(monkeypatch, tmp_path):
     """An empty kernel cache and no library remembered by this process."""
@@ -34,6 +38,7 @@ def _drive(sid="kinematic_squirrel"):
     return ph._Drive(system, tau, (0.0, 10.0, 7.5, -1.2), True), ph._Pitch("spline", spline), c
 
 
+@needs_cc
 def test_the_drive_kernel_is_the_python_loop_bit_for_bit(fresh, monkeypatch):
     drive, pitch, c = _drive()
     launch = (7.6, -1.1)
@@ -56,9 +61,12 @@ def test_the_drive_kernel_is_the_python_loop_bit_for_bit(fresh, monkeypatch):
     assert np.array_equal(Y, Yp) and np.array_equal(V, Vp)
 
 
+@needs_cc
 def test_a_pitch_history_is_the_same_with_and_without_kernels(fresh, monkeypatch):
+    """Bit for bit (the kernel and the loop evaluate the same tables with the same operations)."""
     traj = ph.synthetic_glide(lambda t: np.radians(3.0) * np.sin(np.pi * t), duration=1.2, factor=1.0, seed=3)
     a = ph.pitch_history(traj).as_dict()
+    assert any(p.suffix == ".so" for p in fresh.iterdir())  # the kernel ran
     monkeypatch.setenv("GLIDE_KERNELS", "0")
     b = ph.pitch_history(traj).as_dict()
     a["method"].pop("seconds", None)
@@ -74,12 +82,13 @@ def test_without_a_compiler_the_python_loop_runs_and_says_so_once(fresh, monkeyp
         a = drive.run(pitch, c, (7.6, -1.1))
         drive.run(pitch, c, (7.6, -1.1))
     said = [r.getMessage() for r in caplog.records if r.name == "glidecore.kernels"]
-    assert len(said) == 1 and said[0].startswith("no C compiler") and "same numbers" in said[0]
+    assert len(said) == 1 and said[0].startswith("no C compiler") and "same results" in said[0]
     assert not fresh.exists()
     monkeypatch.undo()
     assert np.array_equal(a[0], _drive()[0].run(pitch, c, (7.6, -1.1))[0])
 
 
+@needs_cc
 def test_a_compiler_that_fails_is_one_line_and_the_python_loop(fresh, monkeypatch, caplog, tmp_path):
     bad = tmp_path / "cc"
     bad.write_text("#!/bin/sh\necho 'broken compiler' >&2\nexit 1\n")
@@ -93,6 +102,7 @@ def test_a_compiler_that_fails_is_one_line_and_the_python_loop(fresh, monkeypatc
     assert len(said) == 1 and "broken compiler" in said[0] and "Python" in said[0]
 
 
+@needs_cc
 def test_the_cached_library_is_verified_and_rebuilt_when_corrupt(fresh, monkeypatch, caplog):
     tables = ph.hold_model(coefficients_of("snake"))
     assert kernels.library(tables) is not None
@@ -131,6 +141,7 @@ def _python_orbit_rhs(c, pitch):
     return rhs
 
 
+@needs_cc
 @pytest.mark.parametrize("sid", ["kinematic_squirrel", "sugar_glider", "snake", "constant"])
 def test_the_orbit_right_hand_side_in_c_equals_the_python_one(sid):
     """The variational system of the orbit solver: the kernel evaluates CL, CD and their slopes on the exact
@@ -151,6 +162,7 @@ def test_the_orbit_right_hand_side_in_c_equals_the_python_one(sid):
 
 
 @pytest.mark.slow
+@needs_cc
 def test_orbits_with_and_without_kernels_agree_to_the_shooting_tolerance(monkeypatch):
     """The sugar glider's branch continued with the compiled right-hand side and with the Python one: the same
     orbits (pitch, period, amplitude, start) to 1e-9, the shooting's own tolerance (measured: 5e-12; the
@@ -169,8 +181,9 @@ def test_orbits_with_and_without_kernels_agree_to_the_shooting_tolerance(monkeyp
         assert np.max(np.abs(np.asarray(a.x0) - np.asarray(b.x0))) < 1e-9
 
 
+@needs_cc
 @pytest.mark.parametrize("sid", ["snake", "squirrel", "constant"])
-def test_the_rk4_ensemble_in_c_gives_the_numpy_ensembles_glides(sid, monkeypatch):
+def test_the_rk4_ensemble_in_c_gives_the_numpy_ensembles_glides(sid, fresh, monkeypatch):
     """Basins' RK4 ensemble: the C loop (tables) and numpy's (the fitted model) give the same statuses, targets,
     stop times and outcomes, and states equal to rounding (1e-13), for glides that run on, leave the data
     range (some at launch) or are captured, over several pitches at once."""
@@ -191,6 +204,7 @@ def test_the_rk4_ensemble_in_c_gives_the_numpy_ensembles_glides(sid, monkeypatch
         b = basins_at_pitches(c, pitches, vx, vz, t_max=20)
         runs.append((e, b))
     (e1, b1), (e0, b0) = runs
+    assert [p.suffix for p in fresh.iterdir()].count(".so") == 1  # the kernel ran (its library was built)
     assert list(e1.status) == list(e0.status) and np.array_equal(e1.target, e0.target)
     assert np.array_equal(e1.stop_time, e0.stop_time)
     assert np.array_equal(np.isnan(e1.vx), np.isnan(e0.vx))

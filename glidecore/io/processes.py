@@ -69,8 +69,8 @@ def run_in_pool(jobs: int, func, calls, on_result) -> None:
     call to ``on_result(key, future)`` as it completes (``future.result()`` returns its value or raises its
     exception). Ctrl-C, or an exception escaping ``on_result``, stops the workers at once (:func:`stop_pool`).
 
-    A pool whose workers died before they could start (a script that starts the pool at import time: the
-    spawned workers import the script again) is a :class:`GlideError` saying so.
+    A pool whose workers died (killed, or before they could start: a script that starts the pool at import
+    time, whose spawned workers import the script again) is a :class:`GlideError` naming both causes.
     """
     from concurrent.futures import as_completed
     from concurrent.futures.process import BrokenProcessPool
@@ -84,9 +84,9 @@ def run_in_pool(jobs: int, func, calls, on_result) -> None:
                 on_result(futures[fut], fut)
             except BrokenProcessPool as exc:
                 raise GlideError(
-                    f"a worker process ended abruptly ({exc}); when glide's parallel work (jobs > 1) is started "
-                    "from a script, put the call under `if __name__ == \"__main__\":` (the workers are spawned "
-                    "and import the script), or use jobs=1") from exc
+                    f"a worker process ended abruptly ({exc}): killed (out of memory?), or, when glide's parallel "
+                    "work (jobs > 1) is started from a script, the call is not under `if __name__ == "
+                    "\"__main__\":` (the workers are spawned and import the script); or use jobs=1") from exc
     except BaseException:
         stop_pool(pool)
         raise

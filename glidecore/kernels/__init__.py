@@ -2,17 +2,21 @@
 
 The equations have one C source, ``fmu_src/native/glide_core.h`` (tested equal to the Python model by the
 native FMUs' tests); a kernel (``kernel.c``) is a loop of the library written in C around it, with the same
-operations in the same order as its Python loop, so both give the same numbers (tested bit for bit). A
-species' kernel library is compiled once with its tables (``glide_model.h`` from
-:func:`glidecore.kernels.header.table_lines`) by the system C compiler, with the native FMUs' flags (no fused
-multiply-add), and kept in the cache (``$GLIDE_CACHE/kernels``, sealed by its SHA-256 like every cached file),
-under a name made from the hash of everything it was built from.
+operations in the same order as its Python loop. A species' kernel library is compiled once with its exact
+piecewise-polynomial tables (``glide_model.h`` from :func:`glidecore.kernels.header.table_lines`) by the system C
+compiler, with the native FMUs' flags (no fused multiply-add), and kept in the cache (``$GLIDE_CACHE/kernels``,
+sealed by its SHA-256 like every cached file), under a name made from the hash of everything it was built from.
 
-Without a C compiler, or with ``GLIDE_KERNELS=0``, every caller runs its Python loop instead: the same
-numbers, slower (one line is logged, once). Kernels:
+Without a C compiler, or with ``GLIDE_KERNELS=0``, every caller runs its Python loop instead (one line is
+logged, once): the same results, slower. Kernels, and how their results compare with the Python loops (tested
+in ``tests/test_kernels.py``):
 
 * :func:`drive_rk4`: the RK4 glide of the pitch-history fits (:mod:`glidecore.analysis.pitch_history`), whose
-  Python loop took about 80 % of a fit.
+  Python loop took about 80 % of a fit; the same tables, bit for bit;
+* :func:`orbit_rhs`: the orbit solver's variational system (:mod:`glidecore.analysis.orbits`); the tables
+  where Python evaluates the fitted spline: equal to rounding, the orbits to the shooting tolerance (1e-9);
+* :func:`rk4_ensemble`: the basins' RK4 ensemble (:mod:`glidecore.integrate.rk4`); tables against the spline:
+  states equal to 1e-13, the same outcomes.
 """
 
 from __future__ import annotations
@@ -57,10 +61,10 @@ def _say_once(key: str, text: str) -> None:
 
 def enabled() -> bool:
     """Whether kernels may be used: not switched off by ``GLIDE_KERNELS=0`` and a C compiler is on the PATH."""
-    if os.environ.get("GLIDE_KERNELS", "1").strip() in ("0", "no", "off", "false"):
+    if os.environ.get("GLIDE_KERNELS", "1").strip().lower() in ("0", "no", "off", "false"):
         return False
     if not _compiler():
-        _say_once("cc", "no C compiler (set CC or install gcc): glide runs its loops in Python (the same numbers, "
+        _say_once("cc", "no C compiler (set CC or install gcc): glide runs its loops in Python (the same results, "
                         "slower)")
         return False
     return True
@@ -118,20 +122,23 @@ def _library(tables):
     path = folder / f"glide_kernel_{key}.so"
     lib = None
     try:
-        if not verified(path):
-            _build(kernel, core, header, cc, path)
-        lib = ctypes.CDLL(str(path))
+        if verified(path):
+            lib = ctypes.CDLL(str(path))
+        else:
+            lib = _build(kernel, core, header, cc, path)
         _declare(lib)
-    except (OSError, subprocess.SubprocessError, RuntimeError) as exc:
+    except (OSError, subprocess.SubprocessError, RuntimeError, AttributeError) as exc:
         _say_once(f"build-{key}", f"the compiled kernels could not be built ({exc}): glide runs its loops in "
-                                  "Python (the same numbers, slower)")
+                                  "Python (the same results, slower)")
         lib = None
     _loaded[key] = lib
     return lib
 
 
-def _build(kernel: str, core: str, header: str, cc: str, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
+def _build(kernel: str, core: str, header: str, cc: str, path: Path):
+    """Compile the library, load it from its build folder (so that this process never depends on the cache
+    entry, which another process building the same library may be replacing), then keep it in the cache (best
+    effort: a cache that cannot be written only means building again next time)."""
     with tempfile.TemporaryDirectory(prefix="glide-kernel-") as tmp:
         t = Path(tmp)
         (t / "kernel.c").write_text(kernel)
@@ -142,8 +149,15 @@ def _build(kernel: str, core: str, header: str, cc: str, path: Path) -> None:
                            capture_output=True, text=True, timeout=300)
         if r.returncode != 0:
             raise RuntimeError(f"{cc} failed: {r.stderr.strip()[:500]}")
-        write_atomic(path, out.read_bytes())
-        seal(path)
+        lib = ctypes.CDLL(str(out))  # (the mapping outlives the file)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            write_atomic(path, out.read_bytes())
+            seal(path)
+        except OSError as exc:
+            log.warning("the compiled kernels could not be kept in the cache (%s): they are built again next time",
+                        exc)
+    return lib
 
 
 _D = ctypes.POINTER(ctypes.c_double)
@@ -247,14 +261,19 @@ def rk4_ensemble(model, theta, vx, vz, steps: int, h: float, out_idx, tg, captur
     if lib is None:
         return None
     m = int(np.size(vx))
+    if not 0 <= steps <= 2**31 - 1:  # (an int in C)
+        return None
     for a in (vx, vz, X, Z):
         if a.dtype != np.float64 or a.strides[-1] != 8:
             raise ValueError("rk4_ensemble: vx, vz, X and Z must be float64 with unit stride along the glides")
-    if X.shape != Z.shape or X.shape[1] != m or X.strides != Z.strides:
-        raise ValueError("rk4_ensemble: X and Z must be alike, one column per glide")
+    if np.size(vz) != m or X.shape != Z.shape or X.shape[1] != m or X.strides != Z.strides:
+        raise ValueError("rk4_ensemble: vx and vz must have one value per glide, X and Z be alike with one column "
+                         "per glide")
     th = np.ascontiguousarray(theta, dtype=float)
     out = np.ascontiguousarray(out_idx, dtype=np.int64)
     targets = np.ascontiguousarray(tg, dtype=float)
+    if out.size > X.shape[0] or (out.size and not 0 <= out.min() <= out.max() <= steps):
+        raise ValueError("rk4_ensemble: X and Z need a row for every output step, each step within 0..steps")
     if th.shape != (m,) or targets.ndim != 3 or targets.shape[0] != m or targets.shape[2] != 2:
         raise ValueError("rk4_ensemble: theta needs one pitch per glide and tg the shape (m, k, 2)")
     status = np.zeros(m, dtype=np.intc)
