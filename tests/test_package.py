@@ -88,10 +88,11 @@ _INTEGRATION = re.compile(r"\bsolve_ivp\s*\(|\.terminal\s*=|\bsolve_many\s*\(|\b
 def test_every_integration_goes_through_the_integration_layer():
     """No module outside glidecore/integrate/ calls solve_ivp, makes an event terminal, defines an RK4 loop or sets
     its own tolerance numbers; the many-glide solvers are called only through glidecore.integrate (the FMU
-    runtime, which carries its own float DP5(4) and may import nothing outside itself, keeps its tolerance)."""
+    runtime, which carries its own float DP5(4) and may import nothing outside itself, keeps its tolerance; the
+    compiled kernels, glidecore/kernels/, are the C half of the layer's loops)."""
     bad = []
     for path, parts in _modules():
-        if parts[:1] in (["integrate"], ["runtime"]):
+        if parts[:1] in (["integrate"], ["runtime"], ["kernels"]):
             continue
         for n, line in enumerate(path.read_text().splitlines(), 1):
             code = line.split("#")[0]
