@@ -43,11 +43,12 @@ from ..errors import OutputError, ParameterError
 from ..io.escape import c_comment
 from ..io.jsonfile import canonical
 from ..io.names import c_name
-from ..kernels.header import c_double, table_lines
+from ..kernels import find_compiler
+from ..kernels.header import C_FLAGS, c_double, table_lines
 from .spec import VARIABLES, model_spec
 
 STATES = ("x", "z", "vx", "vz")
-CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-O2", "-ffp-contract=off", "-fPIC")
+CFLAGS = C_FLAGS
 
 
 def native_dir() -> Path:
@@ -250,7 +251,7 @@ def model_description(spec: dict, model_id: str, guid: str) -> bytes:
 
 def compiler() -> str:
     """The C compiler: ``$CC``, else ``cc`` (or ``gcc``) on the PATH."""
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    cc = find_compiler()
     if not cc:
         raise OutputError("no C compiler: install one (Debian: apt-get install gcc) or set CC")
     return cc

@@ -35,13 +35,12 @@ import numpy as np
 
 from ..io.cache import cache_dir, content_hash, seal, verified
 from ..io.output import write_atomic
-from .header import table_lines
+from .header import C_FLAGS, table_lines
 
 log = logging.getLogger(__name__)
 
-#: the native FMUs' flags (glidecore.fmu.native.CFLAGS), less the unused-function warning: a kernel uses a part
-#: of glide_core.h
-CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-Wno-unused-function", "-O2", "-ffp-contract=off", "-fPIC")
+#: the native FMUs' flags, less the unused-function warning: a kernel uses a part of glide_core.h
+CFLAGS = (*C_FLAGS, "-Wno-unused-function")
 #: what glide_core.h needs of glide_model.h besides the tables (the FMU's defaults, unused by the kernels)
 _DEFAULTS = ["#define GLIDE_HAS_PHYSICAL 1",
              *(f"#define GLIDE_DEF_{n} 0.0" for n in ("MASS", "AREA", "CHORD", "RHO", "G", "X0", "Z0", "VX0", "VZ0")),
@@ -63,7 +62,7 @@ def enabled() -> bool:
     """Whether kernels may be used: not switched off by ``GLIDE_KERNELS=0`` and a C compiler is on the PATH."""
     if os.environ.get("GLIDE_KERNELS", "1").strip().lower() in ("0", "no", "off", "false"):
         return False
-    if not _compiler():
+    if not find_compiler():
         _say_once("cc", "no C compiler (set CC or install gcc): glide runs its loops in Python (the same results, "
                         "slower)")
         return False
@@ -73,7 +72,7 @@ def enabled() -> bool:
 _found: dict = {}
 
 
-def _compiler() -> str | None:
+def find_compiler() -> str | None:
     """``$CC``, else cc or gcc on the PATH (looked up once per value of CC and PATH)."""
     key = (os.environ.get("CC"), os.environ.get("PATH"))
     if key not in _found:
@@ -114,7 +113,7 @@ def library(tables):
 def _library(tables):
     kernel, core = _sources()
     header = model_header(tables)
-    cc = _compiler()
+    cc = find_compiler()
     key = content_hash(kernel, core, header, " ".join(CFLAGS), cc, digits=16)
     if key in _loaded:
         return _loaded[key]

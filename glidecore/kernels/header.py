@@ -6,6 +6,10 @@ for bit; infinite range limits are ``HUGE_VAL``. No free text goes into the head
 
 from __future__ import annotations
 
+#: the flags of glide's C (native FMUs and kernels): C99, every warning an error, no fused multiply-add (so that
+#: C gives the Python model's numbers)
+C_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-O2", "-ffp-contract=off", "-fPIC")
+
 
 def c_double(x: float) -> str:
     """A double as C source, exactly (``repr``); +-inf as ``HUGE_VAL``."""
