@@ -37,7 +37,7 @@ CASES = (("snake", 5.0), ("squirrel", 0.0), ("sugar_glider", 10.0), ("chukar", 1
 def per_launch_loop(system, vx0, vz0, pitch, box=BOX, t_max=30.0, rtol=RTOL, atol=ATOL):
     """The plain way: one solve_ivp (RK45) per launch, stopped by events at the box and the data range."""
     def fun(t, y):
-        return system.rhs(t, y, pitch)
+        return system.rhs(t, y, pitch, outside="extend")
 
     def data(t, y):
         return system.range_margin(y[0], y[1], pitch)
@@ -72,7 +72,7 @@ def bench_vpd(cases=CASES):
         for k in range(0, len(vx0), 4):
             for t_end, end, which in ((P.t[k][-1], (P.vx[k][-1], P.vz[k][-1]), "g"),
                                       (base[k].t[-1], base[k].y[:, -1], "b")):
-                ref = solve_ivp(lambda t, y: system.rhs(t, y, pitch), (0, t_end), [vx0[k], vz0[k]],
+                ref = solve_ivp(lambda t, y: system.rhs(t, y, pitch, outside="extend"), (0, t_end), [vx0[k], vz0[k]],
                                 method="RK45", rtol=1e-13, atol=1e-15)
                 e = float(np.max(np.abs(ref.y[:, -1] - np.asarray(end))))
                 if which == "g":

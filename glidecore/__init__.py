@@ -5,6 +5,7 @@ The public API of every layer, from the bottom up:
 * io and errors: :func:`resolve_data_dir`, the exception classes;
 * aero: :class:`CoefficientModel`, :class:`SplineCoefficients`, :class:`ConstantCoefficients`, :class:`Recipe`;
 * species: :func:`get_species`, :func:`species_ids`, :func:`load_species_file`, :func:`coefficients_of`,
+  :func:`system_of`,
   :class:`Species`, :class:`Scales`;
 * system: :class:`GlideSystem` and the equations of motion; :func:`simulate`, :func:`integrate_many`;
   :class:`Stop`, why an integration ended (the integration layer: :mod:`glidecore.integrate`);
@@ -29,7 +30,8 @@ _EXPORTS = {
     # aero, species
     "CoefficientModel": "aero.coefficients", "ConstantCoefficients": "aero.coefficients",
     "SplineCoefficients": "aero.coefficients", "Recipe": "aero.fitting", "PhysicalDefaults": "species",
-    "Species": "species", "Scales": "scaling", "coefficients_of": "species", "get_species": "species",
+    "Species": "species", "Scales": "scaling", "coefficients_of": "species", "system_of": "species",
+    "get_species": "species",
     "load_species_file": "species", "species_ids": "species",
     # system
     "GlideSystem": "runtime.system", "acceleration_magnitude": "runtime.system", "angle_of_attack": "runtime.system",

@@ -120,8 +120,9 @@ def simulate(
 
     Parameters
     ----------
-    species : str, Species or CoefficientModel
-        Species id (or .csv/.toml path), a Species, or a coefficient model.
+    species : str, Species, CoefficientModel or GlideSystem
+        Species id (or .csv/.toml path), a Species, a coefficient model, or a glide system (its
+        coefficients; with ``physical``, a physical system's scales unless ``scales`` is given).
     v0 : (float, float)
         Initial velocity (vx, vz): rescaled, or m/s when ``physical``; its speed must be > 0.
     pitch : float or callable
@@ -155,7 +156,9 @@ def simulate(
     GlideResult
     """
     coeffs = coefficients_of(species, data_dir)
-    if physical and scales is None and not isinstance(species, CoefficientModel):
+    if physical and scales is None and isinstance(species, GlideSystem):
+        scales = species.scales  # a physical system's own scales (None for a rescaled one)
+    elif physical and scales is None and not isinstance(species, CoefficientModel):
         scales = get_species(species).physical_defaults(data_dir).scales()
     if physical and scales is None:
         raise ParameterError("physical=True needs scales= (or a species with physical sizes)")
@@ -215,7 +218,7 @@ def simulate(
     if dt is not None:
         t_eval = np.append(np.arange(0.0, t_max, dt), t_max)  # the grid, and the end when no event comes first
     try:
-        one = solve_one(system.rhs, (0.0, t_max), [x0, z0, v0[0], v0[1]], method="RK45", rtol=rtol, atol=atol,
+        one = solve_one(system.integrand(), (0.0, t_max), [x0, z0, v0[0], v0[1]], method="RK45", rtol=rtol, atol=atol,
                         events=events, t_eval=t_eval)
     finally:
         bar.close()

@@ -25,10 +25,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ParameterError
-from .integrate import TOLERANCES, Stop, dop853, rk4
-from .integrate.stops import margin_stop, velocity_margin
-from .species import coefficients_of
-from .runtime.system import GlideSystem, check_pitch
+from .integrate import TOLERANCES, dop853, rk4
+from .integrate.results import ManyGlides
+from .integrate.stops import margin_stop, stop_array, velocity_margin
+from .species import system_of
+from .runtime.system import check_pitch
 
 #: most launches one call integrates (about a minute per 10^5 launches over t = 30 here)
 MAX_TRAJECTORIES = 1_000_000
@@ -39,14 +40,16 @@ CHUNK = 4096
 
 
 @dataclass
-class Ensemble:
-    """Result of :func:`integrate_many` (rescaled units).
+class Ensemble(ManyGlides):
+    """Result of :func:`integrate_many` (rescaled units): a :class:`~glidecore.integrate.results.ManyGlides`
+    on one common time grid.
 
     Attributes: t (output times), vx, vz (shape (n_out, n_traj); NaN after a trajectory stopped),
     stop_time (per trajectory; inf if it ran to t_max), status (per trajectory, a :class:`Stop`:
     'time_limit' if it reached t_max, 'alpha_range' if its angle of attack left the data range, 'captured' if
     it reached a target),
-    target (index of the captured target, -1 otherwise), vx_end, vz_end (last state).
+    target (index of the captured target, -1 otherwise), vx_end, vz_end (last state); and as every
+    ManyGlides, ``t_end`` (the stop time, or t_max), :meth:`path`, :meth:`counts`, :meth:`ended`.
     """
 
     t: np.ndarray
@@ -58,15 +61,29 @@ class Ensemble:
     vx_end: np.ndarray
     vz_end: np.ndarray
 
+    @property
+    def t_end(self) -> np.ndarray:
+        """Per trajectory, when it ended: its stop time, or t_max when it ran to the end (rescaled)."""
+        return np.where(np.isfinite(self.stop_time), self.stop_time, self.t[-1])
+
+    def path(self, k: int):
+        """(t, vx, vz) of trajectory ``k`` at the output times up to its stop (the grid's samples; its end
+        state between two output times is ``vx_end[k]``, ``vz_end[k]``)."""
+        keep = ~np.isnan(self.vx[:, k])
+        return self.t[keep], self.vx[keep, k], self.vz[keep, k]
+
 
 @dataclass
-class Paths:
-    """Result of :func:`integrate_paths` (rescaled units; angles in rad).
+class Paths(ManyGlides):
+    """Result of :func:`integrate_paths` (rescaled units; angles in rad): a
+    :class:`~glidecore.integrate.results.ManyGlides` stored as each path's own steps.
 
     Attributes: pitch, box ((vx_min, vx_max, vz_min, vz_max) or None), rtol, atol, t, vx, vz (per path:
     the accepted integrator steps, from the launch to the end), ax, az (the accelerations there), status
     (per path, a :class:`~glidecore.integrate.Stop`: 'time_limit', 'velocity_box' (left the box), 'alpha_range'
-    (the angle of attack left the data range) or 'step_limit'), steps (accepted steps per path).
+    (the angle of attack left the data range) or 'step_limit'), steps (accepted steps per path); and as every
+    ManyGlides, ``t_end``, ``vx_end``, ``vz_end`` (each path's last step: its exact end), :meth:`path`,
+    :meth:`counts`, :meth:`ended`.
     """
 
     pitch: float
@@ -81,8 +98,21 @@ class Paths:
     status: np.ndarray
     steps: np.ndarray
 
-    def __len__(self) -> int:
-        return len(self.t)
+    @property
+    def t_end(self) -> np.ndarray:
+        return np.array([t[-1] for t in self.t], float)
+
+    @property
+    def vx_end(self) -> np.ndarray:
+        return np.array([v[-1] for v in self.vx], float)
+
+    @property
+    def vz_end(self) -> np.ndarray:
+        return np.array([v[-1] for v in self.vz], float)
+
+    def path(self, k: int):
+        """(t, vx, vz) of path ``k``: its accepted steps, from the launch to the exact end."""
+        return self.t[k], self.vx[k], self.vz[k]
 
     def drawn(self, k: int, max_gap: float = 0.005):
         """Path ``k`` as points for drawing: (t, vx, vz) with cubic Hermite points between the steps, at most
@@ -105,7 +135,7 @@ def integrate_paths(species, vx0, vz0, pitch: float, t_max: float = 30.0, box=No
 
     Parameters
     ----------
-    species : str, Species or CoefficientModel
+    species : str, Species, CoefficientModel or GlideSystem
     vx0, vz0 : array_like
         Launch velocities (rescaled), the same size.
     pitch : float
@@ -122,8 +152,8 @@ def integrate_paths(species, vx0, vz0, pitch: float, t_max: float = 30.0, box=No
     -------
     Paths
     """
-    system = GlideSystem(coefficients_of(species), pitch=pitch)
     pitch = check_pitch(pitch)
+    system = system_of(species)
     vx_all, vz_all = _launches(vx0, vz0)
     if not (np.isfinite(t_max) and t_max > 0):
         raise ParameterError(f"t_max must be positive and finite, got {t_max}")
@@ -166,13 +196,13 @@ def integrate_many(species, vx0, vz0, pitch, t_max: float = 30.0, dt: float = 0.
                    progress: bool = False) -> Ensemble:
     """Integrate eq 2.5-2.6 from every (vx0[i], vz0[i]) at pitch ``pitch`` (rad) together.
 
-    ``species`` is a species id, a Species or a coefficient model. ``pitch`` is one pitch (rad) or one per
+    ``species`` is a glide system, or a species id, Species or coefficient model. ``pitch`` is one pitch (rad) or one per
     launch. ``targets`` is a sequence of (vx, vz) points (stable equilibria), or one such set per launch
     as an array (n_launches, k, 2) padded with NaN; a trajectory within ``capture`` of one stops there.
     ``n_out`` output times are spread evenly over [0, t_max]. One pitch for all launches and a per-launch
     array of that same pitch give bit-identical results.
     """
-    system = GlideSystem(coefficients_of(species))
+    system = system_of(species)
     vx_all, vz_all = _launches(vx0, vz0)
     n = vx_all.size
     if np.ndim(pitch) == 0:
@@ -202,7 +232,7 @@ def integrate_many(species, vx0, vz0, pitch, t_max: float = 30.0, dt: float = 0.
     t_out = out_idx * h
     X = np.full((out_idx.size, n), np.nan)
     Z = np.full((out_idx.size, n), np.nan)
-    status = np.full(n, Stop.TIME_LIMIT, dtype=object)
+    status = stop_array(n)
     target = np.full(n, -1)
     stop = np.full(n, np.inf)
     vx_end, vz_end = vx_all.copy(), vz_all.copy()

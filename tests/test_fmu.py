@@ -147,7 +147,7 @@ def _exact_touchdown():
     system = g.GlideSystem(SNAKE.coefficients(), "physical", SC)
     ground = lambda t, y: y[1]  # noqa: E731
     ground.terminal, ground.direction = True, -1
-    sol = solve_ivp(lambda t, y: system.rhs(t, y, PITCH), (0, 60), [0.0, 10.0, 4.0, -1.0], method="DOP853",
+    sol = solve_ivp(lambda t, y: system.rhs(t, y, PITCH, outside="extend"), (0, 60), [0.0, 10.0, 4.0, -1.0], method="DOP853",
                     rtol=1e-13, atol=1e-13, events=ground)
     return sol.t_events[0][0], sol.y_events[0][0]
 

@@ -135,7 +135,7 @@ def _python_orbit_rhs(c, pitch):
     system = GlideSystem(c)
 
     def rhs(t, y):
-        f, J, f_th = system.linearization(y[0], y[1], pitch)
+        f, J, f_th = system.linearization(y[0], y[1], pitch, outside="extend")
         return np.concatenate([f, (J @ y[2:6].reshape(2, 2)).ravel(), J @ y[6:8] + f_th])
 
     return rhs

@@ -64,7 +64,7 @@ def test_paths_equal_an_independent_integration_and_end_on_their_edges(sid, deg)
     for k in range(len(P)):
         t = P.t[k]
         assert t[0] == 0.0 and P.vx[k][0] == vx0[k] and P.vz[k][0] == vz0[k]
-        ref = solve_ivp(lambda _, y: system.accelerations(y[0], y[1], pitch), (0, t[-1]), [vx0[k], vz0[k]],
+        ref = solve_ivp(lambda _, y: system.accelerations(y[0], y[1], pitch, outside="extend"), (0, t[-1]), [vx0[k], vz0[k]],
                         method="RK45", rtol=1e-13, atol=1e-15, dense_output=True)
         assert np.max(np.abs(ref.sol(t) - np.vstack([P.vx[k], P.vz[k]]))) < 1e-9, k
         x, z = P.vx[k][-1], P.vz[k][-1]
@@ -97,7 +97,7 @@ def test_drawn_points_keep_the_steps_and_follow_the_solution():
         t, vx, vz = P.drawn(k, max_gap=0.005)
         assert np.all(np.diff(t) > 0) and np.all(np.isin(P.t[k], t))
         assert vx[-1] == P.vx[k][-1] and vz[-1] == P.vz[k][-1]
-        ref = solve_ivp(lambda _, y: system.accelerations(y[0], y[1], 0.0), (0, P.t[k][-1]), [vx[0], vz[0]],
+        ref = solve_ivp(lambda _, y: system.accelerations(y[0], y[1], 0.0, outside="extend"), (0, P.t[k][-1]), [vx[0], vz[0]],
                         method="DOP853", rtol=1e-13, atol=1e-15, dense_output=True)
         assert np.max(np.abs(ref.sol(t) - np.vstack([vx, vz]))) < 1e-5  # cubic Hermite between the steps
         assert np.max(np.hypot(np.diff(vx), np.diff(vz))) < 0.0075
@@ -120,3 +120,30 @@ def test_bad_requests_are_refused(kwargs, match):
     args.update(kwargs)
     with pytest.raises(g.GlideError, match=match):
         integrate_paths("snake", args.pop("vx0"), args.pop("vz0"), args.pop("pitch"), **args)
+
+
+def test_paths_and_ensembles_are_one_result_type_with_one_stop_vocabulary():
+    """Paths (adaptive, each glide's steps) and Ensemble (RK4 on a grid) are both ManyGlides: the same
+    status words, end times, end velocities, samples and counts, each checked against the stored arrays."""
+    from glidecore.integrate import ManyGlides, Stop
+    from glidecore.trajectories import integrate_many
+
+    c = g.coefficients_of("squirrel")
+    vx0, vz0 = np.array([0.2, 1.2, 0.6]), np.array([-0.01, -1.0, -0.3])
+    P = integrate_paths(c, vx0, vz0, 0.0, t_max=5.0, box=BOX)
+    E = integrate_many(c, vx0, vz0, 0.0, t_max=5.0, n_out=51)
+    for R in (P, E):
+        assert isinstance(R, ManyGlides) and len(R) == 3
+        assert all(isinstance(s, Stop) for s in R.status)
+        assert sum(R.counts().values()) == 3 and list(R.counts()) == [str(s) for s in Stop]
+        for k in range(3):
+            t, vx, vz = R.path(k)
+            assert t[0] == 0.0 and vx[0] == vx0[k] and vz[0] == vz0[k]
+            assert t[-1] <= R.t_end[k] + 1e-12
+            assert k in R.ended(R.status[k])
+    for k in range(3):  # a path's end is its last step, exactly
+        assert (P.t_end[k], P.vx_end[k], P.vz_end[k]) == (P.t[k][-1], P.vx[k][-1], P.vz[k][-1])
+    ran = E.status == Stop.TIME_LIMIT
+    np.testing.assert_array_equal(E.t_end[ran], 5.0)
+    np.testing.assert_array_equal(E.t_end[~ran], E.stop_time[~ran])
+    assert E.counts()["time_limit"] == int(ran.sum())

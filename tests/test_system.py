@@ -146,3 +146,50 @@ def test_the_library_uses_the_one_system():
     np.testing.assert_allclose(ens.vx[:, 0], g.vx[:7], rtol=0, atol=1e-9)  # RK4 at dt 1e-3 vs RK45 at rtol 1e-10
     np.testing.assert_allclose(ens.vz[:, 0], g.vz[:7], rtol=0, atol=1e-9)
     np.testing.assert_array_equal(g.gamma, glide_angle(g.vx, g.vz))
+
+
+def test_one_outside_default_raise_and_the_integrand_continues_the_end_pieces():
+    """Outside the data range every method of the system and every module function raises by default (the
+    coefficient models' own default); an integrator's integrand continues the end pieces, as 'extend'."""
+    from glidecore import OutOfRangeError, cartesian_rhs
+    from glidecore.runtime.system import angle_of_attack
+
+    c = model("snake")
+    s = GlideSystem(c)
+    lo, hi = c.alpha_range
+    v = to_cartesian(hi + 0.2 - 0.05, 1.0)  # angle of attack 0.2 rad past the top of the range at pitch 0.05
+    assert angle_of_attack(*v, 0.05) > hi
+    for call in (lambda: s.rhs(0.0, list(v), 0.05), lambda: s.accelerations(*v, 0.05),
+                 lambda: s.linearization(*v, 0.05), lambda: s.outputs(list(v), 0.05),
+                 lambda: s.jacobian(0.0, list(v), 0.05), lambda: cartesian_rhs(*v, 0.05, c)):
+        with pytest.raises(OutOfRangeError, match="outside the valid range"):
+            call()
+    ext = np.array(cartesian_rhs(*v, 0.05, c, outside="extend"))
+    np.testing.assert_array_equal(s.integrand(0.05)(0.0, list(v)), ext)
+    np.testing.assert_array_equal(s.rhs(0.0, list(v), 0.05, outside="extend"), ext)
+    inside = to_cartesian(0.5 * (lo + hi) - 0.05, 1.0)  # inside, the default and 'extend' agree bit for bit
+    np.testing.assert_array_equal(s.rhs(0.0, list(inside), 0.05), s.integrand(0.05)(0.0, list(inside)))
+
+
+def test_analyses_resolve_one_system_per_model_and_keep_what_depends_on_the_coefficients_alone():
+    """system_of: one rescaled system per coefficient model, whatever names the model; the critical points
+    and the branch are computed once on it; an analysis given the system equals one given the id; the model
+    pickles without its system; a physical system resolves to its model's rescaled system."""
+    import pickle
+
+    from glidecore import coefficients_of, critical_points, equilibria, system_of
+
+    c = coefficients_of("snake")
+    s = system_of("snake")
+    assert s.units == "rescaled" and s.coefficients is c
+    assert system_of(c) is s and system_of(s) is s and system_of(get_species("snake")) is s
+    assert coefficients_of(s) is c
+    d = critical_points("snake")
+    assert critical_points(s) is d and critical_points(c) is d  # kept on the system: computed once
+    assert critical_points(s, n_grid=4001) is not d  # another grid is another result
+    fresh = critical_points(pickle.loads(pickle.dumps(c)))  # the copy has no system: computed again, the same
+    assert fresh is not d and fresh.as_dict() == d.as_dict()
+    assert not hasattr(pickle.loads(pickle.dumps(c)), "_glide_system")
+    assert [e.as_dict() for e in equilibria(s, 0.1)] == [e.as_dict() for e in equilibria("snake", 0.1)]
+    phys = GlideSystem(c, "physical", SNAKE_SCALES)
+    assert system_of(phys) is s

@@ -196,7 +196,7 @@ def test_manifolds_in_the_box_are_trajectories_from_the_saddle():
     assert len(sms) == 2 and all(len(sm.unstable) == 2 and len(sm.stable) == 2 for sm in sms)  # squirrel at 0 deg
     for sm in sms:
         for b in sm.unstable + sm.stable:
-            ref = solve_ivp(lambda t, y: system.rhs(t, y, 0.0), (0.0, b.t[-1]), [b.vx[0], b.vz[0]], method="DOP853",
+            ref = solve_ivp(lambda t, y: system.rhs(t, y, 0.0, outside="extend"), (0.0, b.t[-1]), [b.vx[0], b.vz[0]], method="DOP853",
                             rtol=1e-13, atol=1e-15, dense_output=True)
             y = ref.sol(b.t)
             assert np.max(np.abs(y - np.vstack([b.vx, b.vz]))) < 1e-5  # Hermite points between the steps

@@ -41,6 +41,13 @@ class CoefficientModel:
         """Valid angle-of-attack range (alpha_min, alpha_max) in radians."""
         return (self.alpha_min, self.alpha_max)
 
+    def __getstate__(self):
+        """Pickled without the system the model keeps for the analyses (:func:`glidecore.species.system_of`):
+        its kept results are rebuilt where they are needed, not shipped to another process."""
+        state = dict(self.__dict__)
+        state.pop("_glide_system", None)
+        return state
+
     @property
     def alpha_range_deg(self) -> tuple[float, float]:
         """Valid angle-of-attack range in degrees (for display)."""

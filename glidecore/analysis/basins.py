@@ -22,7 +22,7 @@ import numpy as np
 
 from ..checks import finite
 from ..errors import ParameterError
-from ..species import coefficients_of
+from ..species import system_of
 from ..trajectories import MAX_TRAJECTORIES, integrate_many
 from .equilibria import Equilibrium, equilibria
 
@@ -101,7 +101,7 @@ def basins(species, pitch: float, vx0=None, vz0=None, t_max: float = 60.0, dt: f
            capture: float = 1e-4, progress: bool = False) -> Basins:
     """Which launch velocities end in which stable equilibrium at pitch ``pitch`` (rad), and which fall.
 
-    ``species`` is a species id, a Species or a coefficient model; the launches default to the typical
+    ``species`` is a glide system, or a species id, Species or coefficient model; the launches default to the typical
     take-off region (:data:`DEFAULT_VX`, :data:`DEFAULT_VZ`). Memory stays bounded for any grid (the
     launches are integrated in chunks); more than
     :data:`glidecore.trajectories.MAX_TRAJECTORIES` launches are refused.
@@ -117,7 +117,7 @@ def basins_at_pitches(species, pitches, vx0=None, vz0=None, t_max: float = 60.0,
     The same launches at each pitch; the result at each pitch is bit-identical to ``basins`` there (the
     integration is the same arithmetic, only batched). Returns one :class:`Basins` per pitch.
     """
-    coeffs = coefficients_of(species)
+    system = system_of(species)
     pitches = [float(finite("pitch", p)) for p in np.ravel(pitches)]
     if vx0 is None or vz0 is None:
         vx0, vz0 = launch_grid()
@@ -125,14 +125,14 @@ def basins_at_pitches(species, pitches, vx0=None, vz0=None, t_max: float = 60.0,
     if vx0.size * len(pitches) > MAX_TRAJECTORIES:
         raise ParameterError(f"{vx0.size} launches at {len(pitches)} pitches exceed the limit of "
                              f"{MAX_TRAJECTORIES} trajectories: use fewer launches or pitches")
-    atts = [[e for e in equilibria(coeffs, p) if e.type.startswith("stable")] for p in pitches]
+    atts = [[e for e in equilibria(system, p) if e.type.startswith("stable")] for p in pitches]
     k = max([len(a) for a in atts] + [0])
     m = vx0.size
     tg = np.full((len(pitches) * m, k, 2), np.nan)
     for j, att in enumerate(atts):
         for q, e in enumerate(att):
             tg[j * m:(j + 1) * m, q] = (e.vx, e.vz)
-    ens = integrate_many(coeffs, np.tile(vx0, len(pitches)), np.tile(vz0, len(pitches)),
+    ens = integrate_many(system, np.tile(vx0, len(pitches)), np.tile(vz0, len(pitches)),
                          np.repeat(pitches, m), t_max=t_max, dt=dt, targets=tg, capture=capture, n_out=2,
                          progress=progress)
     outcome = np.where(ens.status == "captured", ens.target, np.where(ens.status == "alpha_range", -1, -2))

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from ..species import coefficients_of
+from ..species import system_of
 from .equilibria import XTOL, EquilibriumBranch, branch, branch_intervals, equilibrium_state, tau_delta
 from .hopf import HopfPoint, hopf_point
 
@@ -97,26 +97,32 @@ def _roots(fun, a, f):
 def critical_points(species, n_grid: int = 8001, n_branch: int = 2001) -> BifurcationDiagram:
     """Folds, Hopf points and edges of the equilibrium branch, each located to ~1e-13 rad in alpha.
 
-    ``species`` is a species id, a Species or a coefficient model; ``n_branch`` branch samples are kept
-    for drawing (:func:`glidecore.analysis.equilibria.branch`).
+    ``species`` is a glide system, or a species id, Species or coefficient model; ``n_branch`` branch
+    samples are kept for drawing (:func:`glidecore.analysis.equilibria.branch`). Computed once per system
+    (:meth:`~glidecore.runtime.system.GlideSystem.memo`): every analysis of the same model shares it.
     """
-    coeffs = coefficients_of(species)
+    system = system_of(species)
+    return system.memo(("critical_points", int(n_grid), int(n_branch)),
+                       lambda: _critical_points(system, int(n_grid), int(n_branch)))
+
+
+def _critical_points(system, n_grid: int, n_branch: int) -> BifurcationDiagram:
     folds, hopfs, edges = [], [], []
-    for lo, hi, why_lo, why_hi in branch_intervals(coeffs):
+    for lo, hi, why_lo, why_hi in branch_intervals(system):
         for a, why in ((lo, why_lo), (hi, why_hi)):
             if why == "pitch span":
                 continue
-            g, th, *_ = equilibrium_state(coeffs, a)
+            g, th, *_ = equilibrium_state(system, a)
             edges.append(Edge(float(a), float(th), float(g), why))
         grid = np.linspace(lo, hi, n_grid)
-        tau, delta = tau_delta(coeffs, grid)
-        for a in _roots(lambda x: tau_delta(coeffs, x)[1], grid, delta):
-            g, th, v, *_ = equilibrium_state(coeffs, a)
+        tau, delta = tau_delta(system, grid)
+        for a in _roots(lambda x: tau_delta(system, x)[1], grid, delta):
+            g, th, v, *_ = equilibrium_state(system, a)
             # theta(alpha) has a maximum where d theta/d alpha = (Delta CD^2/(CL^2+CD^2)) goes from + to -
             h = 1e-6
-            kind = "max pitch" if tau_delta(coeffs, a - h)[1] > 0 else "min pitch"
+            kind = "max pitch" if tau_delta(system, a - h)[1] > 0 else "min pitch"
             folds.append(Fold(float(a), float(th), float(g), float(v), kind))
-        for a in _roots(lambda x: tau_delta(coeffs, x)[0], grid, tau):
-            if tau_delta(coeffs, a)[1] > 0:
-                hopfs.append(hopf_point(coeffs, a))
-    return BifurcationDiagram(folds, hopfs, edges, branch(coeffs, n_branch))
+        for a in _roots(lambda x: tau_delta(system, x)[0], grid, tau):
+            if tau_delta(system, a)[1] > 0:
+                hopfs.append(hopf_point(system, a))
+    return BifurcationDiagram(folds, hopfs, edges, branch(system, n_branch))

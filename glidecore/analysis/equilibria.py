@@ -18,6 +18,10 @@ Delta < 0 saddle; Delta > 0 and tau > 0 stable (node if tau^2 >= 8 Delta,
 else focus); Delta > 0 and tau < 0 unstable. Delta is proportional to
 d theta / d alpha, so folds of the branch are exactly Delta = 0, and the pitch
 sensitivity is d gamma*/d theta = g'/(1 - g') with g' = d gamma*/d alpha.
+
+Every function takes the glide system (or anything :func:`glidecore.species.system_of` accepts: a species
+id, file, Species or coefficient model) and resolves it once; the branch's intervals and samples are kept
+on the system (:meth:`~glidecore.runtime.system.GlideSystem.memo`).
 """
 
 from __future__ import annotations
@@ -27,11 +31,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from ..aero.coefficients import CoefficientModel
 from ..checks import finite
 from ..errors import ParameterError
-from ..species import coefficients_of
-from ..runtime.system import cartesian_rhs
+from ..runtime.system import GlideSystem
+from ..species import coefficients_of, system_of
 #: pitch span (rad) used for a model with no angle-of-attack limits (constant coefficients)
 UNBOUNDED_PITCH_SPAN = (np.deg2rad(-60.0), np.deg2rad(60.0))
 XTOL = 1e-14  # brentq absolute tolerance on alpha (rad); results are good to ~1e-13 rad
@@ -55,26 +58,33 @@ def classify(tau, delta):
     return out if out.shape else out.item()
 
 
-def branch_slopes(coeffs: CoefficientModel, alpha):
+def branch_slopes(system, alpha):
     """Derivatives along the branch with respect to alpha (rad): d gamma*/d alpha, d theta/d alpha, d v*/d alpha.
 
     From gamma* = atan2(CD, CL) and v* = (CL^2 + CD^2)^(-1/4) (SI eq 1.2); d theta/d alpha = 1 - d gamma*/d alpha.
     """
-    cl, cd = coeffs.derivatives(alpha, order=1)
-    L, D, Lp, Dp = cl[0], cd[0], cl[1], cd[1]
+    return _slopes(*_first_derivatives(system, alpha))
+
+
+def _first_derivatives(system, alpha):
+    """CL, CD, CL', CD' at ``alpha`` (rad): the one evaluation the branch's quantities are computed from."""
+    cl, cd = coefficients_of(system).derivatives(alpha, order=1)
+    return cl[0], cd[0], cl[1], cd[1]
+
+
+def _slopes(L, D, Lp, Dp):
     s = L * L + D * D
     g_p = (L * Dp - D * Lp) / s
     return g_p, 1.0 - g_p, -(L * Lp + D * Dp) / (2.0 * s ** 1.25)
 
 
-def tau_delta(coeffs: CoefficientModel, alpha):
+def tau_delta(system, alpha):
     """tau and Delta of eq 2.11-2.12 only (cheap; for root finding), at angles of attack ``alpha`` (rad)."""
-    cl, cd = coeffs.derivatives(alpha, order=1)
-    L, D, Lp, Dp = cl[0], cd[0], cl[1], cd[1]
+    L, D, Lp, Dp = _first_derivatives(system, alpha)
     return Lp / D + 3.0, (Lp * D - L * Dp) / (D * D) + (L / D) ** 2 + 1.0
 
 
-def stability(coeffs: CoefficientModel, alpha):
+def stability(system, alpha):
     """tau, Delta, both eigenvalues (eq 2.10) and the type at equilibria with angle of attack ``alpha`` (rad).
 
     Returns
@@ -83,8 +93,7 @@ def stability(coeffs: CoefficientModel, alpha):
         'tau', 'delta', 'eigenvalues' (complex, shape alpha.shape + (2,), + root first),
         'type', 'sensitivity' (d gamma*/d theta), 'jacobian' (polar, SI eq 1.1, shape (2, 2) + alpha.shape).
     """
-    cl, cd = coeffs.derivatives(alpha, order=1)
-    L, D, Lp, Dp = cl[0], cd[0], cl[1], cd[1]
+    L, D, Lp, Dp = _first_derivatives(system, alpha)
     tau = Lp / D + 3.0
     ratio_p = (Lp * D - L * Dp) / (D * D)
     delta = ratio_p + (L / D) ** 2 + 1.0
@@ -92,7 +101,7 @@ def stability(coeffs: CoefficientModel, alpha):
     pref = D / (2.0 * s ** 0.25)
     root = np.sqrt((tau * tau - 8.0 * delta).astype(complex))
     eig = np.stack([pref * (-tau + root), pref * (-tau - root)], axis=-1)
-    g_p, th_p, _ = branch_slopes(coeffs, alpha)
+    g_p, th_p, _ = _slopes(L, D, Lp, Dp)
     with np.errstate(divide="ignore", invalid="ignore"):
         sens = g_p / th_p
     v = s ** -0.25
@@ -101,19 +110,25 @@ def stability(coeffs: CoefficientModel, alpha):
             "sensitivity": sens, "jacobian": jac}
 
 
-def equilibrium_state(coeffs: CoefficientModel, alpha):
+def equilibrium_state(system, alpha):
     """gamma* (rad), theta (rad), v*, vx*, vz* on the branch at angle of attack ``alpha`` (rad)."""
-    L, D = coeffs.clcd(alpha)
+    L, D = coefficients_of(system).clcd(alpha)
     gamma = np.arctan2(D, L)
     v = (L * L + D * D) ** -0.25
     return gamma, np.asarray(alpha) - gamma, v, v * np.cos(gamma), -v * np.sin(gamma)
 
 
-def branch_intervals(coeffs: CoefficientModel, n_grid: int = 4001) -> list[tuple[float, float, str, str]]:
+def branch_intervals(system, n_grid: int = 4001) -> list[tuple[float, float, str, str]]:
     """Sub-intervals of the valid alpha range (rad) where CL > 0, with what ends each.
 
-    Each item is (lo, hi, why_lo, why_hi); why is 'data range' or 'CL = 0'.
+    Each item is (lo, hi, why_lo, why_hi); why is 'data range' or 'CL = 0'. Computed once per system.
     """
+    system = system_of(system)
+    return list(system.memo(("branch_intervals", int(n_grid)), lambda: _branch_intervals(system.coefficients,
+                                                                                          int(n_grid))))
+
+
+def _branch_intervals(coeffs, n_grid: int) -> list[tuple[float, float, str, str]]:
     if not np.isfinite(coeffs.alpha_min):
         L, D = coeffs.clcd(0.0)
         if L <= 0:
@@ -169,12 +184,16 @@ class EquilibriumBranch:
 def branch(species, n: int = 2001) -> EquilibriumBranch:
     """The equilibrium branch sampled at ``n`` angles of attack spread over its CL > 0 intervals.
 
-    ``species``: a species id, a Species or a coefficient model.
+    ``species``: a glide system, or a species id, Species or coefficient model. Computed once per system.
     """
-    coeffs = coefficients_of(species)
+    system = system_of(species)
     if n < 2:
         raise ParameterError(f"n must be >= 2, got {n}")
-    ivs = branch_intervals(coeffs)
+    return system.memo(("branch", int(n)), lambda: _branch(system, int(n)))
+
+
+def _branch(system: GlideSystem, n: int) -> EquilibriumBranch:
+    ivs = branch_intervals(system)
     total = sum(hi - lo for lo, hi, *_ in ivs)
     parts, seg = [], []
     for k, (lo, hi, *_) in enumerate(ivs):
@@ -182,8 +201,8 @@ def branch(species, n: int = 2001) -> EquilibriumBranch:
         parts.append(np.linspace(lo, hi, m))
         seg.append(np.full(m, k))
     a = np.concatenate(parts)
-    g, th, v, vx, vz = equilibrium_state(coeffs, a)
-    st = stability(coeffs, a)
+    g, th, v, vx, vz = equilibrium_state(system, a)
+    st = stability(system, a)
     return EquilibriumBranch(a, g, th, v, vx, vz, st["tau"], st["delta"], st["eigenvalues"], st["type"],
                              st["sensitivity"], np.concatenate(seg))
 
@@ -235,12 +254,13 @@ def _finite_or_none(x):
     return float(x) if np.isfinite(x) else None
 
 
-def equilibrium_at(coeffs: CoefficientModel, alpha: float, pitch: float | None = None) -> Equilibrium:
+def equilibrium_at(system, alpha: float, pitch: float | None = None) -> Equilibrium:
     """The equilibrium on the branch at angle of attack ``alpha`` (rad), with its residual."""
-    g, th, v, vx, vz = (float(x) for x in equilibrium_state(coeffs, alpha))
-    st = stability(coeffs, alpha)
+    system = system_of(system)
+    g, th, v, vx, vz = (float(x) for x in equilibrium_state(system, alpha))
+    st = stability(system, alpha)
     p = th if pitch is None else pitch
-    ax, az = cartesian_rhs(vx, vz, p, coeffs)
+    ax, az = system.accelerations(vx, vz, p)
     return Equilibrium(float(p), float(alpha), g, v, vx, vz, float(st["tau"]), float(st["delta"]),
                        np.asarray(st["eigenvalues"]), str(st["type"]), float(st["sensitivity"]),
                        float(max(abs(ax), abs(az))))
@@ -249,7 +269,7 @@ def equilibrium_at(coeffs: CoefficientModel, alpha: float, pitch: float | None =
 def equilibria(species, pitch: float, n_grid: int = 4001) -> list[Equilibrium]:
     """All equilibria at pitch ``pitch`` (rad), ordered by glide angle (eq 2.9-2.12).
 
-    ``species`` is a species id, a Species or a coefficient model.
+    ``species`` is a glide system, or a species id, Species or coefficient model.
 
     The roots of theta(alpha) = pitch are bracketed on ``n_grid`` angles per
     CL > 0 interval and refined by brentq to 1e-14 rad; equilibria closer
@@ -257,20 +277,20 @@ def equilibria(species, pitch: float, n_grid: int = 4001) -> list[Equilibrium]:
     near-tangency can be missed, so folds are located separately
     (:func:`glidecore.analysis.bifurcation.critical_points`).
     """
-    coeffs = coefficients_of(species)
+    system = system_of(species)
     pitch = float(finite("pitch", pitch))
     found = []
-    for lo, hi, *_ in branch_intervals(coeffs):
+    for lo, hi, *_ in branch_intervals(system):
         a = np.linspace(lo, hi, n_grid)
-        f = equilibrium_state(coeffs, a)[1] - pitch
-        fun = lambda x: float(equilibrium_state(coeffs, x)[1]) - pitch  # noqa: E731
+        f = equilibrium_state(system, a)[1] - pitch
+        fun = lambda x: float(equilibrium_state(system, x)[1]) - pitch  # noqa: E731
         for i in range(a.size):
             if f[i] == 0.0:
                 found.append(a[i])
         idx = np.flatnonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0)
         for i in idx:
             found.append(brentq(fun, a[i], a[i + 1], xtol=XTOL, rtol=4 * np.finfo(float).eps))
-    eqs = [equilibrium_at(coeffs, float(x), pitch) for x in sorted(set(found))]
+    eqs = [equilibrium_at(system, float(x), pitch) for x in sorted(set(found))]
     return sorted(eqs, key=lambda e: e.gamma)
 
 
@@ -310,16 +330,16 @@ def equilibria_at_pitches(species, pitches, n_grid: int = 4001) -> EquilibriumTa
     the Illinois method to 1e-14 rad in alpha. The result equals :func:`equilibria` at each pitch (the same
     brackets), at a cost of a few evaluations of the coefficients for all roots together.
     """
-    coeffs = coefficients_of(species)
+    system = system_of(species)
     P = np.asarray(pitches, float).ravel()
     if not np.all(np.isfinite(P)):
         raise ParameterError("pitches must be finite (rad)")
     order = np.argsort(P, kind="stable")
     Ps = P[order]
     lo_all, hi_all, pit_all = [], [], []
-    for lo, hi, *_ in branch_intervals(coeffs, n_grid):
+    for lo, hi, *_ in branch_intervals(system, n_grid):
         a = np.linspace(lo, hi, n_grid)
-        th = equilibrium_state(coeffs, a)[1]
+        th = equilibrium_state(system, a)[1]
         t0, t1 = th[:-1], th[1:]
         k0 = np.searchsorted(Ps, np.minimum(t0, t1), side="right")
         k1 = np.searchsorted(Ps, np.maximum(t0, t1), side="left")
@@ -340,7 +360,7 @@ def equilibria_at_pitches(species, pitches, n_grid: int = 4001) -> EquilibriumTa
     p = P[idx]
 
     def f(x):
-        return equilibrium_state(coeffs, x)[1] - p
+        return equilibrium_state(system, x)[1] - p
 
     f_lo, f_hi = f(a_lo), f(a_hi)
     side = np.zeros(a_lo.size, int)
@@ -363,8 +383,8 @@ def equilibria_at_pitches(species, pitches, n_grid: int = 4001) -> EquilibriumTa
         f_hi = np.where(open_ & (~same_lo | root), fx, f_hi)
         side = np.where(open_, np.where(same_lo, 1, -1), side)
     alpha = np.where(np.abs(f_lo) <= np.abs(f_hi), a_lo, a_hi)
-    g, _, v, vx, vz = equilibrium_state(coeffs, alpha)
-    st = tau_delta(coeffs, alpha)
+    g, _, v, vx, vz = equilibrium_state(system, alpha)
+    st = tau_delta(system, alpha)
     srt = np.lexsort((g, p))
     alpha, g, v, vx, vz, tau, delta, idx = (np.asarray(x)[srt] for x in (alpha, g, v, vx, vz, st[0], st[1], idx))
     return EquilibriumTable(p[srt], alpha, g, v, vx, vz, tau, delta, np.asarray(classify(tau, delta)), idx,

@@ -43,16 +43,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..aero.coefficients import CoefficientModel
 from ..errors import ParameterError
 from ..runtime.system import polar_rhs
+from ..species import coefficients_of
 from .equilibria import branch_slopes, equilibrium_state
 from .taylor import combine, partial, polar_taylor, substitute
 
 
-def _hopf_basis(coeffs, alpha):
-    A, F1, F2, v = polar_taylor(coeffs, alpha)
-    cl, cd = coeffs.derivatives(alpha, order=1)
+def _hopf_basis(system, alpha):
+    A, F1, F2, v = polar_taylor(system, alpha)
+    cl, cd = coefficients_of(system).derivatives(alpha, order=1)
     L, D, D1 = float(cl[0]), float(cd[0]), float(cd[1])
     w2 = 2.0 * v * v * (L * L - L * D1 - 2.0 * D * D)
     if w2 <= 0:
@@ -73,9 +73,9 @@ def _gh_a(fx, gx, omega):
 _KEYS = {"xx": (2, 0), "xy": (1, 1), "yy": (0, 2), "xxx": (3, 0), "xxy": (2, 1), "xyy": (1, 2), "yyy": (0, 3)}
 
 
-def lyapunov_si(coeffs: CoefficientModel, alpha: float) -> float:
+def lyapunov_si(system, alpha: float) -> float:
     """Eq 6.39 with f = P^-1 F computed by exact substitution into the verified expansion."""
-    A, F1, F2, v, L, D, omega, P = _hopf_basis(coeffs, alpha)
+    A, F1, F2, v, L, D, omega, P = _hopf_basis(system, alpha)
     G1, G2 = substitute(F1, P), substitute(F2, P)
     Pi = np.linalg.inv(P)
     f = combine(Pi[0, 0], G1, Pi[0, 1], G2)
@@ -85,9 +85,9 @@ def lyapunov_si(coeffs: CoefficientModel, alpha: float) -> float:
     return float(_gh_a(fx, gx, omega))
 
 
-def printed_partials(coeffs: CoefficientModel, alpha: float) -> dict:
+def printed_partials(system, alpha: float) -> dict:
     """The partial derivatives F^i_.. exactly as printed in eq 6.40 (for the record; they are wrong)."""
-    cl, cd = coeffs.derivatives(alpha, order=3)
+    cl, cd = coefficients_of(system).derivatives(alpha, order=3)
     L, L1, L2, L3 = (float(c) for c in cl)
     D, D1, D2, D3 = (float(c) for c in cd)
     v = (L * L + D * D) ** -0.25
@@ -104,13 +104,13 @@ def printed_partials(coeffs: CoefficientModel, alpha: float) -> dict:
     return {"F1": F1, "F2": F2, "omega": w, "v": v, "CL": L, "CD": D}
 
 
-def lyapunov_si_printed(coeffs: CoefficientModel, alpha: float) -> float:
+def lyapunov_si_printed(system, alpha: float) -> float:
     """Eq 6.39 with the printed partials of eq 6.40 mapped to f = P^-1 F through eq 6.41.
 
     (Eq 6.39 needs f_xx, f_xy, f_yy, f_xxx, f_xyy and g_xx, g_xy, g_yy, g_xxy,
     g_yyy; eq 6.40 prints every F entry these need.)
     """
-    pp = printed_partials(coeffs, alpha)
+    pp = printed_partials(system, alpha)
     F1, F2, w, v, L, D = pp["F1"], pp["F2"], pp["omega"], pp["v"], pp["CL"], pp["CD"]
     fx = {k: F1[k] / (2 * L) for k in ("xx", "xy", "yy", "xxx", "xyy")}
     gx = {}
@@ -119,10 +119,10 @@ def lyapunov_si_printed(coeffs: CoefficientModel, alpha: float) -> float:
     return float(_gh_a(fx, gx, w))
 
 
-def _derivative_tensors(coeffs, alpha, pitch, h=2e-3):
+def _derivative_tensors(system, alpha, pitch, h=2e-3):
     """Second and third derivative tensors of the polar RHS at the equilibrium, by central differences
     with one Richardson step (error O(h^4)); all stencil points are evaluated in one vectorised call."""
-    g, _, v, *_ = equilibrium_state(coeffs, alpha)
+    g, _, v, *_ = equilibrium_state(system, alpha)
     x0 = np.array([float(g), float(v)])
     signs3 = np.array([(a, b, c) for a in (1, -1) for b in (1, -1) for c in (1, -1)], float)
     signs2 = signs3[::2, :2]  # (+,+), (+,-), (-,+), (-,-)
@@ -135,7 +135,7 @@ def _derivative_tensors(coeffs, alpha, pitch, h=2e-3):
         for i, j, k in idx3:
             pts += [x0 + s * (si * E[i] + sj * E[j] + sk * E[k]) for si, sj, sk in signs3]
     P = np.array(pts)
-    F = np.array(polar_rhs(P[:, 0], P[:, 1], pitch, coeffs, outside="extend")).T  # (n_points, 2)
+    F = np.array(polar_rhs(P[:, 0], P[:, 1], pitch, coefficients_of(system), outside="extend")).T  # (n_points, 2)
     w2 = np.prod(signs2, axis=1)
     w3 = np.prod(signs3, axis=1)
     H = np.zeros((2, 2, 2))
@@ -156,7 +156,7 @@ def _derivative_tensors(coeffs, alpha, pitch, h=2e-3):
     return H, T
 
 
-def lyapunov_kuznetsov(coeffs: CoefficientModel, alpha: float, h: float = 2e-3) -> float:
+def lyapunov_kuznetsov(system, alpha: float, h: float = 2e-3) -> float:
     """Re c1 by Kuznetsov's invariant formula with finite-difference multilinear forms (independent of eq 6.40).
 
     With A q = i omega q, A^T p = -i omega p, <p, q> = conj(p) . q = 1 and
@@ -164,9 +164,9 @@ def lyapunov_kuznetsov(coeffs: CoefficientModel, alpha: float, h: float = 2e-3) 
 
         Re c1 = 1/2 Re[<p, C(q,q,qbar)> - 2 <p, B(q, A^-1 B(q,qbar))> + <p, B(qbar, (2 i omega - A)^-1 B(q,q))>]
     """
-    A, F1, F2, v, L, D, omega, P = _hopf_basis(coeffs, alpha)
+    A, F1, F2, v, L, D, omega, P = _hopf_basis(system, alpha)
     pitch = alpha - float(np.arctan2(D, L))
-    H, T = _derivative_tensors(coeffs, alpha, pitch, h)
+    H, T = _derivative_tensors(system, alpha, pitch, h)
     Aj = A
     q = P @ np.array([1.0, -1j]) / 2.0
     w, V = np.linalg.eig(Aj.T)
@@ -229,16 +229,16 @@ class HopfPoint:
                 "d": self.d, "direction": self.direction, "criticality": self.criticality}
 
 
-def hopf_point(coeffs: CoefficientModel, alpha: float) -> HopfPoint:
+def hopf_point(system, alpha: float) -> HopfPoint:
     """All Hopf quantities at a located Hopf point (tau(alpha) = 0, Delta > 0)."""
-    A, F1, F2, v, L, D, omega, P = _hopf_basis(coeffs, alpha)
-    cl, cd = coeffs.derivatives(alpha, order=2)
+    A, F1, F2, v, L, D, omega, P = _hopf_basis(system, alpha)
+    cl, cd = coefficients_of(system).derivatives(alpha, order=2)
     L2, D1 = float(cl[2]), float(cd[1])
     gamma = float(np.arctan2(D, L))
-    d = 0.5 * v * (-L2 - 3 * D1) / float(branch_slopes(coeffs, alpha)[1])
-    a = lyapunov_si(coeffs, alpha)
+    d = 0.5 * v * (-L2 - 3 * D1) / float(branch_slopes(system, alpha)[1])
+    a = lyapunov_si(system, alpha)
     side = int(np.sign(-d / a)) if a != 0 and d != 0 else 0
     return HopfPoint(float(alpha), float(alpha - gamma), gamma, float(v), omega, a,
-                     lyapunov_kuznetsov(coeffs, alpha), lyapunov_si_printed(coeffs, alpha), float(d),
+                     lyapunov_kuznetsov(system, alpha), lyapunov_si_printed(system, alpha), float(d),
                      "stable to unstable" if d > 0 else "unstable to stable",
                      "subcritical" if a > 0 else "supercritical", side, L)

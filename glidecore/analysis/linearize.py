@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from ..species import coefficients_of
+from ..species import system_of
 from ..runtime.system import GlideSystem
 from .equilibria import branch_intervals, equilibrium_at
 
@@ -36,13 +36,15 @@ def glide_iosys(species, name: str = "glide") -> control.NonlinearIOSystem:
     model (rescaled units). States ``vx``, ``vz`` (rescaled or m/s); input ``pitch`` (rad); outputs
     ``gamma`` (rad) and ``v`` (rescaled or m/s).
     """
-    system = species if isinstance(species, GlideSystem) else GlideSystem(coefficients_of(species))
+    system = species if isinstance(species, GlideSystem) else system_of(species)
 
+    # the finite differences of control.linearize step h past an equilibrium on the edge of the data
+    # range: there the continued end pieces, as an integrator sees them
     def updfcn(t, x, u, params):
-        return system.rhs(t, x[:2], u[0])
+        return system.rhs(t, x[:2], u[0], outside="extend")
 
     def outfcn(t, x, u, params):
-        out = system.outputs(x[:2], u[0])
+        out = system.outputs(x[:2], u[0], outside="extend")
         return np.array([out["gamma"], out["v"]], dtype=float)
 
     return control.nlsys(updfcn, outfcn, states=["vx", "vz"], inputs=["pitch"], outputs=["gamma", "v"],
@@ -125,13 +127,14 @@ def verify_linearization(species, n: int = 600, h: float = H_DEFAULT,
     Gain relative error is |G - S| / max(|S|, 1): relative for sensitivities of
     order one and larger, absolute where the sensitivity is near zero.
     Equilibria within 1e-6 (relative) of a fold (Delta = 0), where the gain
-    is infinite and A singular, are skipped. ``species``: an id, a Species or a coefficient model.
+    is infinite and A singular, are skipped. ``species``: a glide system, or an id, a Species or a
+    coefficient model.
     """
-    coeffs = coefficients_of(species)
-    sys = glide_iosys(coeffs)
-    ivs = branch_intervals(coeffs)
+    system = system_of(species)
+    sys = glide_iosys(system)
+    ivs = branch_intervals(system)
     total = sum(hi - lo for lo, hi, *_ in ivs)
-    knots = _knots(coeffs)
+    knots = _knots(system.coefficients)
     alphas = []
     for lo, hi, *_ in ivs:
         m = max(2, int(np.ceil(n * (hi - lo) / total)))
@@ -150,7 +153,7 @@ def verify_linearization(species, n: int = 600, h: float = H_DEFAULT,
         it = tqdm(alphas, desc="linearize", unit="eq")
     rows = []
     for a in it:
-        eq = equilibrium_at(coeffs, float(a))
+        eq = equilibrium_at(system, float(a))
         if abs(eq.delta) < 1e-6:
             continue
         # alpha moves by up to h / v when a state moves by h: keep the stencil inside one spline piece

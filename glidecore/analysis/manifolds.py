@@ -35,12 +35,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from ..aero.coefficients import CoefficientModel
 from ..errors import ParameterError
 from ..integrate import (TOLERANCES, Stop, capture_events, data_range_event, dop853, solve_one,
                          velocity_margin)
-from ..species import coefficients_of
-from ..runtime.system import GlideSystem, acceleration_magnitude, to_cartesian, to_polar
+from ..species import coefficients_of, system_of
+from ..runtime.system import acceleration_magnitude, to_cartesian, to_polar
 from .equilibria import Equilibrium, equilibria
 from .taylor import combine, polar_taylor, substitute
 
@@ -91,17 +90,18 @@ def _unit(vec):
     return vec if vec[0] >= 0 else -vec
 
 
-def approximate_manifold(coeffs: CoefficientModel, eq: Equilibrium, which: str = "unstable") -> ManifoldApproximation:
+def approximate_manifold(system, eq: Equilibrium, which: str = "unstable") -> ManifoldApproximation:
     """Second- and third-order approximation of a manifold through a saddle or node (SI 6.3-6.4).
 
     Parameters
     ----------
-    coeffs : CoefficientModel
+    system : GlideSystem
+        Or anything :func:`glidecore.species.system_of` accepts.
     eq : Equilibrium
         A saddle (``which`` 'unstable' or 'stable') or a node with real eigenvalues (``which`` 'slow' or
         'fast').
     """
-    A, F1, F2, v = polar_taylor(coeffs, eq.alpha)
+    A, F1, F2, v = polar_taylor(system, eq.alpha)
     w, V = np.linalg.eig(A)
     if np.any(np.abs(np.imag(w)) > 0):
         raise ParameterError(f"the equilibrium at gamma = {np.rad2deg(eq.gamma):.3f} deg is a focus: "
@@ -158,19 +158,18 @@ class ManifoldBranch:
                 "acceleration": self.acceleration[::every].tolist()}
 
 
-def _solve_branch(coeffs, eq, which, sign, delta, t_max, targets=None, capture=1e-6):
+def _solve_branch(system, eq, which, sign, delta, t_max, targets=None, capture=1e-6):
     if sign not in (1, -1):
         raise ParameterError(f"sign must be +1 or -1, got {sign}")
     if not delta > 0:
         raise ParameterError(f"delta must be positive, got {delta}")
-    ap = approximate_manifold(coeffs, eq, which)
+    ap = approximate_manifold(system, eq, which)
     x0 = np.array(ap.cartesian(sign * delta, order=3), float)
     direction = 1.0 if which == "unstable" else -1.0
     pitch = eq.pitch
-    system = GlideSystem(coeffs, pitch=pitch)
 
     events = data_range_event(system, lambda t: pitch, velocity=(0, 1)) + capture_events(targets or [], capture)
-    one = solve_one(system.rhs, (0.0, direction * t_max), x0, method="DOP853", rtol=RTOL, atol=ATOL,
+    one = solve_one(system.integrand(pitch), (0.0, direction * t_max), x0, method="DOP853", rtol=RTOL, atol=ATOL,
                     events=events, dense_output=True)
     sol = one.sol
     end = f"|t| reached t_max = {t_max}"
@@ -182,7 +181,7 @@ def _solve_branch(coeffs, eq, which, sign, delta, t_max, targets=None, capture=1
     return sol, end
 
 
-def integrate_manifold(coeffs: CoefficientModel, eq: Equilibrium, which: str = "unstable", sign: int = 1,
+def integrate_manifold(system, eq: Equilibrium, which: str = "unstable", sign: int = 1,
                        delta: float = 1e-6, t_max: float = 40.0, n: int = 400,
                        targets: list[Equilibrium] | None = None, capture: float = 1e-6) -> ManifoldBranch:
     """Integrate one branch of the manifold ``which`` of ``eq`` from eq + sign*delta*(eigenvector).
@@ -190,13 +189,15 @@ def integrate_manifold(coeffs: CoefficientModel, eq: Equilibrium, which: str = "
     Starts on the 3rd-order approximation (so the start error is O(delta^4)). Unstable manifolds are
     integrated forward, stable and slow ones backward. Stops when the angle of attack leaves the data
     range, when the state comes within ``capture`` of one of ``targets`` (stable equilibria; forward
-    only), or at |t| = ``t_max``. ``n`` output samples, spaced uniformly in time.
+    only), or at |t| = ``t_max``. ``n`` output samples, spaced uniformly in time. ``system``: a glide
+    system, or anything :func:`glidecore.species.system_of` accepts.
     """
-    sol, end = _solve_branch(coeffs, eq, which, sign, delta, t_max, targets, capture)
+    system = system_of(system)
+    sol, end = _solve_branch(system, eq, which, sign, delta, t_max, targets, capture)
     t_end = sol.t[-1]
     t = np.linspace(0.0, t_end, n)
     y = sol.sol(t)
-    acc = acceleration_magnitude(y[0], y[1], eq.pitch, coeffs, outside="nan")
+    acc = acceleration_magnitude(y[0], y[1], eq.pitch, system.coefficients, outside="nan")
     return ManifoldBranch(which, sign, t, y[0], y[1], end, acc)
 
 
@@ -221,24 +222,24 @@ def saddle_manifolds(species, pitch: float, t_max: float = 40.0, n: int = 400, b
                      delta: float = 1e-6, capture: float = 1e-6) -> list[SaddleManifolds]:
     """Unstable and stable manifolds of every saddle at pitch ``pitch`` (rad) (SI section 5).
 
-    ``species`` is a species id, a Species or a coefficient model. Without ``box``, each branch is one
+    ``species`` is a glide system, or a species id, Species or coefficient model. Without ``box``, each branch is one
     :func:`integrate_manifold` (``n`` samples uniform in time). With ``box`` = (vx_min, vx_max, vz_min,
     vz_max) all branches of all saddles are integrated together by :func:`glidecore.integrate.dop853.solve_many`
     (the same DOP853 at rtol 1e-12, each branch with its own steps) and also stop at the box edge; their
     samples are the integrator's steps with cubic Hermite points between, at most 0.005 apart (for
     drawing a velocity polar diagram).
     """
-    coeffs = coefficients_of(species)
-    eqs = equilibria(coeffs, pitch)
+    system = system_of(species)
+    eqs = equilibria(system, pitch)
     attractors = [e for e in eqs if e.type.startswith("stable")]
     saddles = [e for e in eqs if e.type == "saddle"]
     if box is not None:
-        return _manifolds_together(coeffs, [(pitch, saddles, attractors)], t_max, box, delta, capture)[0]
+        return _manifolds_together(system, [(pitch, saddles, attractors)], t_max, box, delta, capture)[0]
     out = []
     for e in saddles:
-        un = [integrate_manifold(coeffs, e, "unstable", s, t_max=t_max, n=n, targets=attractors) for s in (1, -1)]
-        st = [integrate_manifold(coeffs, e, "stable", s, t_max=t_max, n=n) for s in (1, -1)]
-        out.append(SaddleManifolds(e, approximate_manifold(coeffs, e, "unstable"), un, st))
+        un = [integrate_manifold(system, e, "unstable", s, t_max=t_max, n=n, targets=attractors) for s in (1, -1)]
+        st = [integrate_manifold(system, e, "stable", s, t_max=t_max, n=n) for s in (1, -1)]
+        out.append(SaddleManifolds(e, approximate_manifold(system, e, "unstable"), un, st))
     return out
 
 
@@ -247,21 +248,20 @@ def saddle_manifolds_at_pitches(species, pitches, box, t_max: float = 40.0, delt
     """:func:`saddle_manifolds` with ``box`` at each of ``pitches`` (rad), all branches of all pitches
     integrated together (one :func:`glidecore.integrate.dop853.solve_many`, each branch with its pitch): the
     same branches as pitch by pitch, in a fraction of the time (the report's slider frames)."""
-    coeffs = coefficients_of(species)
+    system = system_of(species)
     jobs = []
     for p in pitches:
-        eqs = equilibria(coeffs, p)
+        eqs = equilibria(system, p)
         jobs.append((p, [e for e in eqs if e.type == "saddle"], [e for e in eqs if e.type.startswith("stable")]))
-    return _manifolds_together(coeffs, jobs, t_max, box, delta, capture)
+    return _manifolds_together(system, jobs, t_max, box, delta, capture)
 
 
-def _manifolds_together(coeffs, jobs, t_max, box, delta, capture):
+def _manifolds_together(system, jobs, t_max, box, delta, capture):
     """The branches of every saddle of every (pitch, saddles, attractors) of ``jobs``: a list per job."""
-    system = GlideSystem(coeffs)
     starts, kinds, signs, owner, aps = [], [], [], [], []
     for j, (pitch, saddles, attractors) in enumerate(jobs):
         for e in saddles:
-            ap_u, ap_s = approximate_manifold(coeffs, e, "unstable"), approximate_manifold(coeffs, e, "stable")
+            ap_u, ap_s = approximate_manifold(system, e, "unstable"), approximate_manifold(system, e, "stable")
             aps.append(ap_u)
             for kind, ap in (("unstable", ap_u), ("stable", ap_s)):
                 for sign in (1, -1):
@@ -310,7 +310,7 @@ def _manifolds_together(coeffs, jobs, t_max, box, delta, capture):
             end = f"reached the {a.type} at gamma = {np.rad2deg(a.gamma):.3f} deg"
         else:
             end = "left the box"
-        acc = acceleration_magnitude(vx, vz, pitch, coeffs, outside="nan")
+        acc = acceleration_magnitude(vx, vz, pitch, system.coefficients, outside="nan")
         branches.append(ManifoldBranch(kinds[k], signs[k], t * direction[k], vx, vz, end, acc))
     out, i = [], 0
     for pitch, saddles, _ in jobs:
@@ -327,25 +327,26 @@ def slow_directions(species, pitch: float, t_max: float = 1.0, n: int = 200) -> 
     of the many trajectories tangent to the slow direction; ``t_max`` is kept short (1 rescaled time
     unit) so that the curve stays a faithful picture of where trajectories collapse.
     """
-    coeffs = coefficients_of(species)
+    system = system_of(species)
     out = []
-    for e in equilibria(coeffs, pitch):
+    for e in equilibria(system, pitch):
         ev = e.eigenvalues
         if e.type == "stable node" and abs(ev[0] - ev[1]) > 1e-9 * abs(ev[0]):
-            out.extend(integrate_manifold(coeffs, e, "slow", s, t_max=t_max, n=n) for s in (1, -1))
+            out.extend(integrate_manifold(system, e, "slow", s, t_max=t_max, n=n) for s in (1, -1))
     return out
 
 
-def approximation_errors(coeffs: CoefficientModel, saddle: Equilibrium, x_values, sign: int = 1) -> dict:
+def approximation_errors(system, saddle: Equilibrium, x_values, sign: int = 1) -> dict:
     """Distance between the 1st/2nd/3rd-order approximations and the numerical unstable manifold.
 
     For each |x| in ``x_values`` (manifold coordinate along the unit unstable eigenvector, in the
     (psi, r) plane), the transverse coordinate y of the integrated manifold is found by interpolation
     and compared with 0, a x^2 and a x^2 + b x^3. Returns {'x', 'order1', 'order2', 'order3'} arrays.
     """
-    ap = approximate_manifold(coeffs, saddle, "unstable")
+    system = system_of(system)
+    ap = approximate_manifold(system, saddle, "unstable")
     xs = sign * np.abs(np.asarray(x_values, float))
-    sol, _ = _solve_branch(coeffs, saddle, "unstable", sign, float(np.min(np.abs(xs))) * 1e-3, 20.0)
+    sol, _ = _solve_branch(system, saddle, "unstable", sign, float(np.min(np.abs(xs))) * 1e-3, 20.0)
 
     def eigen(t):
         y = sol.sol(t)
@@ -363,7 +364,7 @@ def approximation_errors(coeffs: CoefficientModel, saddle: Equilibrium, x_values
             "order3": np.abs(yi - ap.a * xs ** 2 - ap.b * xs ** 3)}
 
 
-def acceleration_along(coeffs: CoefficientModel, approx: ManifoldApproximation, x, order: int = 3) -> np.ndarray:
+def acceleration_along(system, approx: ManifoldApproximation, x, order: int = 3) -> np.ndarray:
     """|acceleration| (units of g, rescaled) at the points of the ``order`` approximation (SI figure 3)."""
     vx, vz = approx.cartesian(x, order)
-    return acceleration_magnitude(vx, vz, approx.equilibrium.pitch, coeffs, outside="nan")
+    return acceleration_magnitude(vx, vz, approx.equilibrium.pitch, coefficients_of(system), outside="nan")

@@ -22,12 +22,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..aero.coefficients import CoefficientModel
 from ..errors import ParameterError
 from .. import kernels
 from ..integrate import TOLERANCES, Stop, StopEvent, solve_one
-from ..species import coefficients_of
-from ..runtime.system import GlideSystem, angle_of_attack, glide_angle
+from ..species import system_of
+from ..runtime.system import angle_of_attack, glide_angle
 from .equilibria import branch_slopes, equilibrium_state
 from .hopf import HopfPoint
 
@@ -42,21 +41,19 @@ class _Diverged(Exception):
     pass
 
 
-def _flow(coeffs, pitch, x0, T):
+def _flow(system, pitch, x0, T):
     """Integrate the state, its state-transition matrix Phi and w = dx/d theta together (8 states).
 
     Raises _Diverged when the trajectory strays ABANDON_MARGIN past the data range or the speed leaves
     [0.05, 20] (a Newton overshoot: the spline's continued end pieces are meaningless out there).
     """
-    system = GlideSystem(coeffs)
-
     def rhs(t, y):
-        f, J, f_th = system.linearization(y[0], y[1], pitch)
+        f, J, f_th = system.linearization(y[0], y[1], pitch, outside="extend")
         Phi = y[2:6].reshape(2, 2)
         return np.concatenate([f, (J @ Phi).ravel(), J @ y[6:8] + f_th])
 
     # the same equations compiled, on the model's exact tables (glidecore.kernels), when a compiler is there
-    rhs = kernels.orbit_rhs(coeffs, pitch) or rhs
+    rhs = kernels.orbit_rhs(system.coefficients, pitch) or rhs
 
     def stray(t, y):
         v = np.hypot(y[0], y[1])
@@ -73,31 +70,31 @@ def _flow(coeffs, pitch, x0, T):
     return one.sol
 
 
-def _section(coeffs, alpha_e):
+def _section(system, alpha_e):
     """Pitch, v* and the unit vector u from the origin through the focus at alpha_e (rad)."""
-    g, th, v, vx, vz = (float(x) for x in equilibrium_state(coeffs, alpha_e))
+    g, th, v, vx, vz = (float(x) for x in equilibrium_state(system, alpha_e))
     return th, v, np.array([np.cos(g), -np.sin(g)])
 
 
-def _section_derivatives(coeffs, alpha_e, s):
+def _section_derivatives(system, alpha_e, s):
     """d x0/d alpha_e and d theta/d alpha_e for x0 = (v* + s) u(gamma*), analytic (SI eq 1.2)."""
-    g, _, v, *_ = (float(x) for x in equilibrium_state(coeffs, alpha_e))
-    dg, dth, dv = (float(x) for x in branch_slopes(coeffs, alpha_e))
+    g, _, v, *_ = (float(x) for x in equilibrium_state(system, alpha_e))
+    dg, dth, dv = (float(x) for x in branch_slopes(system, alpha_e))
     u = np.array([np.cos(g), -np.sin(g)])
     du = np.array([-np.sin(g), -np.cos(g)]) * dg
     return dv * u + (v + s) * du, dth
 
 
-def _residual(coeffs, s, T, alpha_e):
+def _residual(system, s, T, alpha_e):
     """R = Phi_T(x0) - x0, dR/d(s, T, alpha_e) (2x3), and the solution (dense) of the flow."""
-    th, v, u = _section(coeffs, alpha_e)
+    th, v, u = _section(system, alpha_e)
     x0 = (v + s) * u
-    sol = _flow(coeffs, th, x0, T)
+    sol = _flow(system, th, x0, T)
     y = sol.y[:, -1]
     R = y[:2] - x0
     M = y[2:6].reshape(2, 2)
-    f = GlideSystem(coeffs).rhs(0.0, y[:2], th)
-    dx0, dth = _section_derivatives(coeffs, alpha_e, s)
+    f = system.rhs(0.0, y[:2], th, outside="extend")
+    dx0, dth = _section_derivatives(system, alpha_e, s)
     d_alpha = M @ dx0 + y[6:8] * dth - dx0
     return R, np.column_stack([(M - np.eye(2)) @ u, f, d_alpha]), sol
 
@@ -133,9 +130,9 @@ class PeriodicOrbit:
                 "stable": bool(self.stable), "outside_data": bool(self.outside_data)}
 
 
-def _orbit(coeffs, s, T, alpha_e, sol, n=400) -> PeriodicOrbit:
+def _orbit(system, s, T, alpha_e, sol, n=400) -> PeriodicOrbit:
     """The orbit record from a converged (s, T, alpha_e) and the flow solution of its last residual."""
-    th, v, u = _section(coeffs, alpha_e)
+    th, v, u = _section(system, alpha_e)
     tt = np.linspace(0, min(T, sol.t[-1]), n)
     y = sol.sol(tt)
     g = glide_angle(y[0], y[1])
@@ -143,7 +140,7 @@ def _orbit(coeffs, s, T, alpha_e, sol, n=400) -> PeriodicOrbit:
     M = sol.y[2:6, -1].reshape(2, 2)
     mu = np.linalg.eigvals(M)
     other = mu[np.argmax(np.abs(mu - 1.0))]
-    inside = GlideSystem(coeffs).in_range(y[0], y[1], th)
+    inside = system.in_range(y[0], y[1], th)
     return PeriodicOrbit(float(th), float(alpha_e), float(s), float(T), float(g.min()), float(g.max()),
                          float(a.min()), float(a.max()), mu, bool(abs(other) < 1.0), (v + s) * u,
                          not bool(np.all(inside)))
@@ -153,18 +150,20 @@ def _orbit(coeffs, s, T, alpha_e, sol, n=400) -> PeriodicOrbit:
 COLLAPSED = 1e-6
 
 
-def shoot(coeffs: CoefficientModel, alpha_e: float, s0: float, T0: float, tol: float = 1e-10,
+def shoot(system, alpha_e: float, s0: float, T0: float, tol: float = 1e-10,
           max_iter: int = 12) -> PeriodicOrbit:
     """Newton shooting for the orbit around the focus at ``alpha_e`` (rad) from a guess (s0, T0).
 
     Converged when |R| < ``tol`` and the last Newton step is below 1e3 ``tol``. The focus itself solves
     R = 0 for every period (a collapsed orbit, s = 0, where dR/dT vanishes); a Newton iterate that falls
-    onto it is refused with a ParameterError saying so, never returned as an orbit.
+    onto it is refused with a ParameterError saying so, never returned as an orbit. ``system``: a glide
+    system, or anything :func:`glidecore.species.system_of` accepts.
     """
+    system = system_of(system)
     s, T = float(s0), float(T0)
     for _ in range(max_iter):
         try:
-            R, J, sol = _residual(coeffs, s, T, alpha_e)
+            R, J, sol = _residual(system, s, T, alpha_e)
             if abs(s) < COLLAPSED * max(abs(float(s0)), 1e-300):
                 raise ParameterError(f"shooting at alpha_e = {np.rad2deg(alpha_e):.4f} deg fell onto the focus "
                                      f"(offset {s:.2e} from a guess of {float(s0):.2e}): no orbit near the guess")
@@ -172,7 +171,7 @@ def shoot(coeffs: CoefficientModel, alpha_e: float, s0: float, T0: float, tol: f
         except (_Diverged, np.linalg.LinAlgError) as exc:
             raise ParameterError(f"shooting diverged at alpha_e = {np.rad2deg(alpha_e):.4f} deg: {exc}") from None
         if np.max(np.abs(R)) < tol and np.max(np.abs(step)) < 1e3 * tol:
-            return _orbit(coeffs, s, T, alpha_e, sol)
+            return _orbit(system, s, T, alpha_e, sol)
         s, T = s + step[0], T + step[1]
     raise ParameterError(f"shooting did not converge at alpha_e = {np.rad2deg(alpha_e):.4f} deg "
                          f"(|R| = {np.max(np.abs(R)):.2e})")
@@ -229,23 +228,23 @@ def continue_orbits(species, hopf: HopfPoint, ds: float = 0.01, max_steps: int =
     when an orbit leaves the data range, when the period exceeds ``t_max``, or
     when Newton fails at the smallest step.
     """
-    coeffs = coefficients_of(species)
+    system = system_of(species)
     out = OrbitBranch(hopf)
     # which way in alpha is "towards the cycle side" in pitch: d theta / d alpha at the Hopf point
-    dth = float(branch_slopes(coeffs, hopf.alpha)[1])
+    dth = float(branch_slopes(system, hopf.alpha)[1])
     sgn = np.sign(dth) * hopf.cycle_side
     if sgn == 0:
         out.end = "degenerate Hopf point"
         return out
-    lo, hi = coeffs.alpha_range
+    lo, hi = system.alpha_range
     # eq 6.43: amplitude 2 CL sqrt(-d/a dtheta)  ->  dtheta for the requested starting amplitude
     dtheta_start = (start_amplitude / (2 * hopf.cl)) ** 2 * abs(hopf.lyapunov / hopf.d)
     start_offset = min(dtheta_start / abs(dth), 0.02)
     a1 = hopf.alpha + sgn * start_offset
-    th1 = float(equilibrium_state(coeffs, a1)[1])
+    th1 = float(equilibrium_state(system, a1)[1])
     s_guess = hopf.omega * float(np.sqrt(abs(-hopf.d / hopf.lyapunov * (th1 - hopf.pitch))))
     try:
-        o = shoot(coeffs, a1, s_guess, 2 * np.pi / hopf.omega)
+        o = shoot(system, a1, s_guess, 2 * np.pi / hopf.omega)
     except (ParameterError, np.linalg.LinAlgError):
         out.end = "no orbit found near the Hopf point"
         return out
@@ -267,7 +266,7 @@ def continue_orbits(species, hopf: HopfPoint, ds: float = 0.01, max_steps: int =
             if not (lo < a < hi) or T <= 0 or T > t_max:
                 break
             try:
-                R, J, sol = _residual(coeffs, s, T, a)
+                R, J, sol = _residual(system, s, T, a)
             except _Diverged:
                 break
             r_now = np.max(np.abs(R))
@@ -302,7 +301,7 @@ def continue_orbits(species, hopf: HopfPoint, ds: float = 0.01, max_steps: int =
         if s < 0.5 * out.orbits[0].s:
             out.end = "amplitude returned to zero (another Hopf point)"
             return out
-        o = _orbit(coeffs, s, T, a, sol)
+        o = _orbit(system, s, T, a, sol)
         if not extrapolate and o.outside_data:
             out.end = "orbit left the data range of the coefficients"
             return out
@@ -318,50 +317,48 @@ def continue_orbits(species, hopf: HopfPoint, ds: float = 0.01, max_steps: int =
     return out
 
 
-_BRANCHES: dict = {}
-
-
 def orbit_branches(species) -> list[OrbitBranch]:
     """The periodic-orbit branches of ``species``, each once: continued from its Hopf points in order of
     pitch (:func:`continue_orbits`); a branch that ends at another Hopf point (the amplitude returns to
     zero there) records it as ``other_hopf``, and that point is not continued again. Computed once per
-    coefficient model in this process."""
+    system (:meth:`~glidecore.runtime.system.GlideSystem.memo`), so once per coefficient model."""
+    system = system_of(species)
+    return system.memo("orbit_branches", lambda: _orbit_branches(system))
+
+
+def _orbit_branches(system) -> list[OrbitBranch]:
     from .bifurcation import critical_points
 
-    coeffs = coefficients_of(species)
-    key = id(coeffs)
-    if key not in _BRANCHES or _BRANCHES[key][0] is not coeffs:
-        hopfs = sorted(critical_points(coeffs).hopf, key=lambda h: h.pitch)
-        done, branches = set(), []
-        for i, h in enumerate(hopfs):
-            if i in done:
-                continue
-            br = continue_orbits(coeffs, h)
-            if br.orbits and br.end.startswith("amplitude returned to zero"):
-                last = br.orbits[-1].alpha_e
-                j = min((k for k in range(len(hopfs)) if k != i), key=lambda k: abs(hopfs[k].alpha - last),
-                        default=None)
-                if j is not None and abs(hopfs[j].alpha - last) < 0.05:
-                    br.other_hopf = hopfs[j]
-                    done.add(j)
-            branches.append(br)
-        _BRANCHES[key] = (coeffs, branches)
-    return _BRANCHES[key][1]
+    hopfs = sorted(critical_points(system).hopf, key=lambda h: h.pitch)
+    done, branches = set(), []
+    for i, h in enumerate(hopfs):
+        if i in done:
+            continue
+        br = continue_orbits(system, h)
+        if br.orbits and br.end.startswith("amplitude returned to zero"):
+            last = br.orbits[-1].alpha_e
+            j = min((k for k in range(len(hopfs)) if k != i), key=lambda k: abs(hopfs[k].alpha - last),
+                    default=None)
+            if j is not None and abs(hopfs[j].alpha - last) < 0.05:
+                br.other_hopf = hopfs[j]
+                done.add(j)
+        branches.append(br)
+    return branches
 
 
 def orbits_at(species, pitch: float) -> list[PeriodicOrbit]:
     """The periodic orbits at pitch ``pitch`` (rad): on every Hopf point's branch that reaches this pitch,
     the orbit shot at the exact pitch (:func:`orbit_on_branch`). Empty if none."""
-    coeffs = coefficients_of(species)
+    system = system_of(species)
     found = []
-    for br in orbit_branches(coeffs):
-        o = orbit_on_branch(coeffs, br, pitch)
+    for br in orbit_branches(system):
+        o = orbit_on_branch(system, br, pitch)
         if o is not None:
             found.append(o)
     return found
 
 
-def orbit_on_branch(coeffs, branch: OrbitBranch, pitch: float) -> PeriodicOrbit | None:
+def orbit_on_branch(system, branch: OrbitBranch, pitch: float) -> PeriodicOrbit | None:
     """The orbit of ``branch`` at pitch ``pitch`` (rad), or None when the branch does not reach it.
 
     The guess is interpolated linearly in the focus's angle of attack between the two continued orbits that
@@ -381,19 +378,19 @@ def orbit_on_branch(coeffs, branch: OrbitBranch, pitch: float) -> PeriodicOrbit 
     lo, hi = sorted((o.alpha_e, nxt.alpha_e))
 
     def th(a):
-        return float(equilibrium_state(coeffs, a)[1]) - pitch
+        return float(equilibrium_state(system, a)[1]) - pitch
 
     while th(lo) * th(hi) > 0:  # widen until the bracket holds the focus at this pitch
         lo, hi = lo - (hi - lo), hi + (hi - lo)
     a = brentq(th, lo, hi, xtol=1e-14)
     w = 0.0 if nxt.alpha_e == o.alpha_e else (a - o.alpha_e) / (nxt.alpha_e - o.alpha_e)
-    return shoot(coeffs, a, o.s + w * (nxt.s - o.s), o.period + w * (nxt.period - o.period))
+    return shoot(system, a, o.s + w * (nxt.s - o.s), o.period + w * (nxt.period - o.period))
 
 
 def orbit_curve(species, orbit: PeriodicOrbit, n: int = 400) -> tuple[np.ndarray, np.ndarray]:
     """(vx, vz) at ``n`` times over one period of ``orbit``, from its section point (closed: the last point
     returns to the first to the shooting tolerance)."""
-    coeffs = coefficients_of(species)
-    sol = _flow(coeffs, orbit.pitch, np.asarray(orbit.x0, float), orbit.period)
+    system = system_of(species)
+    sol = _flow(system, orbit.pitch, np.asarray(orbit.x0, float), orbit.period)
     y = sol.sol(np.linspace(0.0, orbit.period, n))
     return y[0], y[1]

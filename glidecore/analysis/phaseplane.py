@@ -26,9 +26,9 @@ import math
 
 import numpy as np
 
-from ..aero.coefficients import CoefficientModel
 from ..errors import ParameterError
 from ..runtime.system import cartesian_linearization, cartesian_rhs, range_margin, angle_of_attack
+from ..species import system_of
 
 #: default grid (points per side) of the contouring
 GRID = 301
@@ -99,12 +99,13 @@ def _split(points, keep):
     return out
 
 
-def nullclines(coeffs: CoefficientModel, pitch: float, box, grid: int = GRID, tol: float = 1e-12) -> dict:
+def nullclines(system, pitch: float, box, grid: int = GRID, tol: float = 1e-12) -> dict:
     """The vx and vz nullclines (vx' = 0, vz' = 0 of eq 2.5-2.6) inside ``box`` at pitch ``pitch`` (rad).
 
     Parameters
     ----------
-    coeffs : CoefficientModel
+    system : GlideSystem
+        Or anything :func:`glidecore.species.system_of` accepts.
     pitch : float
         Pitch angle (rad).
     box : tuple
@@ -121,6 +122,7 @@ def nullclines(coeffs: CoefficientModel, pitch: float, box, grid: int = GRID, to
         where the angle of attack is inside the data range; points that do not converge (or leave the
         box) split a line.
     """
+    coeffs = system_of(system).coefficients
     box = check_box(box)
     x, z, X, Z = _grid(box, grid)
     ax, az = _field(coeffs, pitch, X, Z)
@@ -135,7 +137,7 @@ def nullclines(coeffs: CoefficientModel, pitch: float, box, grid: int = GRID, to
     return out
 
 
-def low_acceleration(coeffs: CoefficientModel, pitch: float, box, threshold: float = 0.1,
+def low_acceleration(system, pitch: float, box, threshold: float = 0.1,
                      grid: int = GRID) -> list[list[np.ndarray]]:
     """Polygons of the region |a| < ``threshold`` (units of g) inside ``box``, where the data reach.
 
@@ -143,6 +145,7 @@ def low_acceleration(coeffs: CoefficientModel, pitch: float, box, threshold: flo
     it is accurate to a fraction of a grid cell ((box size) / grid); grid cells that straddle the edge of
     the data range are left out, so there the region may end up to one cell before the edge.
     """
+    coeffs = system_of(system).coefficients
     import contourpy
 
     box = check_box(box)
@@ -181,13 +184,14 @@ def _clip(poly, box):
     return np.array(pts, float).reshape(-1, 2)
 
 
-def out_of_data(coeffs: CoefficientModel, pitch: float, box) -> list[list[np.ndarray]]:
+def out_of_data(system, pitch: float, box) -> list[list[np.ndarray]]:
     """The wedge of the box where the angle of attack is outside the data range (one polygon, or none).
 
     With gamma = atan2(-vz, vx) and alpha = gamma + pitch (eq 2.2), the data range [alpha_min, alpha_max]
     is the sector of glide angles [alpha_min - pitch, alpha_max - pitch]; its complement is the sector
     from gamma = alpha_max - pitch round to alpha_min - pitch + 2 pi, bounded by two rays from the origin.
     """
+    coeffs = system_of(system).coefficients
     box = check_box(box)
     lo, hi = coeffs.alpha_range
     if not (math.isfinite(lo) and math.isfinite(hi)) or hi - lo >= 2 * math.pi:
@@ -224,6 +228,7 @@ def inside(polygons, vx, vz) -> np.ndarray:
     return hit.reshape(np.shape(vx))
 
 
-def in_data(coeffs: CoefficientModel, pitch: float, vx, vz) -> np.ndarray:
+def in_data(system, pitch: float, vx, vz) -> np.ndarray:
     """Whether the angle of attack at (vx, vz) is inside the data range (for tests and masks)."""
+    coeffs = system_of(system).coefficients
     return range_margin(angle_of_attack(vx, vz, pitch), coeffs.alpha_range) >= 0

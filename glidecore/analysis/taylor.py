@@ -18,16 +18,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..aero.coefficients import CoefficientModel
+from ..species import coefficients_of
 
 
-def polar_taylor(coeffs: CoefficientModel, alpha: float):
+def polar_taylor(system, alpha: float):
     """(A, F1, F2, v*) at the equilibrium with angle of attack ``alpha`` (rad).
 
     A is the 2x2 Jacobian (eq 6.22); F1, F2 the second- and third-order
     polynomials of eq 6.20-6.21 (corrected, see module docstring).
     """
-    cl, cd = coeffs.derivatives(alpha, order=3)
+    cl, cd = coefficients_of(system).derivatives(alpha, order=3)
     L, L1, L2, L3 = (float(c) for c in cl)
     D, D1, D2, D3 = (float(c) for c in cd)
     v = (L * L + D * D) ** -0.25

@@ -36,9 +36,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ParameterError
-from ..species import coefficients_of, get_species
+from ..species import get_species, system_of
 from ..species.species import Species
-from ..runtime.system import GlideSystem, check_pitch
+from ..runtime.system import check_pitch
 from ..trajectories import integrate_paths
 from .equilibria import Equilibrium, equilibria
 from .manifolds import SaddleManifolds, saddle_manifolds, slow_directions
@@ -111,7 +111,7 @@ def box_for(species, pitches, base=BOX, margin: float = BOX_MARGIN, step: float 
 
     Parameters
     ----------
-    species : str, Species or CoefficientModel
+    species : str, Species, CoefficientModel or GlideSystem
     pitches : float or array_like
         One pitch angle or several (rad). One pitch uses :func:`glidecore.analysis.equilibria.equilibria`
         (the equilibria the diagram draws), several
@@ -128,11 +128,11 @@ def box_for(species, pitches, base=BOX, margin: float = BOX_MARGIN, step: float 
     """
     from .equilibria import equilibria_at_pitches
 
-    c = coefficients_of(species)
+    system = system_of(species)
     if np.ndim(pitches) == 0:
-        eqs = equilibria(c, check_pitch(float(pitches)))
+        eqs = equilibria(system, check_pitch(float(pitches)))
         return box_containing([e.vx for e in eqs], [e.vz for e in eqs], base, margin, step)
-    t = equilibria_at_pitches(c, [check_pitch(float(p)) for p in np.ravel(pitches)])
+    t = equilibria_at_pitches(system, [check_pitch(float(p)) for p in np.ravel(pitches)])
     return box_containing(t.vx, t.vz, base, margin, step)
 
 
@@ -365,7 +365,7 @@ def velocity_polar_diagram(species, pitch: float, box=None, n_edge: int = 20, n_
 
     Parameters
     ----------
-    species : str, Species or CoefficientModel
+    species : str, Species, CoefficientModel or GlideSystem
     pitch : float
         Pitch angle (rad), within +-90 deg.
     box : tuple or None
@@ -410,32 +410,32 @@ def velocity_polar_diagram(species, pitch: float, box=None, n_edge: int = 20, n_
         box = check_box(box)
     if not (math.isfinite(threshold) and threshold > 0):
         raise ParameterError(f"threshold must be a positive acceleration (units of g), got {threshold}")
-    c = coefficients_of(species, data_dir)
+    system = system_of(species, data_dir)
     stage(0)
-    eqs = equilibria(c, pitch)
+    eqs = equilibria(system, pitch)
     if box is None:
         box = box_containing([e.vx for e in eqs], [e.vz for e in eqs])
         source = "paper" if box == BOX else "grown"
     vx0, vz0 = launch_velocities(box, n_edge, n_takeoff=n_takeoff)
     stage(1)
-    ok = GlideSystem(c).range_margin(vx0, vz0, pitch) >= 0
-    paths = integrate_paths(c, vx0[ok], vz0[ok], pitch, t_max=t_max, box=box)
+    ok = system.range_margin(vx0, vz0, pitch) >= 0
+    paths = integrate_paths(system, vx0[ok], vz0[ok], pitch, t_max=t_max, box=box)
     stage(2)
-    saddles = saddle_manifolds(c, pitch, box=box)
-    slow = slow_directions(c, pitch)
+    saddles = saddle_manifolds(system, pitch, box=box)
+    slow = slow_directions(system, pitch)
     stage(3)
-    lines = nullclines(c, pitch, box, grid)
-    regions = low_acceleration(c, pitch, box, threshold, grid)
-    wedge = out_of_data(c, pitch, box)
+    lines = nullclines(system, pitch, box, grid)
+    regions = low_acceleration(system, pitch, box, threshold, grid)
+    wedge = out_of_data(system, pitch, box)
     found = []
-    hopf = critical_points(c).hopf if orbits else []
+    hopf = critical_points(system).hopf if orbits else []
     stage(4, f"{STAGES[4]} (branches from {len(hopf)} Hopf point{'' if len(hopf) == 1 else 's'})" if hopf
           else None)
     if hopf:
-        found = [(o, *orbit_curve(c, o)) for o in orbits_at(c, pitch)]
+        found = [(o, *orbit_curve(system, o)) for o in orbits_at(system, pitch)]
     stage(5)
     track = trial_track(species, data_dir) if trial else None
     stage(6)
     return VelocityPolarDiagram(
-        species_name(species) or c.name, pitch, box, paths, eqs, saddles, slow, lines, regions, wedge,
+        species_name(species) or system.coefficients.name, pitch, box, paths, eqs, saddles, slow, lines, regions, wedge,
         threshold, found, track, source)

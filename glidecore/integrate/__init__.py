@@ -18,6 +18,10 @@ One vocabulary of stops (:class:`Stop`), built once from a :class:`~glidecore.ru
     integrator, which the native FMUs' C port mirrors operation for operation. It lives in
     :mod:`glidecore.runtime` because every Python FMU carries that package and nothing else.
 
+Many glides integrated together come back as one result type, :class:`ManyGlides` (one :class:`Stop`
+per glide, its end time and velocity, its samples), stored as each glide's steps (``Paths``) or on one
+time grid (``Ensemble``), see :mod:`glidecore.integrate.results`.
+
 The pitch-history fit (:mod:`glidecore.analysis.pitch_history`) differentiates its own fixed RK4
 discretisation exactly (its sensitivities are those of the discrete glide), which is a model, not an
 integrator choice; it stops nowhere.
@@ -26,11 +30,12 @@ integrator choice; it stops nowhere.
 from ..runtime.stepping import Stepper
 from .dop853 import ManySolution, hermite, solve_many
 from .one import METHODS, OneSolution, solve_one
+from .results import ManyGlides
 from .rk4 import ensemble
 from .stops import (STOP_REASONS, Stop, StopEvent, box_events, box_margin, capture_events, data_range_event,
                     ground_event, margin_stop, velocity_margin)
 from .tolerances import TOLERANCES
 
-__all__ = ["Stop", "STOP_REASONS", "StopEvent", "TOLERANCES", "OneSolution", "solve_one", "ManySolution",
+__all__ = ["Stop", "STOP_REASONS", "StopEvent", "TOLERANCES", "OneSolution", "solve_one", "ManyGlides", "ManySolution",
            "solve_many", "hermite", "ensemble", "velocity_margin", "box_margin", "margin_stop", "data_range_event",
            "ground_event", "box_events", "capture_events"]

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _tableau
 
-from .stops import Stop
+from .stops import Stop, stop_array
 
 N_STAGES = _tableau.N_STAGES
 A = _tableau.A[:N_STAGES, :N_STAGES]
@@ -217,7 +217,7 @@ def solve_many(fun, y0, t_end: float, rtol: float = 1e-10, atol: float = 1e-12, 
     t = np.zeros(n)
     h = initial_step(on(fun, every), y, f, np.full(n, float(t_end)), rtol, atol)
     rejected = np.zeros(n, bool)
-    status = np.full(n, Stop.TIME_LIMIT, dtype=object)
+    status = stop_array(n)
     steps = np.zeros(n, int)
     active = np.ones(n, bool)
     if margin is not None:

@@ -41,6 +41,13 @@ class Stop(enum.StrEnum):
     DIVERGED = "diverged"
 
 
+def stop_array(n: int, stop: Stop = Stop.TIME_LIMIT) -> np.ndarray:
+    """An object array of ``n`` copies of ``stop`` (``np.full`` would turn the members into plain strings)."""
+    out = np.empty(n, dtype=object)
+    out.fill(Stop(stop))
+    return out
+
+
 #: each stop in words
 STOP_REASONS = {
     Stop.DATA_RANGE: "the angle of attack left the valid range of the coefficient data",

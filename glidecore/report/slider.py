@@ -30,7 +30,7 @@ from ..analysis.equilibria import equilibria
 from ..analysis.manifolds import saddle_manifolds_at_pitches
 from ..analysis.phaseplane import check_box, out_of_data
 from ..analysis.vpd import BOX, box_for, launch_velocities
-from ..runtime.system import GlideSystem
+from ..species import system_of
 from ..integrate import TOLERANCES, dop853, velocity_margin
 from .vpd_figure import clip_to_box
 
@@ -102,7 +102,7 @@ def _polyline(vx, vz, box=BOX) -> str:
 def _frame_paths(coeffs, pitches_rad, box=BOX, t_max: float = 30.0):
     """Trajectories of every frame, integrated together: the state is (vx, vz, theta) with theta' = 0, so
     that each copy carries its own pitch. Returns per frame a list of (vx, vz) arrays."""
-    system = GlideSystem(coeffs)
+    system = system_of(coeffs)
     vx0, vz0 = launch_velocities(box, n_edge=8, n_takeoff=(3, 2))
     cols, owner = [], []
     for j, p in enumerate(pitches_rad):

@@ -241,6 +241,21 @@ class GlideSystem:
     pitch : float or callable
         The pitch input theta (rad): a constant, or a function of time (in the system's units). Change
         it between steps with :meth:`set_pitch`.
+
+    Notes
+    -----
+    **Outside the data range** every method and every function of this module follows one default,
+    ``outside='raise'`` (that of :mod:`glidecore.aero.coefficients`): an angle of attack beyond the
+    data range is an error that names it. An integrator, whose trial stages may step just past an edge
+    before its event stops the glide there, asks for ``outside='extend'`` (the continued end pieces)
+    explicitly, and so does every integrator of glide (:mod:`glidecore.integrate`); the FMUs ask for
+    ``'hold'`` (the coefficients held at the nearest end).
+
+    **Analyses take the system.** Every analysis resolves what it is given (a species id, file,
+    :class:`~glidecore.species.Species`, coefficient model or system) into one rescaled system at its
+    edge (:func:`glidecore.species.system_of`) and passes that system inside. Results that depend on
+    the coefficients alone (the branch's intervals, the critical points, the orbit branches) are kept
+    on the system (:meth:`memo`) and computed once, however many analyses ask.
     """
 
     def __init__(self, coefficients, units: str = "rescaled", scales=None, mass: float | None = None,
@@ -261,10 +276,19 @@ class GlideSystem:
             raise ParameterError(f"mass must be finite and positive, got {mass!r} kg")
         self.mass = None if mass is None else float(mass)
         self.alpha_range = tuple(float(a) for a in coefficients.alpha_range)
+        self._memo = {}
         self.set_pitch(pitch)
 
     def __repr__(self):
         return f"GlideSystem({getattr(self.coefficients, 'name', '') or 'coefficients'!r}, units={self.units!r})"
+
+    def memo(self, key, make):
+        """``make()``, computed once per system and ``key`` and kept: for results that depend on the
+        coefficients alone (the branch's intervals, the critical points, the orbit branches). The
+        coefficient model is taken as fixed once it is in a system."""
+        if key not in self._memo:
+            self._memo[key] = make()
+        return self._memo[key]
 
     # --- the pitch input ---------------------------------------------------------------------------------
     def set_pitch(self, pitch) -> None:
@@ -281,18 +305,18 @@ class GlideSystem:
         return check_pitch(self._pitch_fn(t), f"the pitch function's value at t = {float(t):g}")
 
     # --- equations of motion -----------------------------------------------------------------------------
-    def accelerations(self, vx, vz, pitch, outside: str = "extend"):
+    def accelerations(self, vx, vz, pitch, outside: str = "raise"):
         """(vx', vz') in the system's units: eq 2.5-2.6 (rescaled) or eq 2.3-2.4 (m/s^2)."""
         if self.units == "rescaled":
             return cartesian_rhs(vx, vz, pitch, self.coefficients, outside)
         return physical_rhs(vx, vz, pitch, self.coefficients, self.k, self.g, outside)
 
-    def rhs(self, t, state, pitch=None, outside: str = "extend") -> np.ndarray:
+    def rhs(self, t, state, pitch=None, outside: str = "raise") -> np.ndarray:
         """Time derivative of ``state`` ((x, z, vx, vz) or (vx, vz) along the first axis).
 
-        ``pitch`` (rad) overrides the input for this call. Coefficients are continued past the data range
-        (``outside='extend'``) so that an integrator's trial stages just past an edge are defined; every
-        caller stops at the edge with :meth:`range_margin`.
+        ``pitch`` (rad) overrides the input for this call. Outside the data range: ``outside`` (the one
+        default 'raise'; an integrator passes 'extend' so that its trial stages just past an edge are
+        defined, and stops at the edge with :meth:`range_margin`, see :meth:`integrand`).
         """
         y = np.asarray(state, dtype=float)
         th = self.pitch_at(t) if pitch is None else pitch
@@ -301,7 +325,14 @@ class GlideSystem:
         ax, az = self.accelerations(y[2], y[3], th, outside)
         return np.array([y[2], y[3], ax, az])
 
-    def linearization(self, vx, vz, pitch, outside: str = "extend"):
+    def integrand(self, pitch=None):
+        """``rhs`` as an integrator calls it, ``f(t, state)``, with the end pieces continued past the data
+        range (``outside='extend'``); the integrator's events stop the glide on the edge."""
+        def f(t, state):
+            return self.rhs(t, state, pitch, outside="extend")
+        return f
+
+    def linearization(self, vx, vz, pitch, outside: str = "raise"):
         """(f, J, f_theta): velocity derivative, its Jacobian d f/d(vx, vz), and d f/d theta (per rad).
 
         Analytic, from one evaluation of CL, CD and their slopes; shapes (2,), (2, 2), (2,) plus the
@@ -315,11 +346,11 @@ class GlideSystem:
             - np.array([0.0, self.g]).reshape((2,) + (1,) * (f.ndim - 1))
         return f, self.k * J, self.k * f_th
 
-    def jacobian(self, t, state, pitch=None) -> np.ndarray:
+    def jacobian(self, t, state, pitch=None, outside: str = "raise") -> np.ndarray:
         """d(state')/d(state): 2x2 for (vx, vz), 4x4 for (x, z, vx, vz)."""
         y = np.asarray(state, dtype=float)
         th = self.pitch_at(t) if pitch is None else pitch
-        J2 = self.linearization(y[-2], y[-1], th)[1]
+        J2 = self.linearization(y[-2], y[-1], th, outside)[1]
         if y.shape[0] == 2:
             return J2
         J = np.zeros((4, 4) + J2.shape[2:])
@@ -342,13 +373,13 @@ class GlideSystem:
         return np.asarray(state, dtype=float)[1]
 
     # --- outputs -----------------------------------------------------------------------------------------
-    def outputs(self, state, pitch, outside: str = "extend") -> dict:
+    def outputs(self, state, pitch, outside: str = "raise") -> dict:
         """Everything derived from a state at pitch ``pitch`` (rad); arrays if ``state`` holds many.
 
         Keys: ``gamma``, ``alpha`` (rad), ``v`` (speed), ``ax``, ``az`` (accelerations), ``cl``, ``cd``,
         ``lift``, ``drag`` (forces: N in physical units with a mass; otherwise in units of the weight
-        m g), ``in_range`` (bool). Outside the data range the coefficients follow ``outside`` (the
-        continued end pieces by default, as :meth:`rhs`); ``in_range`` says so.
+        m g), ``in_range`` (bool). Outside the data range the coefficients follow ``outside`` (an error
+        by default, as :meth:`rhs`; 'extend' or 'hold' to evaluate there); ``in_range`` says so.
         """
         y = np.asarray(state, dtype=float)
         vx, vz = y[-2], y[-1]

@@ -1,8 +1,10 @@
 """The registry of species: the built-ins read from ``builtin.toml``, lookup by id or file, and one resolver.
 
 Every analysis accepts a species id, a path to a species file, a
-:class:`Species` or a coefficient model; :func:`coefficients_of` turns any of
-them into the coefficient model.
+:class:`Species`, a coefficient model or a glide system; :func:`system_of`
+turns any of them into the one rescaled :class:`~glidecore.runtime.system.GlideSystem`
+of its coefficient model, and :func:`coefficients_of` into the coefficient
+model.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from importlib import resources
 
 from ..aero.coefficients import CoefficientModel
 from ..errors import ParameterError, UnknownSpeciesError
+from ..runtime.system import GlideSystem
 from .files import load_species_file, species_from_table
 from .species import Species
 
@@ -82,14 +85,52 @@ def get_species(name) -> Species:
 
 
 def coefficients_of(species, data_dir=None) -> CoefficientModel:
-    """The coefficient model of ``species``: an id, a species file path, a :class:`Species` or a model."""
-    if isinstance(species, CoefficientModel):
+    """The coefficient model of ``species``: an id, a species file path, a :class:`Species`, a model or a
+    :class:`~glidecore.runtime.system.GlideSystem` (its model)."""
+    if isinstance(species, GlideSystem):
+        return species.coefficients
+    if isinstance(species, CoefficientModel) or _duck_model(species):
         return species
     return get_species(species).coefficients(data_dir)
 
 
+def _duck_model(x) -> bool:
+    """Anything that evaluates CL and CD as a model does (``clcd`` or ``derivatives``), such as the FMUs'
+    tables or a design's jet of derivatives, counts as a coefficient model."""
+    return not isinstance(x, (str, os.PathLike, Species)) and (hasattr(x, "derivatives") or hasattr(x, "clcd"))
+
+
+#: the attribute under which a coefficient model keeps its one rescaled system
+_SYSTEM_ATTRIBUTE = "_glide_system"
+
+
+def system_of(species, data_dir=None) -> GlideSystem:
+    """The rescaled glide system (eq 2.5-2.6) of ``species``: whatever :func:`coefficients_of` accepts.
+
+    One system per coefficient model: the model keeps it, so that the results an analysis keeps on the
+    system (:meth:`~glidecore.runtime.system.GlideSystem.memo`: the branch's intervals, the critical
+    points, the orbit branches) are shared by every analysis of that model and go with the model when
+    it is garbage. A rescaled system is returned as it is; a physical one gives its model's rescaled
+    system (the analyses are in rescaled units).
+    """
+    if isinstance(species, GlideSystem) and species.units == "rescaled":
+        return species
+    model = coefficients_of(species, data_dir)
+    system = getattr(model, _SYSTEM_ATTRIBUTE, None)
+    if isinstance(system, GlideSystem) and system.coefficients is model:
+        return system
+    system = GlideSystem(model)
+    try:
+        object.__setattr__(model, _SYSTEM_ATTRIBUTE, system)
+    except (AttributeError, TypeError):  # a model that takes no attributes (slots): a system per call
+        pass
+    return system
+
+
 def species_name(species) -> str:
     """A display name for whatever :func:`coefficients_of` accepts."""
+    if isinstance(species, GlideSystem):
+        return species_name(species.coefficients)
     if isinstance(species, CoefficientModel):
         return species.name
     if isinstance(species, Species):
