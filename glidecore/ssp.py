@@ -428,9 +428,9 @@ def build_ssp(species, out=None, controller: bool = False, native: bool = False,
     with tempfile.TemporaryDirectory(prefix="glide_ssp_") as tmp:
         tmp = Path(tmp)
         if native:
-            from .fmu.native import build_native_fmu
+            from .fmu.native import cached_native_fmu
 
-            glider_fmu = build_native_fmu(sp, 2, tmp, data_dir)
+            glider_fmu = cached_native_fmu(sp, 2, data_dir)  # built once per content hash, shared
         else:
             glider_fmu = build_fmu(sp, 2, tmp, data_dir)
         parts = []

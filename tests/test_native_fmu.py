@@ -314,3 +314,23 @@ def test_every_scenario_passes_on_the_native_fmus_as_on_the_python_ones(tmp_path
         assert ma.keys() == mb.keys(), a.name
         for k in ma:
             assert abs(ma[k] - mb[k]) <= 1e-9 * max(1.0, abs(mb[k])), (a.name, a.host, k, ma[k], mb[k])
+
+
+def test_a_native_fmu_is_built_once_per_content_and_win64_choice(tmp_path, monkeypatch):
+    """cached_native_fmu (what the report, the scenarios and the tests use): a second call with the same
+    content is served from the cache without compiling; the win64 binary is part of the key (a build without
+    it is another entry, and carries only the Linux binary); the cached file equals a fresh build's model."""
+    import glidecore.fmu.native as N
+
+    first = N.cached_native_fmu("constant", 2, folder=tmp_path, windows=False)
+    monkeypatch.setattr(N, "build_native_fmu", lambda *a, **k: pytest.fail("rebuilt although cached"))
+    assert N.cached_native_fmu("constant", 2, folder=tmp_path, windows=False) == first
+    monkeypatch.undo()
+    names = zipfile.ZipFile(first).namelist()
+    assert any(n.startswith("binaries/linux64/") for n in names) and not any("win64" in n for n in names)
+    if shutil.which(N.MINGW):
+        both = N.cached_native_fmu("constant", 2, folder=tmp_path, windows=True)
+        assert both != first and any(n.startswith("binaries/win64/") for n in zipfile.ZipFile(both).namelist())
+        assert N.cached_native_fmu("constant", 2, folder=tmp_path) == both  # the default: with mingw, win64 too
+    fresh = build_native_fmu("constant", 2, out_dir=tmp_path / "fresh", windows=False)
+    assert zipfile.ZipFile(fresh).read("modelDescription.xml") == zipfile.ZipFile(first).read("modelDescription.xml")

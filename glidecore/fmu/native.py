@@ -330,19 +330,24 @@ def build_native_fmu(species, fmi: int = 2, out_dir=".", data_dir=None, override
     return target
 
 
-def cached_native_fmu(species, fmi: int = 2, data_dir=None, folder=None) -> Path:
+def cached_native_fmu(species, fmi: int = 2, data_dir=None, folder=None, windows: bool | None = None) -> Path:
     """The native FMU of ``species``, built once per content (glide version, the C sources, the species'
-    model and defaults) in ``folder`` (default ``$GLIDE_CACHE/native`` or ``~/.cache/glide/native``)."""
+    model and defaults, the compiler flags, whether it carries the win64 binary) in ``folder`` (default
+    ``$GLIDE_CACHE/native`` or ``~/.cache/glide/native``): the one build that the report, the scenarios, the
+    design switch and the tests share. ``windows``: as :func:`build_native_fmu` (default: with the win64
+    binary when mingw-w64 is installed)."""
     from ..io.cache import cache_dir, content_hash, seal, verified
 
+    if windows is None:
+        windows = shutil.which(MINGW) is not None
     spec = model_spec(species, data_dir)
     sources = [p.name + p.read_text(encoding="utf-8") for p in sorted(native_dir().iterdir())
                if p.suffix in (".c", ".h")]
     key = content_hash(__version__, *sources, canonical(spec), " ".join(CFLAGS),
-                       build_description("").decode("utf-8"))
+                       build_description("").decode("utf-8"), "win64" if windows else "")
     sid = spec["species"]["id"]
     where = Path(folder) if folder is not None else cache_dir() / "native"
     target = where / f"{sid}_fmi{fmi}_{key}" / f"{sid}_native_fmi{fmi}.fmu"
     if not verified(target):  # missing, or corrupt (then removed with a warning): build it
-        seal(build_native_fmu(species, fmi, target.parent, data_dir, windows=False))
+        seal(build_native_fmu(species, fmi, target.parent, data_dir, windows=windows))
     return target

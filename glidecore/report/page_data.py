@@ -244,12 +244,14 @@ def fmu_section(sp, files_dir: Path, data_dir=None, hosts=None) -> dict:
         shutil.copyfile(cached_fmu(sp, fmi, data_dir), dst)
         fmus.append(entry(fmi, dst))
     from ..errors import OutputError
-    from ..fmu.native import build_native_fmu
+    from ..fmu.native import cached_native_fmu
 
     native_note = ""
-    try:  # the same model as generated C (CS + ME), for hosts without Python
+    try:  # the same model as generated C (CS + ME), for hosts without Python; built once per content hash
         for fmi in (2, 3):
-            fmus.append(entry(fmi, build_native_fmu(sp, fmi, files_dir, data_dir), ["native C, no Python needed"]))
+            dst = files_dir / f"{sp.id}_native_fmi{fmi}.fmu"
+            shutil.copyfile(cached_native_fmu(sp, fmi, data_dir), dst)
+            fmus.append(entry(fmi, dst, ["native C, no Python needed"]))
     except OutputError as exc:  # no C compiler here: the page says so
         native_note = f"No native FMU: {exc}"
     scen = [s for s in library().values() if s.species == sp.id]
