@@ -135,7 +135,7 @@ def _compute(spec, data_dir, key, scenario_hosts, digitisation=None) -> tuple[di
     shutil.rmtree(tmp, ignore_errors=True)
     try:
         page = species_page(sp, tmp, data_dir, scenario_hosts, digitisation)
-        write_atomic(tmp / PAGE_FILE, json.dumps(page))
+        write_atomic(tmp / PAGE_FILE, dumps(page, indent=None, nonfinite="keep"))  # read back only by glide
         seal_folder(tmp)
         for old in _older_entries(sp.id, tmp):
             shutil.rmtree(old, ignore_errors=True)
