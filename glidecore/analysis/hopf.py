@@ -128,13 +128,18 @@ def _derivative_tensors(system, alpha, pitch, h=2e-3):
     signs2 = signs3[::2, :2]  # (+,+), (+,-), (-,+), (-,-)
     idx2 = [(i, j) for i in range(2) for j in range(2)]
     idx3 = [(i, j, k) for i in range(2) for j in range(2) for k in range(2)]
-    pts, E = [], np.eye(2)
+    E = np.eye(2)
+    # the stencil points, in the order the loops below read them: per step s, each (i, j) with its four
+    # sign pairs, then each (i, j, k) with its eight sign triples (the same operations as point by point)
+    i2 = np.repeat(np.array(idx2), len(signs2), axis=0)
+    s2 = np.tile(signs2, (len(idx2), 1))
+    i3 = np.repeat(np.array(idx3), len(signs3), axis=0)
+    s3 = np.tile(signs3, (len(idx3), 1))
+    parts = []
     for s in (h, h / 2):
-        for i, j in idx2:
-            pts += [x0 + s * (si * E[i] + sj * E[j]) for si, sj in signs2]
-        for i, j, k in idx3:
-            pts += [x0 + s * (si * E[i] + sj * E[j] + sk * E[k]) for si, sj, sk in signs3]
-    P = np.array(pts)
+        parts.append(x0 + s * (s2[:, :1] * E[i2[:, 0]] + s2[:, 1:2] * E[i2[:, 1]]))
+        parts.append(x0 + s * (s3[:, :1] * E[i3[:, 0]] + s3[:, 1:2] * E[i3[:, 1]] + s3[:, 2:3] * E[i3[:, 2]]))
+    P = np.concatenate(parts)
     F = np.array(polar_rhs(P[:, 0], P[:, 1], pitch, coefficients_of(system), outside="extend")).T  # (n_points, 2)
     w2 = np.prod(signs2, axis=1)
     w3 = np.prod(signs3, axis=1)
