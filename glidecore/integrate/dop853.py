@@ -46,6 +46,15 @@ SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
 EXPONENT = -1.0 / 8.0
 #: the status of a copy whose margin crossed zero: the caller says which edge it was (stops.margin_stop)
 MARGIN = "margin"
+#: a copy whose next step is below this many units in the last place of its time stops (:attr:`Stop.STEP_LIMIT`)
+TINY_STEP = 10
+#: locating a crossing: Illinois on the step's cubic Hermite to this fraction of the step, at most this often
+HERMITE_TOL, HERMITE_ITERATIONS = 1e-10, 60
+#: then brackets of these half-widths (fractions of the step) around that estimate, the first that the real
+#: solution crosses, refined by Illinois on fresh DOP853 steps to LOCATE_TOL in t (at most LOCATE_ITERATIONS
+#: times) or until |margin| <= LOCATE_G_TOL on the outside
+WIDEN = (1e-6, 1e-4, 1e-2)
+LOCATE_TOL, LOCATE_ITERATIONS, LOCATE_G_TOL = 1e-13, 40, 1e-14
 
 
 def _rms(x):
@@ -146,12 +155,13 @@ def _locate(fun, margin, t, y, f, h, y_end, f_end):
 
     m0, m1 = margin(y), margin(y_end)
     zero = np.zeros_like(h)
-    lo, hi, _ = _illinois(lambda s, k, p: (margin(hermite_at(s)), None), zero, h.copy(), m0, m1, 1e-10 * h, 60)
+    lo, hi, _ = _illinois(lambda s, k, p: (margin(hermite_at(s)), None), zero, h.copy(), m0, m1, HERMITE_TOL * h,
+                          HERMITE_ITERATIONS)
     guess = 0.5 * (lo + hi)
     # a narrow bracket around the estimate, widened until the real solution changes sign across it
     a, b, ga, gb, yb, fb = zero.copy(), h.copy(), m0.copy(), m1.copy(), y_end.copy(), f_end.copy()
     todo = np.ones(h.size, bool)
-    for rel in (1e-6, 1e-4, 1e-2):
+    for rel in WIDEN:
         if not todo.any():
             break
         aa, bb = np.maximum(guess - rel * h, 0.0), np.minimum(guess + rel * h, h)
@@ -172,7 +182,8 @@ def _locate(fun, margin, t, y, f, h, y_end, f_end):
         best[0], best[1] = np.where(neg, ys, best[0]), np.where(neg, fs, best[1])
         return gs, None
 
-    _, hi, _ = _illinois(real, a, b, ga, gb, np.full_like(h, 1e-13), 40, g_tol=1e-14)  # 1e-13 in t, also for h > 1
+    _, hi, _ = _illinois(real, a, b, ga, gb, np.full_like(h, LOCATE_TOL), LOCATE_ITERATIONS,
+                         g_tol=LOCATE_G_TOL)  # 1e-13 in t, also for h > 1
     return t + hi, best[0], best[1]
 
 
@@ -271,7 +282,7 @@ def solve_many(fun, y0, t_end: float, rtol: float = 1e-10, atol: float = 1e-12, 
             log_t.append(t_acc.copy())
             log_y.append(ya.copy())
             log_f.append(fa.copy())
-        small = active & (h < 10 * np.abs(np.nextafter(t, np.inf) - t))
+        small = active & (h < TINY_STEP * np.abs(np.nextafter(t, np.inf) - t))
         status[small] = Stop.STEP_LIMIT
         active[small] = False
     if pending:
