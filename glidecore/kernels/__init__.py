@@ -35,7 +35,7 @@ import numpy as np
 
 from ..io.cache import cache_dir, content_hash, seal, verified
 from ..io.output import write_atomic
-from .header import C_FLAGS, table_lines
+from .header import C_FLAGS, dop853_header, table_lines
 
 log = logging.getLogger(__name__)
 
@@ -113,8 +113,9 @@ def library(tables):
 def _library(tables):
     kernel, core = _sources()
     header = model_header(tables)
+    tableau = dop853_header()
     cc = find_compiler()
-    key = content_hash(kernel, core, header, " ".join(CFLAGS), cc, digits=16)
+    key = content_hash(kernel, core, header, tableau, " ".join(CFLAGS), cc, digits=16)
     if key in _loaded:
         return _loaded[key]
     folder = cache_dir() / "kernels"
@@ -124,7 +125,7 @@ def _library(tables):
         if verified(path):
             lib = ctypes.CDLL(str(path))
         else:
-            lib = _build(kernel, core, header, cc, path)
+            lib = _build(kernel, core, header, tableau, cc, path)
         _declare(lib)
     except (OSError, subprocess.SubprocessError, RuntimeError, AttributeError) as exc:
         _say_once(f"build-{key}", f"the compiled kernels could not be built ({exc}): glide runs its loops in "
@@ -134,7 +135,7 @@ def _library(tables):
     return lib
 
 
-def _build(kernel: str, core: str, header: str, cc: str, path: Path):
+def _build(kernel: str, core: str, header: str, tableau: str, cc: str, path: Path):
     """Compile the library, load it from its build folder (so that this process never depends on the cache
     entry, which another process building the same library may be replacing), then keep it in the cache (best
     effort: a cache that cannot be written only means building again next time)."""
@@ -143,6 +144,7 @@ def _build(kernel: str, core: str, header: str, cc: str, path: Path):
         (t / "kernel.c").write_text(kernel)
         (t / "glide_core.h").write_text(core)
         (t / "glide_model.h").write_text(header)
+        (t / "glide_dop853.h").write_text(tableau)
         out = t / "kernel.so"
         r = subprocess.run([cc, *CFLAGS, "-shared", f"-I{t}", str(t / "kernel.c"), "-o", str(out), "-lm"],
                            capture_output=True, text=True, timeout=300)
@@ -172,6 +174,10 @@ def _declare(lib) -> None:
     lib.glide_rk4_ensemble.restype = None
     lib.glide_rk4_ensemble.argtypes = [ctypes.c_int, p, p, p, ctypes.c_int, ctypes.c_double, ctypes.c_int, p,
                                        ctypes.c_int, p, ctypes.c_double, p, p, ctypes.c_longlong, p, p, p]
+    i, d = ctypes.c_int, ctypes.c_double
+    lib.glide_dop853_glides.restype = ctypes.c_int
+    lib.glide_dop853_glides.argtypes = [i, i, i, i, p, p, d, d, d, i, p, i, p, d, ctypes.c_longlong, p, p, p, p, p,
+                                        p, p]
 
 
 def _ptr(a: np.ndarray):
@@ -283,3 +289,115 @@ def rk4_ensemble(model, theta, vx, vz, steps: int, h: float, out_idx, tg, captur
                            out.ctypes.data, targets.shape[1], targets.ctypes.data, float(capture), X.ctypes.data,
                            Z.ctypes.data, ld, status.ctypes.data, target.ctypes.data, stop.ctypes.data)
     return status, target, stop
+
+
+#: the largest step count the DOP853 kernel takes (a C int, with room for the launch and the located end);
+#: beyond it the Python loop runs
+DOP853_MAX_STEPS = 2**31 - 3
+#: rows of the DOP853 kernel's output buffer besides one copy's worst case (max_steps + 2 rows): the accepted
+#: steps one call stores before it returns to have them copied out (memory stays bounded by both)
+DOP853_ROWS = 1 << 16
+
+
+def dop853_glides(model, alpha_range, mode: int, y0, pitch, t_end: float, rtol: float, atol: float,
+                  max_steps: int, box=None, targets=None, capture: float = 0.0):
+    """:func:`glidecore.integrate.dop853.solve_many` on the glides of
+    :func:`glidecore.integrate.dop853.solve_glides` in C, copy by copy, on the exact tables of ``model``
+    (rescaled units, CL and CD continued past the data range).
+
+    Parameters
+    ----------
+    model : CoefficientModel
+    alpha_range : (float, float)
+        The system's data range (rad); it must be the tables' (else None: the kernel's range margin would not
+        be the system's).
+    mode : int
+        The state: 0 (vx, vz) at ``pitch``; 1 (vx, vz, pitch), the pitch riding along as y[2]; 2 (vx, vz,
+        direction) at ``pitch``, y' = direction * f.
+    y0 : array, shape (d, n)
+        The launches (d = 2 in mode 0, else 3), rescaled velocities.
+    pitch : array, shape (n,)
+        Pitch of each copy (rad; in mode 1, y0[2]).
+    t_end, rtol, atol, max_steps
+        As :func:`~glidecore.integrate.dop853.solve_many`.
+    box : 4 floats or None
+        (vx_min, vx_max, vz_min, vz_max), rescaled.
+    targets : array (n, k, 2) or None
+        Each copy's targets (vx, vz), +inf pads; a forward copy stops within ``capture`` of one.
+
+    Returns
+    -------
+    (t, y, f, code, t_end, steps) or None
+        Per copy lists of its accepted times (k,), states (d, k) and derivatives (d, k); per copy arrays of
+        its status (0 time limit, 1 margin, 2 step limit), end time and accepted steps. None when kernels are
+        off, ``model`` has no tables, its range differs, or ``max_steps`` or the number of copies exceed a C int
+        (then run the numpy loop).
+    """
+    tables = tables_of(model)
+    lib = None if tables is None else library(tables)
+    if lib is None:
+        return None
+    if tuple(float(a) for a in tables.alpha_range) != tuple(float(a) for a in alpha_range):
+        return None
+    if mode not in (0, 1, 2):
+        raise ValueError(f"dop853_glides: mode must be 0, 1 or 2, got {mode!r}")
+    y0 = np.asarray(y0)
+    d = 2 if mode == 0 else 3
+    if y0.dtype.kind not in "fiu" or y0.ndim != 2 or y0.shape[0] != d:
+        raise ValueError(f"dop853_glides: y0 must be a real array of shape ({d}, n) in mode {mode}, got "
+                         f"{y0.dtype} {y0.shape}")
+    n = y0.shape[1]
+    if not (isinstance(max_steps, (int, np.integer)) and max_steps >= 0):
+        raise ValueError(f"dop853_glides: max_steps must be a whole number >= 0, got {max_steps!r}")
+    if max_steps > DOP853_MAX_STEPS or n > 2**31 - 1:
+        return None
+    start = np.ascontiguousarray(y0.T, dtype=float)  # a row per copy
+    th = np.ascontiguousarray(np.broadcast_to(np.asarray(pitch, dtype=float), (n,)))
+    if not (np.all(np.isfinite(start)) and np.all(np.isfinite(th))):
+        raise ValueError("dop853_glides: the launches and pitches must be finite")
+    if mode == 1 and not np.array_equal(th, start[:, 2]):
+        raise ValueError("dop853_glides: in mode 1 the pitches are the launches' third component")
+    for name, v in (("t_end", t_end), ("rtol", rtol), ("atol", atol), ("capture", capture)):
+        if not (isinstance(v, (int, float, np.integer, np.floating)) and np.isfinite(v)):
+            raise ValueError(f"dop853_glides: {name} must be a finite number, got {v!r}")
+    if not (t_end > 0 and rtol > 0 and atol > 0):
+        raise ValueError("dop853_glides: t_end, rtol and atol must be positive")
+    b = None
+    if box is not None:
+        b = np.ascontiguousarray(box, dtype=float)
+        if b.shape != (4,) or not np.all(np.isfinite(b)):
+            raise ValueError(f"dop853_glides: box must be 4 finite numbers, got {box!r}")
+    tg, k = None, 0
+    if targets is not None:
+        tg = np.ascontiguousarray(targets, dtype=float)
+        if tg.ndim != 3 or tg.shape[0] != n or tg.shape[2] != 2 or np.any(np.isnan(tg)) or tg.shape[1] > 2**31 - 1:
+            raise ValueError(f"dop853_glides: targets must have the shape ({n}, k, 2) without NaN, got {tg.shape}")
+        k = tg.shape[1]
+        if k == 0:
+            tg = None
+    rows = np.zeros(n, dtype=np.int64)
+    code = np.zeros(n, dtype=np.intc)
+    t_stop = np.zeros(n)
+    steps = np.zeros(n, dtype=np.int64)
+    cap = int(max_steps) + 2 + DOP853_ROWS
+    T, Y, F = np.empty(cap), np.empty((cap, d)), np.empty((cap, d))
+    ts, ys, fs = [], [], []
+    first = 0
+    while first < n:
+        nxt = lib.glide_dop853_glides(n, first, mode, d, start.ctypes.data, th.ctypes.data, float(t_end),
+                                      float(rtol), float(atol), int(max_steps),
+                                      None if b is None else b.ctypes.data, k,
+                                      None if tg is None else tg.ctypes.data, float(capture), cap, T.ctypes.data,
+                                      Y.ctypes.data, F.ctypes.data, rows.ctypes.data, code.ctypes.data,
+                                      t_stop.ctypes.data, steps.ctypes.data)
+        if nxt <= first:  # (cannot happen: the buffer holds one copy's worst case)
+            raise RuntimeError("dop853_glides: the kernel made no progress")
+        a = 0
+        for j in range(first, nxt):
+            z = a + int(rows[j])
+            ts.append(T[a:z].copy())
+            ys.append(Y[a:z].T.copy())
+            fs.append(F[a:z].T.copy())
+            a = z
+        first = nxt
+    return ts, ys, fs, code, t_stop, steps
