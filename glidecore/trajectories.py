@@ -27,7 +27,7 @@ import numpy as np
 from .errors import ParameterError
 from .integrate import TOLERANCES, dop853, rk4
 from .integrate.results import ManyGlides
-from .integrate.stops import margin_stop, stop_array, velocity_margin
+from .integrate.stops import margin_stop, stop_array
 from .species import system_of
 from .runtime.system import check_pitch
 
@@ -164,11 +164,9 @@ def integrate_paths(species, vx0, vz0, pitch: float, t_max: float = 30.0, box=No
         if len(box) != 4 or not all(np.isfinite(box)) or not (box[0] < box[1] and box[2] < box[3]):
             raise ParameterError(f"box must be (vx_min, vx_max, vz_min, vz_max) with min < max, got {box}")
 
-    def fun(y):
-        return np.asarray(system.accelerations(y[0], y[1], pitch, outside="extend"))
-
-    sol = dop853.solve_many(fun, np.vstack([vx_all, vz_all]), t_max, rtol, atol,
-                            velocity_margin(system, pitch, box), max_steps)
+    # the compiled DOP853 where there is one (glidecore.kernels), else the numpy loop: the same algorithm
+    sol = dop853.solve_glides(system, np.vstack([vx_all, vz_all]), pitch, t_max, rtol, atol, box=box,
+                              max_steps=max_steps)
     status = np.array(sol.status, dtype=object)
     for k in np.flatnonzero(status == dop853.MARGIN):
         status[k] = margin_stop(system, sol.y[k][0, -1], sol.y[k][1, -1], pitch)

@@ -82,7 +82,8 @@ def test_dependencies_point_one_way():
 
 
 #: what only the integration layer may write: a solve_ivp call, an event made terminal, a many-glide or RK4 solver
-_INTEGRATION = re.compile(r"\bsolve_ivp\s*\(|\.terminal\s*=|\bsolve_many\s*\(|\bensemble\s*\(|def _rk4|RTOL\s*=\s*1e")
+_INTEGRATION = re.compile(r"\bsolve_ivp\s*\(|\.terminal\s*=|\bsolve_(many|glides)\s*\(|\bensemble\s*\(|def _rk4|"
+                          r"RTOL\s*=\s*1e")
 
 
 def test_every_integration_goes_through_the_integration_layer():
@@ -96,11 +97,12 @@ def test_every_integration_goes_through_the_integration_layer():
             continue
         for n, line in enumerate(path.read_text().splitlines(), 1):
             code = line.split("#")[0]
-            if _INTEGRATION.search(code) and "dop853.solve_many" not in code and "rk4.ensemble" not in code:
+            if _INTEGRATION.search(code) and not re.search(r"dop853\.solve_(many|glides)|rk4\.ensemble", code):
                 bad.append(f"{path.relative_to(PKG)}:{n}: {line.strip()}")
     assert not bad, bad
     # and the calls to the many-glide solvers name the layer's modules
-    users = [p for p, parts in _modules() if parts[:1] != ["integrate"] and "solve_many(" in p.read_text()]
+    users = [p for p, parts in _modules() if parts[:1] != ["integrate"]
+             and re.search(r"solve_(many|glides)\(", p.read_text())]
     assert users and all("from ..integrate import" in p.read_text() or "from .integrate import" in p.read_text()
                          for p in users), users
 

@@ -36,8 +36,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..errors import ParameterError
-from ..integrate import (TOLERANCES, Stop, capture_events, data_range_event, dop853, solve_one,
-                         velocity_margin)
+from ..integrate import TOLERANCES, Stop, capture_events, data_range_event, dop853, solve_one
 from ..species import coefficients_of, system_of
 from ..runtime.system import acceleration_magnitude, to_cartesian, to_polar
 from .equilibria import Equilibrium, equilibria
@@ -224,7 +223,7 @@ def saddle_manifolds(species, pitch: float, t_max: float = 40.0, n: int = 400, b
 
     ``species`` is a glide system, or a species id, Species or coefficient model. Without ``box``, each branch is one
     :func:`integrate_manifold` (``n`` samples uniform in time). With ``box`` = (vx_min, vx_max, vz_min,
-    vz_max) all branches of all saddles are integrated together by :func:`glidecore.integrate.dop853.solve_many`
+    vz_max) all branches of all saddles are integrated together by :func:`glidecore.integrate.dop853.solve_glides`
     (the same DOP853 at rtol 1e-12, each branch with its own steps) and also stop at the box edge; their
     samples are the integrator's steps with cubic Hermite points between, at most 0.005 apart (for
     drawing a velocity polar diagram).
@@ -246,7 +245,7 @@ def saddle_manifolds(species, pitch: float, t_max: float = 40.0, n: int = 400, b
 def saddle_manifolds_at_pitches(species, pitches, box, t_max: float = 40.0, delta: float = 1e-6,
                                 capture: float = 1e-6) -> list[list[SaddleManifolds]]:
     """:func:`saddle_manifolds` with ``box`` at each of ``pitches`` (rad), all branches of all pitches
-    integrated together (one :func:`glidecore.integrate.dop853.solve_many`, each branch with its pitch): the
+    integrated together (one :func:`glidecore.integrate.dop853.solve_glides`, each branch with its pitch): the
     same branches as pitch by pitch, in a fraction of the time (the report's slider frames)."""
     system = system_of(species)
     jobs = []
@@ -280,21 +279,10 @@ def _manifolds_together(system, jobs, t_max, box, delta, capture):
     for c, j in enumerate(owner):
         for k, a in enumerate(jobs[j][2]):
             tg[c, k] = a.vx, a.vz
-    in_box = velocity_margin(system, None, box)
-
-    def fun(y, cols):
-        # each column's own direction of time rides along as y[2], its pitch is pitch_of[cols]
-        f = np.asarray(system.accelerations(y[0], y[1], pitch_of[cols], outside="extend")) * y[2]
-        return np.vstack([f, np.zeros(y.shape[1])])  # the direction is a constant component
-
-    def margin(y, cols):
-        m = in_box(np.vstack([y[0], y[1], pitch_of[cols]]))
-        if k_max:
-            near = np.min(np.hypot(y[0][:, None] - tg[cols, :, 0], y[1][:, None] - tg[cols, :, 1]), axis=1) - capture
-            m = np.where(y[2] > 0, np.minimum(m, near), m)  # forward (unstable) branches stop at an attractor
-        return m
-
-    sol = dop853.solve_many(fun, np.vstack([y0, direction]), t_max, RTOL, ATOL, margin, indexed=True)
+    # each branch's direction of time and pitch ride along (the compiled DOP853 where there is one, else the
+    # numpy loop); forward (unstable) branches also stop at an attractor
+    sol = dop853.solve_glides(system, y0, pitch_of, t_max, RTOL, ATOL, box=box, direction=direction,
+                              targets=tg if k_max else None, capture=capture)
     branches = []
     for k in range(y0.shape[1]):
         pitch, _, attractors = jobs[owner[k]]

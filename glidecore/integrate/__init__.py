@@ -9,7 +9,9 @@ One vocabulary of stops (:class:`Stop`), built once from a :class:`~glidecore.ru
 ``"DOP853-many"``
     DOP853 on many trajectories at once, each with its own step, stops located on the edge
     (:func:`glidecore.integrate.dop853.solve_many`): the paths of velocity polar diagrams, all manifold
-    branches of a pitch together, the slider's frames;
+    branches of a pitch together, the slider's frames, described as glides by
+    :func:`~glidecore.integrate.dop853.solve_glides`, which runs the same algorithm compiled
+    (:func:`glidecore.kernels.dop853_glides`) where it can;
 ``"RK4-ensemble"``
     fixed-step classical Runge-Kutta on thousands of launches sampled on one time grid, frozen when they leave
     the data range or are captured by a target (:func:`glidecore.integrate.rk4.ensemble`): basins;
@@ -28,7 +30,7 @@ integrator choice; it stops nowhere.
 """
 
 from ..runtime.stepping import Stepper
-from .dop853 import ManySolution, hermite, solve_many
+from .dop853 import ManySolution, hermite, solve_glides, solve_many
 from .one import METHODS, OneSolution, solve_one
 from .results import ManyGlides
 from .rk4 import ensemble
@@ -37,5 +39,5 @@ from .stops import (STOP_REASONS, Stop, StopEvent, box_events, box_margin, captu
 from .tolerances import TOLERANCES
 
 __all__ = ["Stop", "STOP_REASONS", "StopEvent", "TOLERANCES", "OneSolution", "solve_one", "ManyGlides", "ManySolution",
-           "solve_many", "hermite", "ensemble", "velocity_margin", "box_margin", "margin_stop", "data_range_event",
-           "ground_event", "box_events", "capture_events"]
+           "solve_many", "solve_glides", "hermite", "ensemble", "velocity_margin", "box_margin", "margin_stop",
+           "data_range_event", "ground_event", "box_events", "capture_events"]

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _tableau
 
-from .stops import Stop, stop_array
+from .stops import Stop, stop_array, velocity_margin
 
 N_STAGES = _tableau.N_STAGES
 A = _tableau.A[:N_STAGES, :N_STAGES]
@@ -305,6 +305,121 @@ def solve_many(fun, y0, t_end: float, rtol: float = 1e-10, atol: float = 1e-12, 
     ys = [Y[:, a:b] for a, b in zip(bounds[:-1], bounds[1:])]
     fs = [F[:, a:b] for a, b in zip(bounds[:-1], bounds[1:])]
     return ManySolution(ts, ys, fs, status, t.copy(), steps)
+
+
+#: the kernel's status codes, in order
+_CODES = np.array([Stop.TIME_LIMIT, MARGIN, Stop.STEP_LIMIT], dtype=object)
+
+
+def solve_glides(system, v0, pitch, t_end: float, rtol: float, atol: float, box=None, direction=None,
+                 targets=None, capture: float = 0.0, max_steps: int = 100_000) -> ManySolution:
+    """:func:`solve_many` on many glides of eq 2.5-2.6 described by their data, not by functions: the compiled
+    DOP853 (:func:`glidecore.kernels.dop853_glides`, the same algorithm copy by copy in C on the species'
+    tables) where it is available, else the numpy loop (:func:`solve_many`).
+
+    Each copy integrates its velocity with CL and CD continued past the data range (``outside="extend"``)
+    and stops where its margin becomes negative: the data range's (rad, the rule of
+    :meth:`~glidecore.runtime.system.GlideSystem.range_margin`), the box's (:func:`~.stops.box_margin`, when
+    given), and for a copy running forward in time the distance to the nearest of its targets less
+    ``capture`` (when given).
+
+    The state integrated is (vx, vz) at one pitch; with one pitch per copy (vx, vz, pitch), the pitch riding
+    along as a constant component (the report slider's frames); with ``direction``, (vx, vz, direction), the
+    copy's direction of time riding along (the manifold branches). A constant component enters DOP853's error
+    norm (a mean over the components) and its initial step, so the layout is part of each copy's step
+    sequence; the kernel integrates the same layouts.
+
+    Parameters
+    ----------
+    system : GlideSystem
+        The glide system (rescaled units for the kernel; physical ones run the numpy loop).
+    v0 : array, shape (2, n)
+        Launch velocities (vx, vz), rescaled.
+    pitch : float or array, shape (n,)
+        Pitch (rad): one, or one per copy.
+    t_end : float
+        Integration time (rescaled, > 0); a copy with ``direction`` -1 runs backward over it.
+    rtol, atol : float
+        Tolerances, as in solve_ivp.
+    box : tuple of 4 floats, optional
+        (vx_min, vx_max, vz_min, vz_max), rescaled velocities: copies stop on its edge.
+    direction : array, shape (n,), optional
+        +1 (forward) or -1 (backward, y' = -f) per copy.
+    targets : array, shape (n, k, 2), optional
+        Per copy, velocities (vx, vz) of its targets (rescaled; +inf pads a shorter list): a forward copy
+        stops within ``capture`` (rescaled velocity) of one.
+    max_steps : int
+        Accepted steps per copy before it stops with :attr:`Stop.STEP_LIMIT`.
+
+    Returns
+    -------
+    ManySolution
+        As :func:`solve_many` returns for that layout: t, y, f per copy (y and f with 2 or 3 rows), status
+        (:attr:`Stop.TIME_LIMIT`, :data:`MARGIN`, :attr:`Stop.STEP_LIMIT`), t_end, steps. With the kernel the
+        numbers agree with the numpy loop's to rounding (the tables replace the fitted spline), not bit for bit.
+    """
+    from .. import kernels
+
+    v0 = np.array(v0, float)
+    n = v0.shape[1]
+    per_copy = np.ndim(pitch) > 0
+    pitch_of = np.broadcast_to(np.asarray(pitch, float), (n,))
+    if targets is not None:
+        targets = np.asarray(targets, float)
+        if targets.shape[1] == 0:
+            targets = None
+    if direction is not None:
+        mode, y0 = 2, np.vstack([v0, np.asarray(direction, float)])
+    elif per_copy:
+        mode, y0 = 1, np.vstack([v0, pitch_of])
+    else:
+        mode, y0 = 0, v0
+    if system.units == "rescaled":
+        done = kernels.dop853_glides(system.coefficients, system.alpha_range, mode, y0, pitch_of, t_end, rtol,
+                                     atol, max_steps, box, targets, capture)
+        if done is not None:
+            ts, ys, fs, code, t_stop, steps = done
+            return ManySolution(ts, ys, fs, _CODES[code], t_stop, steps)
+    fun, margin, indexed = _glide_functions(system, mode, float(pitch) if mode == 0 else pitch_of, box, targets,
+                                            capture)
+    return solve_many(fun, y0, t_end, rtol, atol, margin, max_steps, indexed)
+
+
+def _glide_functions(system, mode, pitch, box, targets, capture):
+    """(fun, margin, indexed) of :func:`solve_glides`'s layout ``mode`` for :func:`solve_many` (0: (vx, vz) at
+    ``pitch``; 1: (vx, vz, pitch); 2: (vx, vz, direction) at ``pitch[cols]``); indexed with targets or mode 2."""
+    def near(y, tg):  # the distance to the nearest of each copy's targets, less the capture distance
+        return np.min(np.hypot(y[0][:, None] - tg[:, :, 0], y[1][:, None] - tg[:, :, 1]), axis=1) - capture
+
+    if mode == 2:
+        in_box = velocity_margin(system, None, box)
+
+        def fun(y, cols):
+            # each column's own direction of time rides along as y[2], its pitch is pitch[cols]
+            f = np.asarray(system.accelerations(y[0], y[1], pitch[cols], outside="extend")) * y[2]
+            return np.vstack([f, np.zeros(y.shape[1])])  # the direction is a constant component
+
+        def margin(y, cols):
+            m = in_box(np.vstack([y[0], y[1], pitch[cols]]))
+            if targets is not None:
+                m = np.where(y[2] > 0, np.minimum(m, near(y, targets[cols])), m)  # forward copies stop at a target
+            return m
+
+        return fun, margin, True
+    if mode == 0:
+        in_box = velocity_margin(system, pitch, box)
+
+        def fun(y):
+            return np.asarray(system.accelerations(y[0], y[1], pitch, outside="extend"))
+    else:
+        in_box = velocity_margin(system, None, box)
+
+        def fun(y):
+            ax, az = system.accelerations(y[0], y[1], y[2], outside="extend")
+            return np.vstack([ax, az, np.zeros_like(ax)])  # the pitch is a constant component
+    if targets is None:
+        return fun, in_box, False
+    return (lambda y, cols: fun(y)), (lambda y, cols: np.minimum(in_box(y), near(y, targets[cols]))), True
 
 
 def hermite(t, y, f, max_gap: float):

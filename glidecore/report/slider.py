@@ -31,7 +31,7 @@ from ..analysis.manifolds import saddle_manifolds_at_pitches
 from ..analysis.phaseplane import check_box, out_of_data
 from ..analysis.vpd import BOX, box_for, launch_velocities
 from ..species import system_of
-from ..integrate import TOLERANCES, dop853, velocity_margin
+from ..integrate import TOLERANCES, dop853
 from .vpd_figure import clip_to_box
 
 DEG = 180.0 / math.pi
@@ -113,13 +113,9 @@ def _frame_paths(coeffs, pitches_rad, box=BOX, t_max: float = 30.0):
     if not owner:
         return out
     y0 = np.hstack(cols)
-
-    def fun(y):
-        ax, az = system.accelerations(y[0], y[1], y[2], outside="extend")
-        return np.vstack([ax, az, np.zeros_like(ax)])
-
-    # (drawing accuracy: 1e-9 of a 400-pixel box); each copy's pitch rides along as y[2]
-    sol = dop853.solve_many(fun, y0, t_max, *TOLERANCES["slider"], velocity_margin(system, None, box), 20_000)
+    # (drawing accuracy: 1e-9 of a 400-pixel box); each copy's pitch rides along as y[2] (the compiled DOP853
+    # where there is one, else the numpy loop)
+    sol = dop853.solve_glides(system, y0[:2], y0[2], t_max, *TOLERANCES["slider"], box=box, max_steps=20_000)
     for k, j in enumerate(owner):
         _, y = dop853.hermite(sol.t[k], sol.y[k][:2], sol.f[k][:2], 0.01)
         out[j].append(clip_to_box(y[0], y[1], box, pad=0.01))
