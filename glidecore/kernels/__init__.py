@@ -351,6 +351,8 @@ def dop853_glides(model, alpha_range, mode: int, y0, pitch, t_end: float, rtol: 
         raise ValueError(f"dop853_glides: max_steps must be a whole number >= 0, got {max_steps!r}")
     if max_steps > DOP853_MAX_STEPS or n > 2**31 - 1:
         return None
+    if np.shape(pitch) not in ((), (n,)):
+        raise ValueError(f"dop853_glides: pitch must be one number or one per copy ({n}), got shape {np.shape(pitch)}")
     start = np.ascontiguousarray(y0.T, dtype=float)  # a row per copy
     th = np.ascontiguousarray(np.broadcast_to(np.asarray(pitch, dtype=float), (n,)))
     if not (np.all(np.isfinite(start)) and np.all(np.isfinite(th))):
