@@ -212,3 +212,372 @@ def test_the_rk4_ensemble_in_c_gives_the_numpy_ensembles_glides(sid, fresh, monk
         assert np.nanmax(np.abs(a - b)) < 1e-13
     assert len(set(e1.status)) >= 2  # glides that end differently were compared
     assert all(np.array_equal(x.outcome, y.outcome) for x, y in zip(b1, b0))
+
+
+# --- the DOP853 kernel (kernels.dop853_glides) and its callers ------------------------------------------------
+
+class _InOrder(np.ndarray):
+    """Coefficients whose product with a stack of stages is summed term by term in order, as the C loops sum
+    them (numpy's ``@`` goes to BLAS, whose order and fused operations differ from C's by rounding)."""
+
+    def __matmul__(self, other):
+        c, o = np.asarray(self), np.asarray(other)
+        acc = 0.0
+        for i in range(c.shape[-1]):
+            acc = acc + c[i] * o[i]
+        return np.asarray(acc)
+
+
+def _numpy_is_libm():
+    """Whether numpy's atan2, hypot and pow give the C library's numbers here, as the kernel calls them (SIMD
+    versions on some CPUs do not; Python's math.hypot is its own)."""
+    import ctypes
+    import ctypes.util
+
+    libm = ctypes.CDLL(ctypes.util.find_library("m") or "libm.so.6")
+    fns = {}
+    for name in ("atan2", "hypot", "pow"):
+        fn = getattr(libm, name)
+        fn.restype, fn.argtypes = ctypes.c_double, [ctypes.c_double, ctypes.c_double]
+        fns[name] = fn
+    rng = np.random.default_rng(0)
+    a, b, u = rng.normal(size=500), rng.normal(size=500), rng.uniform(0, 1, 500)
+    return (np.array_equal(np.arctan2(a, b), [fns["atan2"](x, y) for x, y in zip(a, b)])
+            and np.array_equal(np.hypot(a, b), [fns["hypot"](x, y) for x, y in zip(a, b)])
+            and all(np.array_equal(u ** e, [fns["pow"](x, float(e)) for x in u]) for e in (3, -0.125, 0.125)))
+
+
+def _glide_problem(sid, mode, pitch=0.05):
+    """A many-glide problem of each layout of solve_glides (the VPD's launches over the paper's box): copies that
+    run to the end, leave the data range, leave the box, (mode 2) run backward or are captured by a target."""
+    from glidecore.analysis.equilibria import equilibria
+    from glidecore.analysis.vpd import BOX, launch_velocities
+    from glidecore.species import system_of
+
+    system = system_of(sid)
+    vx, vz = launch_velocities(BOX, 8, n_takeoff=(3, 2))
+    ok = system.range_margin(vx, vz, pitch) >= 0
+    v0 = np.vstack([vx[ok], vz[ok]])
+    n = v0.shape[1]
+    kw = {"box": BOX}
+    if mode == 0:
+        return system, v0, pitch, kw
+    pitches = pitch + np.radians(np.linspace(-1.0, 1.0, n))
+    pitches = np.where(system.range_margin(v0[0], v0[1], pitches) >= 0, pitches, pitch)
+    if mode == 1:
+        return system, v0, pitches, kw
+    stable = [(e.vx, e.vz) for e in equilibria(system, pitch) if e.type.startswith("stable")]
+    tg = np.full((n, len(stable) + 1, 2), np.inf)  # (an +inf pad: a target never reached)
+    if stable:
+        tg[:, :len(stable)] = stable
+    kw.update(direction=np.where(np.arange(n) % 3 == 0, -1.0, 1.0), targets=tg, capture=0.05)
+    return system, v0, np.full(n, pitch), kw
+
+
+@needs_cc
+@pytest.mark.parametrize("mode", [0, 1, 2])
+@pytest.mark.parametrize("sid", ["snake", "squirrel", "kinematic_squirrel", "constant"])
+def test_the_dop853_kernel_is_solve_many_operation_for_operation(sid, mode, monkeypatch):
+    """The C loop performs solve_many's operations in its order, copy by copy: given numpy the same model (the
+    tables) and the same order of the stage sums, the two are bit for bit the same (times, states, derivatives,
+    statuses, step counts), the located crossings included; with a step limit too."""
+    from glidecore.integrate import dop853
+    from glidecore.runtime.system import GlideSystem
+
+    if not _numpy_is_libm():
+        pytest.skip("numpy's atan2, hypot or pow differ from the C library's here (SIMD versions): not comparable "
+                    "bit for bit")
+    system, v0, pitch, kw = _glide_problem(sid, mode)
+    tables = GlideSystem(kernels.tables_of(system.coefficients))
+    for name in ("A", "B", "E3", "E5"):
+        monkeypatch.setattr(dop853, name, getattr(dop853, name).view(_InOrder))
+    seen = set()
+    for max_steps in (20_000, 10):
+        calls = []
+        monkeypatch.setattr(kernels, "dop853_glides", _spy(calls, kernels.dop853_glides))
+        a = dop853.solve_glides(tables, v0, pitch, 30.0, 1e-12, 1e-14, max_steps=max_steps, **kw)
+        assert calls == [True]  # the kernel ran
+        monkeypatch.setenv("GLIDE_KERNELS", "0")
+        b = dop853.solve_glides(tables, v0, pitch, 30.0, 1e-12, 1e-14, max_steps=max_steps, **kw)
+        monkeypatch.delenv("GLIDE_KERNELS")
+        assert list(a.status) == list(b.status) and np.array_equal(a.steps, b.steps)
+        assert np.array_equal(a.t_end, b.t_end)
+        for x, y in ((a.t, b.t), (a.y, b.y), (a.f, b.f)):
+            assert all(np.array_equal(p, q) for p, q in zip(x, y))
+        seen |= set(a.status)
+    assert {dop853.MARGIN, dop853.Stop.STEP_LIMIT} <= seen, seen  # copies that end differently were compared
+
+
+def _spy(calls, fn):
+    def wrapped(*args, **kwargs):
+        out = fn(*args, **kwargs)
+        calls.append(out is not None)
+        return out
+    return wrapped
+
+
+def _path_deviation(a, b, system, mode, pitch, kw):
+    """The largest difference of a's accepted states from b's solution at the same times, b's taken by a fresh
+    DOP853 step from its accepted step before each time (the integrator's own interpolation, at its accuracy);
+    and the same difference normal to b's path (its geometric distance, without a shift along the path)."""
+    from glidecore.integrate import dop853
+
+    n = len(a.t)
+    pitch = pitch if mode == 0 else np.broadcast_to(np.asarray(pitch, float), (n,))
+    fun, _, indexed = dop853._glide_functions(system, mode, pitch, kw.get("box"), kw.get("targets"),
+                                              kw.get("capture", 0.0))
+    along = normal = 0.0
+    for k in range(n):
+        inside = a.t[k] <= b.t[k][-1]
+        i = np.clip(np.searchsorted(b.t[k], a.t[k][inside], side="right") - 1, 0, b.t[k].size - 1)
+        f = (lambda y, k=k: fun(y, np.full(y.shape[1], k))) if indexed else fun
+        y, fy, _ = dop853.step(f, b.y[k][:, i], b.f[k][:, i], a.t[k][inside] - b.t[k][i])
+        d = a.y[k][:2, inside] - y[:2]
+        speed = np.hypot(fy[0], fy[1])
+        along = max(along, float(np.max(np.abs(d))))
+        normal = max(normal, float(np.max(np.abs(d[0] * fy[1] - d[1] * fy[0]) / np.where(speed > 0, speed, 1.0))))
+    return along, normal
+
+
+def _both_ways(monkeypatch, fn):
+    """fn() with the kernels (checking that the DOP853 kernel ran) and with GLIDE_KERNELS=0."""
+    calls = []
+    monkeypatch.setattr(kernels, "dop853_glides", _spy(calls, kernels.dop853_glides))
+    on = fn()
+    assert calls and all(calls), calls
+    monkeypatch.setenv("GLIDE_KERNELS", "0")
+    off = fn()
+    monkeypatch.delenv("GLIDE_KERNELS")
+    return on, off
+
+
+@needs_cc
+@pytest.mark.parametrize("mode", [0, 1, 2])
+@pytest.mark.parametrize("sid", ["snake", "squirrel", "sugar_glider", "kinematic_squirrel", "constant"])
+def test_the_dop853_kernel_gives_the_numpy_loops_glides(sid, mode, monkeypatch):
+    """The kernel (tables, C sums) against the numpy loop (the fitted spline, BLAS sums) at rtol 1e-12, every
+    layout: the same statuses, the total steps within 3 %; states along the paths and the ends within 1e-8; end
+    times within 1e-6.
+
+    Why these tolerances: the step sequence is a rounding-sensitive path. On a first step the error estimate
+    cancels to ~1e-15 and rounding changes it by 1e-7 relative, so the steps differ from there on (up to 12 of
+    146 on the snake). Two step sequences each carry the integrator's error: measured against RK45 at rtol 1e-13
+    that is up to 4e-9 on the snake at 0.05 rad (where paths cross the splines' C2 knots, see
+    integrate/dop853.py; the kernel's 2.6e-9, the numpy loop's 4.1e-9), above the 1e-9 the module states; hence
+    1e-8 along the paths (measured 4.1e-9; squirrel, sugar glider, kinematic squirrel 2e-10 or less). An end on
+    an edge moves along the edge by the path's difference times the ratio of the speeds along and across it
+    (snake, vx = 1.25 crossed at 0.66 while vz runs at 2.9: 5.9e-9 measured; 1.8e-10 in the VPD's layout). An end
+    time is the path's difference over the speed at which the margin crosses zero, small where a glide grazes an
+    edge (snake: 0.03 rad per unit time, 7e-8 measured)."""
+    from glidecore import ConstantCoefficients
+    from glidecore.integrate import dop853
+
+    if sid == "constant":
+        from glidecore.runtime.system import GlideSystem
+
+        _, v0, pitch, kw = _glide_problem("snake", mode)
+        system = GlideSystem(ConstantCoefficients(0.8, 0.3))  # tables, with an unbounded data range
+    else:
+        system, v0, pitch, kw = _glide_problem(sid, mode)
+    a, b = _both_ways(monkeypatch, lambda: dop853.solve_glides(system, v0, pitch, 30.0, 1e-12, 1e-14, **kw))
+    assert list(a.status) == list(b.status)
+    assert abs(int(a.steps.sum()) - int(b.steps.sum())) <= 0.03 * b.steps.sum() + 5
+    ends = max(float(np.max(np.abs(p[:2, -1] - q[:2, -1]))) for p, q in zip(a.y, b.y))
+    assert ends < 1e-8
+    assert np.max(np.abs(a.t_end - b.t_end)) < 1e-6
+    assert _path_deviation(a, b, system, mode, pitch, kw)[0] < 1e-8
+    assert dop853.MARGIN in set(a.status)
+
+
+@pytest.mark.parametrize("kind", ["no tables", "physical units", "no compiler"])
+def test_glides_the_kernel_cannot_take_run_the_numpy_loop(kind, monkeypatch, tmp_path):
+    """A model without a piecewise-polynomial form, a system in physical units, a machine without a compiler: the
+    numpy loop, with the same numbers as GLIDE_KERNELS=0 (bit for bit)."""
+    from glidecore.aero.transform import TransformedCoefficients
+    from glidecore.analysis.vpd import BOX
+    from glidecore.integrate import dop853
+
+    c = coefficients_of("snake")
+    v0 = np.array([[0.3, 0.8, 1.2], [-0.05, -0.4, -0.9]])
+    if kind == "no tables":
+        system = GlideSystem(TransformedCoefficients(c, cl_scale=1.1))
+        assert kernels.tables_of(system.coefficients) is None
+    elif kind == "physical units":
+        system = GlideSystem(c, "physical", Scales.from_mass_area(0.2, 0.15, 0.03, 1.2, 9.81))
+        v0 = v0 * 9.0
+    else:
+        system = GlideSystem(c)
+        monkeypatch.setenv("CC", "")
+        monkeypatch.setenv("PATH", str(tmp_path))  # no cc, no gcc
+    box = None if kind == "physical units" else BOX
+    calls = []
+    monkeypatch.setattr(kernels, "dop853_glides", _spy(calls, kernels.dop853_glides))
+    a = dop853.solve_glides(system, v0, 0.05, 5.0, 1e-12, 1e-14, box=box)
+    assert not any(calls)
+    monkeypatch.setenv("GLIDE_KERNELS", "0")
+    b = dop853.solve_glides(system, v0, 0.05, 5.0, 1e-12, 1e-14, box=box)
+    assert list(a.status) == list(b.status) and all(np.array_equal(p, q) for p, q in zip(a.y, b.y))
+
+
+@needs_cc
+def test_the_dop853_kernels_buffer_is_reused_across_calls(monkeypatch):
+    """With no room beyond one copy's worst case, every call integrates one copy: the same results as one call
+    for all (the buffer bounds the memory, not the answer)."""
+    from glidecore.integrate import dop853
+
+    system, v0, pitch, kw = _glide_problem("snake", 2)
+    a = dop853.solve_glides(system, v0, pitch, 30.0, 1e-12, 1e-14, max_steps=500, **kw)
+    calls = []
+    lib = kernels.library(kernels.tables_of(system.coefficients))
+    real = lib.glide_dop853_glides
+
+    class Counting:  # the library's function, counted
+        def __getattr__(self, name):
+            return getattr(lib, name)
+
+        def glide_dop853_glides(self, *args):
+            calls.append(args[1])
+            return real(*args)
+
+    monkeypatch.setattr(kernels, "DOP853_ROWS", 0)
+    monkeypatch.setattr(kernels, "library", lambda tables: Counting())
+    b = dop853.solve_glides(system, v0, pitch, 30.0, 1e-12, 1e-14, max_steps=500, **kw)
+    assert calls == list(range(v0.shape[1]))  # one copy per call
+    assert list(a.status) == list(b.status) and np.array_equal(a.steps, b.steps)
+    assert all(np.array_equal(p, q) for p, q in zip(a.y, b.y)) and all(np.array_equal(p, q) for p, q in zip(a.f, b.f))
+
+
+@needs_cc
+def test_the_dop853_kernel_refuses_bad_input_before_c_sees_it():
+    """Shapes, dtypes and values are checked in Python (a crash in C is never an answer); what C cannot hold (a
+    step count beyond a C int) and a data range other than the tables' go to the numpy loop (None)."""
+    from glidecore.analysis.vpd import BOX
+
+    c = coefficients_of("snake")
+    rng = c.alpha_range
+    y0 = np.array([[0.5, 1.0], [-0.2, -0.5]])
+    th = np.array([0.05, 0.05])
+    good = dict(box=BOX)
+
+    def run(mode=0, y=y0, pitch=th, t_end=10.0, rtol=1e-12, atol=1e-14, max_steps=1000, alpha_range=rng, **kw):
+        return kernels.dop853_glides(c, alpha_range, mode, y, pitch, t_end, rtol, atol, max_steps, **{**good, **kw})
+
+    assert run() is not None
+    for bad in (dict(y=y0[:, :, None]), dict(y=np.vstack([y0, y0])), dict(y=y0.astype(complex)), dict(y=np.array([["a", "b"]] * 2)),
+                dict(y=np.where(np.eye(2, dtype=bool), np.nan, y0)), dict(y=y0 * np.inf),
+                dict(pitch=np.array([0.05, np.nan])), dict(pitch=np.zeros(3)), dict(mode=1), dict(mode=3),
+                dict(mode=1, y=np.vstack([y0, [0.0, 0.1]]), pitch=np.array([0.0, 0.2])),
+                dict(t_end=-1.0), dict(t_end=np.inf), dict(rtol=0.0), dict(atol=np.nan), dict(max_steps=-1),
+                dict(max_steps=2.5), dict(box=(0.0, 1.0, -1.0)), dict(box=(0.0, np.nan, -1.0, 0.0)),
+                dict(targets=np.zeros((3, 1, 2))), dict(targets=np.full((2, 1, 2), np.nan)),
+                dict(targets=np.zeros((2, 2))), dict(capture=np.nan)):
+        with pytest.raises(ValueError):
+            run(**bad)
+    assert run(max_steps=2**31) is None  # beyond a C int: the numpy loop
+    assert run(alpha_range=(rng[0], rng[1] + 1e-9)) is None  # not the tables' range: the numpy loop
+    assert run(targets=np.full((2, 1, 2), np.inf)) is not None  # +inf pads are targets never reached
+
+
+@needs_cc
+@pytest.mark.parametrize("sid", ["snake", "squirrel", "sugar_glider", "kinematic_squirrel", "constant"])
+def test_a_velocity_polar_diagram_is_the_same_with_and_without_the_dop853_kernel(sid, monkeypatch):
+    """A VPD's as_dict with the kernel and with the numpy loop: everything not integrated by DOP853 identical; the
+    same trajectories and manifold branches (also as the terminal velocity manifold) with the same statuses,
+    launches and ends (to 1e-8, measured 1.8e-10 for the trajectories and 4.2e-9 for the snake's manifold
+    branches, which start 1e-6 from their saddle; end times to 1e-6; see the test above for why). The drawn
+    points between are not compared one by one: they are cubic Hermite points between each run's own steps,
+    which differ."""
+    import glidecore
+
+    a, b = _both_ways(monkeypatch, lambda: glidecore.velocity_polar_diagram(sid, 0.05, orbits=False,
+                                                                            trial=False).as_dict())
+    drawn = ("trajectories", "trajectory_ends", "manifolds", "terminal")
+    assert {k: v for k, v in a.items() if k not in drawn} == {k: v for k, v in b.items() if k not in drawn}
+    assert [e["status"] for e in a["trajectory_ends"]] == [e["status"] for e in b["trajectory_ends"]]
+    assert max(abs(p["t"] - q["t"]) for p, q in zip(a["trajectory_ends"], b["trajectory_ends"])) < 1e-6
+
+    def same_curves(p, q, tol):
+        assert len(p) == len(q)
+        for x, y in zip(p, q):
+            assert x[0] == y[0] and np.max(np.abs(np.subtract(x[-1], y[-1]))) < tol
+
+    same_curves(a["trajectories"], b["trajectories"], 1e-8)
+    same_curves(a["terminal"], b["terminal"], 1e-8)
+    assert len(a["manifolds"]) == len(b["manifolds"])
+    for p, q in zip(a["manifolds"], b["manifolds"]):
+        assert {k: v for k, v in p.items() if k not in ("stable", "unstable")} == \
+               {k: v for k, v in q.items() if k not in ("stable", "unstable")}
+        same_curves(p["stable"], q["stable"], 1e-8)
+        same_curves(p["unstable"], q["unstable"], 1e-8)
+    if sid == "snake":
+        assert a["manifolds"] and len({e["status"] for e in a["trajectory_ends"]}) >= 2
+
+
+def _caller_both_ways(monkeypatch, fn):
+    """fn() both ways (:func:`_both_ways`), and the solve_glides problem it integrated, both ways."""
+    from glidecore.integrate import dop853
+
+    asked = []
+    real = dop853.solve_glides
+
+    def spy(*args, **kwargs):
+        asked.append((args, kwargs))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(dop853, "solve_glides", spy)
+    on, off = _both_ways(monkeypatch, fn)
+    (args, kw), _ = asked
+    system, pitch = args[0], args[2]
+    sol_on, sol_off = _both_ways(monkeypatch, lambda: real(*args, **kw))
+    mode = 2 if kw.get("direction") is not None else (1 if np.ndim(pitch) else 0)
+    return on, off, (sol_on, sol_off, system, mode, pitch, kw)
+
+
+@needs_cc
+@pytest.mark.parametrize("sid", ["snake", "squirrel"])
+def test_manifold_branches_are_the_same_with_and_without_the_dop853_kernel(sid, monkeypatch):
+    """All branches of several pitches integrated together: the same ``end`` of every branch, word for word, and
+    the same curves: within 1e-8 normal to the path (measured 4.2e-9 on the snake; the numpy loop with its starts
+    changed by 1e-15 relative moves 4.5e-9), the ends within 1e-8. Along the path a branch is not compared point
+    by point in time: it leaves its saddle from 1e-6 away, and a difference there becomes a shift in time along
+    it (up to 7e-8)."""
+    import math
+
+    from glidecore.analysis.manifolds import saddle_manifolds_at_pitches
+    from glidecore.analysis.vpd import BOX
+
+    rad = [math.radians(p) for p in (-1.0, 2.0, 5.0, 8.0)]
+    a, b, (sa, sb, *problem) = _caller_both_ways(monkeypatch, lambda: saddle_manifolds_at_pitches(sid, rad, BOX))
+    branches = [(x, y) for p, q in zip(a, b) for s, r in zip(p, q) for x, y in zip(s.unstable + s.stable,
+                                                                                   r.unstable + r.stable)]
+    assert branches and [x.end for x, _ in branches] == [y.end for _, y in branches]
+    ends = {x.end.split(" at ")[0] for x, _ in branches}
+    assert len(ends) >= 2, ends
+    for x, y in branches:
+        assert x.vx[0] == y.vx[0] and x.vz[0] == y.vz[0]
+        assert abs(x.vx[-1] - y.vx[-1]) < 1e-8 and abs(x.vz[-1] - y.vz[-1]) < 1e-8
+    assert list(sa.status) == list(sb.status)
+    assert _path_deviation(sa, sb, *problem)[1] < 1e-8
+
+
+@needs_cc
+@pytest.mark.parametrize("sid", ["snake", "squirrel"])
+def test_slider_frames_are_the_same_with_and_without_the_dop853_kernel(sid, monkeypatch):
+    """The slider's frames (rtol 1e-9, pitch riding along): the same paths per frame, launched from the same
+    points, ending and running within 1e-4 of each other, a thirtieth of a pixel (the box's 1.25 over 400
+    pixels). At rtol 1e-9 the integrator's own error where a path crosses a knot is ~1e-5: the snake's ends
+    differ by 2.7e-6, its paths by 1.7e-5 (the numpy loop with its launches changed by 1e-15 relative: 1.9e-5)."""
+    import math
+
+    from glidecore.analysis.vpd import BOX
+    from glidecore.report.slider import _frame_paths
+
+    rad = [math.radians(p) for p in (-2.0, 0.0, 3.0, 6.5, 10.0)]
+    a, b, (sa, sb, *problem) = _caller_both_ways(monkeypatch, lambda: _frame_paths(coefficients_of(sid), rad, BOX))
+    assert [len(f) for f in a] == [len(f) for f in b] and sum(len(f) for f in a) > 20
+    for fa, fb in zip(a, b):
+        for (x, z), (u, w) in zip(fa, fb):
+            assert x[0] == u[0] and z[0] == w[0]
+            assert abs(x[-1] - u[-1]) < 1e-4 and abs(z[-1] - w[-1]) < 1e-4
+    assert list(sa.status) == list(sb.status)
+    assert _path_deviation(sa, sb, *problem)[0] < 1e-4
