@@ -7,7 +7,10 @@ are compared:
 * a pitch history (trial 54: the RK4 glide of the fits; bit for bit);
 * the periodic-orbit branches of the kinematic squirrel (both Hopf points) and the sugar glider (the orbit
   solver's variational system; orbits to the shooting tolerance);
-* the slider's basins of the snake (all its frames in one RK4 ensemble; the same outcomes).
+* the slider's basins of the snake (all its frames in one RK4 ensemble; the same outcomes);
+* one velocity polar diagram per species at pitch 0.05 rad (its paths and manifold branches by the DOP853
+  kernel; its as_dict compared: the same statuses, ends to rounding, everything else identical), each the best
+  of three runs.
 """
 
 from __future__ import annotations
@@ -25,22 +28,51 @@ def _timed(fn):
     return time.perf_counter() - t0, out
 
 
-def _both(fn):
+def _both(fn, repeat: int = 1):
+    """fn() with GLIDE_KERNELS=0 and with the kernels: (python_s, kernel_s, python result, kernel result), each time
+    the best of ``repeat`` runs (with repeat > 1 the first run's warming up, a species' fit or a kernel build, is
+    not counted)."""
     old = os.environ.get("GLIDE_KERNELS")
+    times = {}
     try:
-        os.environ["GLIDE_KERNELS"] = "0"
-        slow, a = _timed(fn)
-        os.environ["GLIDE_KERNELS"] = "1"
-        fast, b = _timed(fn)  # (a species' first kernel build, ~0.2 s once per machine, counts here)
+        for on in ("0", "1"):
+            os.environ["GLIDE_KERNELS"] = on
+            runs = [_timed(fn) for _ in range(repeat)]  # (a species' first kernel build, ~0.2 s once per machine,
+            times[on] = (min(t for t, _ in runs), runs[-1][1])  # counts when repeat is 1)
     finally:
         if old is None:
             os.environ.pop("GLIDE_KERNELS", None)
         else:
             os.environ["GLIDE_KERNELS"] = old
-    return slow, fast, a, b
+    return times["0"][0], times["1"][0], times["0"][1], times["1"][1]
+
+
+#: the species of the VPD item (pitch 0.05 rad, no orbits, no trial)
+VPD_SPECIES = ("snake", "squirrel", "sugar_glider", "chukar", "flying_fish", "dragonfly", "kinematic_squirrel")
+VPD_PITCH = 0.05
+
+
+def _vpd_difference(a: dict, b: dict) -> dict:
+    """How two VPDs' as_dict (Python loop, kernel) differ: whether every key not drawn from DOP853 paths is identical,
+    the statuses the same, and the largest difference of the ends of trajectories and manifold branches (rescaled
+    velocity) and of the end times."""
+    drawn = ("trajectories", "trajectory_ends", "manifolds", "terminal")
+    def curves(d):
+        return d["trajectories"] + [c for m in d["manifolds"] for c in m["stable"] + m["unstable"]]
+
+    ca, cb = curves(a), curves(b)
+    same = ({k: v for k, v in a.items() if k not in drawn} == {k: v for k, v in b.items() if k not in drawn}
+            and len(ca) == len(cb) and all(x[0] == y[0] for x, y in zip(ca, cb)))
+    return {"identical_otherwise": same,
+            "same_statuses": [e["status"] for e in a["trajectory_ends"]] == [e["status"] for e in b["trajectory_ends"]],
+            "max_end_difference": max((float(np.max(np.abs(np.subtract(x[-1], y[-1])))) for x, y in zip(ca, cb)),
+                                      default=0.0),
+            "max_end_time_difference": max((abs(x["t"] - y["t"]) for x, y in zip(a["trajectory_ends"],
+                                                                                b["trajectory_ends"])), default=0.0)}
 
 
 def bench_kernels(quick: bool = False) -> dict:
+    import glidecore
     from glidecore import kernels
     from glidecore.analysis.basins import basins_at_pitches, launch_grid
     from glidecore.analysis.bifurcation import critical_points
@@ -79,9 +111,14 @@ def bench_kernels(quick: bool = False) -> dict:
     slow, fast, a, b = _both(lambda: basins_at_pitches(c, rad, vx, vz))
     out["slider_basins_snake"] = {"python_s": slow, "kernel_s": fast, "ratio": slow / fast, "frames": len(rad),
                                   "same_outcomes": all(np.array_equal(x.outcome, y.outcome) for x, y in zip(a, b))}
+    for sid in VPD_SPECIES[:2] if quick else VPD_SPECIES:
+        slow, fast, a, b = _both(lambda: glidecore.velocity_polar_diagram(sid, VPD_PITCH, orbits=False, trial=False),
+                                 repeat=3)
+        out[f"vpd_{sid}"] = {"python_s": slow, "kernel_s": fast, "ratio": slow / fast,
+                             **_vpd_difference(a.as_dict(), b.as_dict())}
     for k, v in out.items():
         if isinstance(v, dict):
             extra = {kk: vv for kk, vv in v.items() if kk not in ("python_s", "kernel_s", "ratio")}
-            print(f"   {k}: Python {v['python_s']:.2f} s, kernel {v['kernel_s']:.2f} s: {v['ratio']:.1f}x; {extra}",
+            print(f"   {k}: Python {v['python_s']:.3g} s, kernel {v['kernel_s']:.3g} s: {v['ratio']:.1f}x; {extra}",
                   flush=True)
     return out

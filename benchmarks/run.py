@@ -22,7 +22,7 @@ the ratios, measured back to back, are what to compare.
    (:mod:`benchmarks.native_bench`).
 9. The kinematic squirrel's bootstrap, serial against a 2-worker Dask cluster (:mod:`benchmarks.uncertainty_bench`).
 10. The compiled kernels against the Python loops they replace: a pitch history, orbit branches, the slider's
-    basins (:mod:`benchmarks.kernels_bench`).
+    basins, a velocity polar diagram per species (:mod:`benchmarks.kernels_bench`).
 """
 
 from __future__ import annotations
@@ -207,7 +207,8 @@ def main(argv=None) -> int:
     if "kernels" in only:
         from .kernels_bench import bench_kernels
 
-        print("10. compiled kernels vs the Python loops: a pitch history, orbit branches, the slider's basins", flush=True)
+        print("10. compiled kernels vs the Python loops: a pitch history, orbit branches, the slider's basins, VPDs",
+              flush=True)
         results["kernels"] = bench_kernels(quick=args.quick)
     Path(args.out).write_text(json.dumps(results, indent=2))
     print(f"wrote {args.out}")
