@@ -16,7 +16,12 @@ in ``tests/test_kernels.py``):
 * :func:`orbit_rhs`: the orbit solver's variational system (:mod:`glidecore.analysis.orbits`); the tables
   where Python evaluates the fitted spline: equal to rounding, the orbits to the shooting tolerance (1e-9);
 * :func:`rk4_ensemble`: the basins' RK4 ensemble (:mod:`glidecore.integrate.rk4`); tables against the spline:
-  states equal to 1e-13, the same outcomes.
+  states equal to 1e-13, the same outcomes;
+* :func:`dop853_glides`: DOP853 on many glides (:func:`glidecore.integrate.dop853.solve_glides`: the paths of
+  velocity polar diagrams, their manifold branches, the slider's frames), the numpy ``solve_many`` copy by copy;
+  given numpy's own model (the tables) and C's order of the stage sums, bit for bit; against the numpy loop on
+  the spline the same statuses, paths and ends to 1e-8 at rtol 1e-12 (step sequences differ by rounding); a
+  VPD's paths 19-57x faster, a VPD 2.4-7.2x (85-372 ms -> 34-52 ms; benchmark 10).
 """
 
 from __future__ import annotations
