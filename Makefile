@@ -16,8 +16,10 @@ $(STAMP): pyproject.toml
 report: $(STAMP)
 	$(BIN)/glide report --out reports
 
+# everything (what .ci/run calls), on every core: each test file in one worker, the tests of the built
+# reports and of the scenario library's runs in one worker each (tests/conftest.py), so each is built once
 test: $(STAMP)
-	$(BIN)/python -m pytest -q $(PYTEST_ARGS)
+	$(BIN)/python -m pytest -q -n auto --dist loadgroup $(PYTEST_ARGS)
 
 # the quick loop while working: everything but the slow and wheel tests, in one process per core (pytest-xdist)
 check: $(STAMP)

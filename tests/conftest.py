@@ -90,6 +90,21 @@ def model(sid):
     return _MODELS[sid]
 
 
+#: session fixtures whose tests run in one worker under pytest-xdist, so that each is built once per run
+SHARED_FIXTURES = {"built_reports": "reports", "browser": "reports", "library_runs": "scenario-library"}
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under pytest-xdist (``make test``, ``make check``: ``--dist loadgroup``) every test file runs in one
+    worker (its module fixtures are built once), and the tests of the session's shared fixtures -- the built
+    reports and the browser, the scenario library's runs -- in one worker (each is built once per run)."""
+    if not getattr(config.option, "numprocesses", None):
+        return
+    for item in items:
+        group = next((SHARED_FIXTURES[f] for f in item.fixturenames if f in SHARED_FIXTURES), None)
+        item.add_marker(pytest.mark.xdist_group(group or item.nodeid.split("::")[0]))
+
+
 @pytest.hookimpl(trylast=True)
 def pytest_sessionfinish(session, exitstatus):
     session.config._glide_exitstatus = int(exitstatus)
