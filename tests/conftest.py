@@ -97,10 +97,13 @@ SHARED_FIXTURES = {"built_reports": "reports", "browser": "reports", "library_ru
 def pytest_collection_modifyitems(config, items):
     """Under pytest-xdist (``make test``, ``make check``: ``--dist loadgroup``) every test file runs in one
     worker (its module fixtures are built once), and the tests of the session's shared fixtures -- the built
-    reports and the browser, the scenario library's runs -- in one worker (each is built once per run)."""
+    reports and the browser, the scenario library's runs -- in one worker (each is built once per run); a test
+    marked ``xdist_group`` itself keeps its group (the CLI's report shares the report tests' cache)."""
     if not getattr(config.option, "numprocesses", None):
         return
     for item in items:
+        if item.get_closest_marker("xdist_group"):  # a test that says where it belongs
+            continue
         group = next((SHARED_FIXTURES[f] for f in item.fixturenames if f in SHARED_FIXTURES), None)
         item.add_marker(pytest.mark.xdist_group(group or item.nodeid.split("::")[0]))
 

@@ -86,6 +86,7 @@ def test_simulate_physical_text(cli):
 
 
 @pytest.mark.slow  # a whole report of three species (the kinematic squirrel's pitch histories: minutes)
+@pytest.mark.xdist_group("reports")  # beside the report tests: they take its kinematic squirrel from the cache
 def test_report_renders_every_kind_of_species(cli, tmp_path):
     # a spline, a constant and a kinematic species: each must render, with its bifurcation section
     r = cli("report", "--out", tmp_path, "--species", "snake", "constant", "kinematic_squirrel")
