@@ -203,3 +203,24 @@ def test_manifolds_in_the_box_are_trajectories_from_the_saddle():
             assert np.all(np.sign(b.t[1:]) == (1 if b.kind == "unstable" else -1))
             assert b.end in ("left the box", "angle of attack left the data range", "|t| reached t_max = 40.0") \
                 or b.end.startswith("reached the stable")
+
+
+def test_one_acceleration_field_serves_the_nullclines_and_the_low_acceleration_region():
+    """A VPD computes the grid of accelerations once (phaseplane.acceleration_field) for its nullclines and its
+    low-acceleration region: passing it gives the same lines and polygons as computing it again; a field that
+    is not one is refused; the field is the equations on the grid (NaN outside the data)."""
+    c = g.coefficients_of("snake")
+    p = math.radians(5.0)
+    f = pp.acceleration_field(c, p, BOX, 101)
+    x, z, X, Z, ax, az = f
+    ref = np.array(cartesian_rhs(X, Z, p, c, outside="nan"))
+    np.testing.assert_array_equal(np.vstack([ax, az]), np.vstack([ref[0], ref[1]]))
+    assert np.isnan(ax).any() and np.isfinite(ax).any()  # the wedge outside the data, and the rest
+    a, b = pp.nullclines(c, p, BOX, 101), pp.nullclines(c, p, BOX, 101, field=f)
+    for k in ("vx", "vz"):
+        assert len(a[k]) == len(b[k]) > 0 and all(np.array_equal(u, v) for u, v in zip(a[k], b[k]))
+    ra, rb = pp.low_acceleration(c, p, BOX, 0.1, 101), pp.low_acceleration(c, p, BOX, 0.1, 101, field=f)
+    assert len(ra) == len(rb) > 0
+    assert all(np.array_equal(u, v) for pa, pb in zip(ra, rb) for u, v in zip(pa, pb))
+    with pytest.raises(g.ParameterError, match="acceleration_field"):
+        pp.nullclines(c, p, BOX, 101, field=(x, z, ax))

@@ -99,7 +99,25 @@ def _split(points, keep):
     return out
 
 
-def nullclines(system, pitch: float, box, grid: int = GRID, tol: float = 1e-12) -> dict:
+def acceleration_field(system, pitch: float, box, grid: int = GRID):
+    """The accelerations (vx', vz') of eq 2.5-2.6 on a ``grid`` x ``grid`` grid of ``box`` at pitch ``pitch``
+    (rad), NaN where the angle of attack is outside the data: (x, z, X, Z, ax, az), rescaled. The one grid
+    :func:`nullclines` and :func:`low_acceleration` contour: compute it once and pass it to both as
+    ``field`` (a velocity polar diagram does)."""
+    coeffs = system_of(system).coefficients
+    x, z, X, Z = _grid(check_box(box), grid)
+    return (x, z, X, Z, *_field(coeffs, pitch, X, Z))
+
+
+def _field_of(system, pitch, box, grid, field):
+    if field is None:
+        return acceleration_field(system, pitch, box, grid)
+    if len(field) != 6 or np.shape(field[4]) != (len(field[1]), len(field[0])):
+        raise ParameterError("field must be what acceleration_field returns: (x, z, X, Z, ax, az)")
+    return field
+
+
+def nullclines(system, pitch: float, box, grid: int = GRID, tol: float = 1e-12, field=None) -> dict:
     """The vx and vz nullclines (vx' = 0, vz' = 0 of eq 2.5-2.6) inside ``box`` at pitch ``pitch`` (rad).
 
     Parameters
@@ -114,6 +132,8 @@ def nullclines(system, pitch: float, box, grid: int = GRID, tol: float = 1e-12) 
         Points per side of the contouring grid.
     tol : float
         Each returned point satisfies |vx'| (or |vz'|) <= tol (rescaled acceleration, units of g).
+    field : tuple, optional
+        :func:`acceleration_field` of the same system, pitch, box and grid (computed here without it).
 
     Returns
     -------
@@ -124,8 +144,7 @@ def nullclines(system, pitch: float, box, grid: int = GRID, tol: float = 1e-12) 
     """
     coeffs = system_of(system).coefficients
     box = check_box(box)
-    x, z, X, Z = _grid(box, grid)
-    ax, az = _field(coeffs, pitch, X, Z)
+    x, z, X, Z, ax, az = _field_of(system, pitch, box, grid, field)
     out = {}
     for name, comp, field in (("vx", 0, ax), ("vz", 1, az)):
         lines = []
@@ -138,21 +157,20 @@ def nullclines(system, pitch: float, box, grid: int = GRID, tol: float = 1e-12) 
 
 
 def low_acceleration(system, pitch: float, box, threshold: float = 0.1,
-                     grid: int = GRID) -> list[list[np.ndarray]]:
+                     grid: int = GRID, field=None) -> list[list[np.ndarray]]:
     """Polygons of the region |a| < ``threshold`` (units of g) inside ``box``, where the data reach.
 
     The outline follows the level |a| = threshold interpolated linearly on a ``grid`` x ``grid`` grid, so
     it is accurate to a fraction of a grid cell ((box size) / grid); grid cells that straddle the edge of
-    the data range are left out, so there the region may end up to one cell before the edge.
+    the data range are left out, so there the region may end up to one cell before the edge. ``field``:
+    :func:`acceleration_field` of the same system, pitch, box and grid (computed here without it).
     """
-    coeffs = system_of(system).coefficients
     import contourpy
 
     box = check_box(box)
     if not (math.isfinite(threshold) and threshold > 0):
         raise ParameterError(f"threshold must be a positive acceleration (units of g), got {threshold}")
-    x, z, X, Z = _grid(box, grid)
-    ax, az = _field(coeffs, pitch, X, Z)
+    x, z, X, Z, ax, az = _field_of(system, pitch, box, grid, field)
     A = np.ma.masked_invalid(np.hypot(ax, az))
     gen = contourpy.contour_generator(x, z, A, fill_type="OuterOffset")
     points, offsets = gen.filled(-1.0, threshold)

@@ -42,7 +42,7 @@ from ..runtime.system import check_pitch
 from ..trajectories import integrate_paths
 from .equilibria import Equilibrium, equilibria
 from .manifolds import SaddleManifolds, saddle_manifolds, slow_directions
-from .phaseplane import check_box, inside, low_acceleration, nullclines, out_of_data
+from .phaseplane import acceleration_field, check_box, inside, low_acceleration, nullclines, out_of_data
 
 #: the paper's box (SI section 5): vx in [0, 1.25], vz in [-1.25, 0]
 BOX = (0.0, 1.25, -1.25, 0.0)
@@ -424,8 +424,9 @@ def velocity_polar_diagram(species, pitch: float, box=None, n_edge: int = 20, n_
     saddles = saddle_manifolds(system, pitch, box=box)
     slow = slow_directions(system, pitch)
     stage(3)
-    lines = nullclines(system, pitch, box, grid)
-    regions = low_acceleration(system, pitch, box, threshold, grid)
+    field = acceleration_field(system, pitch, box, grid)  # one grid for both
+    lines = nullclines(system, pitch, box, grid, field=field)
+    regions = low_acceleration(system, pitch, box, threshold, grid, field=field)
     wedge = out_of_data(system, pitch, box)
     found = []
     hopf = critical_points(system).hopf if orbits else []
