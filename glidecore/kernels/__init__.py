@@ -183,6 +183,9 @@ def _declare(lib) -> None:
     lib.glide_dop853_glides.restype = ctypes.c_int
     lib.glide_dop853_glides.argtypes = [i, i, i, i, p, p, d, d, d, i, p, i, p, d, ctypes.c_longlong, p, p, p, p, p,
                                         p, p]
+    ll = ctypes.c_longlong
+    lib.glide_dop853_orbit.restype = ctypes.c_int
+    lib.glide_dop853_orbit.argtypes = [d, p, d, d, d, d, d, d, ll, p, p]
 
 
 def _ptr(a: np.ndarray):
@@ -408,3 +411,55 @@ def dop853_glides(model, alpha_range, mode: int, y0, pitch, t_end: float, rtol: 
             a = z
         first = nxt
     return ts, ys, fs, code, t_stop, steps
+
+
+#: the orbit flow's guard on accepted steps (solve_ivp has none): beyond it the kernel gives up and the caller
+#: runs solve_ivp (at ~50 us a step, 10^7 steps would take minutes there)
+ORBIT_MAX_STEPS = 10**7
+
+
+def orbit_flow(model, alpha_range, pitch: float, y0, T: float, rtol: float, atol: float, margin: float,
+               v_min: float, v_max: float, max_steps: int = ORBIT_MAX_STEPS):
+    """:func:`glidecore.analysis.orbits._flow` in C: ``solve_ivp(method="DOP853")`` of the orbit solver's
+    variational system (:func:`orbit_rhs`'s 8 components) from ``y0`` over [0, ``T``] at ``pitch`` (rad), with
+    solve_ivp's step-size control, on the exact tables of ``model`` (continued past the data range), stopping
+    where the stray margin min(range margin + ``margin``, v - ``v_min``, ``v_max`` - v) changes sign at the end
+    of a step (solve_ivp's terminal event, not located: only whether it fired).
+
+    Returns (y (8,), reached, steps): the last state, whether the flow reached T (False: the stray event fired,
+    or the step fell below solve_ivp's smallest: the flow diverged) and the accepted steps; or None when kernels
+    are off, ``model`` has no tables, its range differs from ``alpha_range``, T is not > 0, or the flow needed
+    more than ``max_steps`` steps (then run solve_ivp).
+    """
+    tables = tables_of(model)
+    lib = None if tables is None else library(tables)
+    if lib is None:
+        return None
+    if tuple(float(a) for a in tables.alpha_range) != tuple(float(a) for a in alpha_range):
+        return None
+    y = np.asarray(y0)
+    if y.dtype.kind not in "fiu" or y.shape != (8,):
+        raise ValueError(f"orbit_flow: y0 must be 8 real numbers, got {y.dtype} {y.shape}")
+    y = np.ascontiguousarray(y, dtype=float)
+    values = {"pitch": pitch, "T": T, "rtol": rtol, "atol": atol, "margin": margin, "v_min": v_min, "v_max": v_max}
+    for name, v in values.items():
+        if not (isinstance(v, (int, float, np.integer, np.floating)) and np.isfinite(v)):
+            raise ValueError(f"orbit_flow: {name} must be a finite number, got {v!r}")
+    if not np.all(np.isfinite(y)):
+        raise ValueError("orbit_flow: y0 must be finite")
+    if not (rtol > 0 and atol > 0):
+        raise ValueError("orbit_flow: rtol and atol must be positive")
+    if not (isinstance(max_steps, (int, np.integer)) and 0 < max_steps <= 2**62):
+        raise ValueError(f"orbit_flow: max_steps must be a whole number > 0, got {max_steps!r}")
+    if not T > 0:  # (solve_ivp's backward or empty spans: its own path)
+        return None
+    out = np.empty(8)
+    steps = ctypes.c_longlong(0)
+    code = lib.glide_dop853_orbit(float(pitch), y.ctypes.data, float(T), float(rtol), float(atol), float(margin),
+                                  float(v_min), float(v_max), int(max_steps), out.ctypes.data,
+                                  ctypes.addressof(steps))
+    if code == 3:
+        return None
+    if code not in (0, 1, 2):
+        raise RuntimeError(f"orbit_flow: unexpected status {code} from the kernel")
+    return out, code == 0, int(steps.value)

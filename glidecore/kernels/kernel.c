@@ -143,8 +143,9 @@ void glide_rk4_ensemble(int m, const double *theta, double *vx, double *vz, int 
  * distance to the nearest target less capture). The tableau, the factors and the constants of the location are
  * the Python module's (glide_dop853.h, generated); each function is the numpy function of the same name in
  * dop853.py, per copy, with the same operations in the same order (np.minimum and np.maximum keep NaN: dp8_min,
- * dp8_max). */
-#define DP8_D 3          /* components at most */
+ * dp8_max). The same step (dp8_step) also drives the orbit flow (mode 3, 8 components: glide_orbit_rhs; see
+ * glide_dop853_orbit below), with solve_ivp's controller instead of solve_many's. */
+#define DP8_D 8          /* components at most (the orbit flow's 8) */
 #define DP8_K (DOP853_STAGES + 1)
 /* consecutive rejected steps after which a copy stops (status 2): never reached with finite numbers, whose step
  * falls below DOP853_TINY_STEP units of t first; a guard against a loop without end */
@@ -152,8 +153,8 @@ void glide_rk4_ensemble(int m, const double *theta, double *vx, double *vz, int 
 
 typedef struct {
     glide_state s;
-    int mode, d;         /* the layout; components (2 or 3) */
-    double pitch;        /* rad (modes 0 and 2) */
+    int mode, d;         /* the layout; components (2 or 3; 8 in mode 3) */
+    double pitch;        /* rad (modes 0, 2 and 3) */
     const double *box;   /* vx_min, vx_max, vz_min, vz_max, or NULL */
     int k;               /* targets: tg[2 i], tg[2 i + 1] (vx, vz), i < k */
     const double *tg;
@@ -166,6 +167,10 @@ static double dp8_max(double a, double b) { return (a != a || b != b) ? a + b : 
 /* the right-hand side (glide_accelerations_at, extended) */
 static void dp8_fun(const dp8_copy *c, const double *y, double *f)
 {
+    if (c->mode == 3) {  /* the orbit solver's variational system */
+        glide_orbit_rhs(c->pitch, y, f);
+        return;
+    }
     glide_accelerations_at(&c->s, y[0], y[1], c->mode == 1 ? y[2] : c->pitch, 1, &f[0], &f[1]);
     if (c->mode == 2) {
         f[0] = f[0] * y[2];
@@ -214,8 +219,9 @@ static void dp8_step(const dp8_copy *c, const double *y, const double *f, double
     dp8_fun(c, y_new, K[DOP853_STAGES]);
 }
 
-/* error_norm: scipy's DOP853 error estimate */
-static double dp8_error(double K[DP8_K][DP8_D], double h, const double *scale, int d)
+/* error_norm: scipy's DOP853 error estimate; ivp: as DOP853._estimate_error_norm writes it (the norms squared,
+ * 0 only when both are 0, so that NaN rejects the step), else as solve_many (0 where the denominator is not > 0) */
+static double dp8_error(double K[DP8_K][DP8_D], double h, const double *scale, int d, int ivp)
 {
     double e5 = 0.0, e3 = 0.0, denom;
     int i, j;
@@ -230,28 +236,37 @@ static double dp8_error(double K[DP8_K][DP8_D], double h, const double *scale, i
         e5 += r5 * r5;
         e3 += r3 * r3;
     }
+    if (ivp) {  /* np.linalg.norm(err) ** 2 */
+        double n5 = sqrt(e5), n3 = sqrt(e3);
+        e5 = n5 * n5;
+        e3 = n3 * n3;
+        if (e5 == 0 && e3 == 0) return 0.0;
+        return fabs(h) * e5 / sqrt((e5 + 0.01 * e3) * d);
+    }
     denom = e5 + 0.01 * e3;
     if (!(denom > 0)) return 0.0;
     return fabs(h) * e5 / sqrt(denom * d);
 }
 
-/* initial_step: scipy's select_initial_step (its constants) */
+/* initial_step: scipy's select_initial_step (its constants); ivp: its norms as scipy's norm writes them
+ * (|x| / sqrt(n)), else as solve_many's (sqrt(mean(x^2))) */
 static double dp8_initial_step(const dp8_copy *c, const double *y0, const double *f0, double interval, double rtol,
-                               double atol)
+                               double atol, int ivp)
 {
-    double scale[DP8_D], y1[DP8_D], f1[DP8_D], q, d0 = 0.0, d1 = 0.0, d2 = 0.0, h0, h1;
+    /* (y1 zeroed for the compiler, which cannot see that only d components are read) */
+    double scale[DP8_D], y1[DP8_D] = {0.0}, f1[DP8_D], q, d0 = 0.0, d1 = 0.0, d2 = 0.0, h0, h1;
     int j, d = c->d;
     for (j = 0; j < d; j++) scale[j] = atol + fabs(y0[j]) * rtol;
     for (j = 0; j < d; j++) { q = y0[j] / scale[j]; d0 += q * q; }
     for (j = 0; j < d; j++) { q = f0[j] / scale[j]; d1 += q * q; }
-    d0 = sqrt(d0 / d);
-    d1 = sqrt(d1 / d);
+    d0 = ivp ? sqrt(d0) / sqrt((double)d) : sqrt(d0 / d);
+    d1 = ivp ? sqrt(d1) / sqrt((double)d) : sqrt(d1 / d);
     h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / (d1 > 0 ? d1 : 1.0);
     h0 = dp8_min(h0, interval);
     for (j = 0; j < d; j++) y1[j] = y0[j] + h0 * f0[j];
     dp8_fun(c, y1, f1);
     for (j = 0; j < d; j++) { q = (f1[j] - f0[j]) / scale[j]; d2 += q * q; }
-    d2 = sqrt(d2 / d) / h0;
+    d2 = (ivp ? sqrt(d2) / sqrt((double)d) : sqrt(d2 / d)) / h0;
     if (d1 <= 1e-15 && d2 <= 1e-15) h1 = dp8_max(1e-6, h0 * 1e-3);
     else h1 = pow(0.01 / dp8_max(dp8_max(d1, d2), 1e-300), 1.0 / 8.0);
     return dp8_min(dp8_min(100 * h0, h1), interval);
@@ -355,7 +370,7 @@ static int dp8_glide(const dp8_copy *c, const double *y0, double t_end, double r
     int d = c->d, j, status = 0, active = 1, rejected = 0;
     for (j = 0; j < d; j++) y[j] = y0[j];
     dp8_fun(c, y, f);
-    h = dp8_initial_step(c, y, f, t_end, rtol, atol);
+    h = dp8_initial_step(c, y, f, t_end, rtol, atol, 0);
     T[0] = t;
     for (j = 0; j < d; j++) { Y[j] = y[j]; F[j] = f[j]; }
     n = 1;
@@ -365,7 +380,7 @@ static int dp8_glide(const dp8_copy *c, const double *y0, double t_end, double r
         int last = h_try >= t_end - t, ok;
         dp8_step(c, y, f, h_try, K, y_new);
         for (j = 0; j < d; j++) scale[j] = atol + dp8_max(fabs(y[j]), fabs(y_new[j])) * rtol;
-        err = dp8_error(K, h_try, scale, d);
+        err = dp8_error(K, h_try, scale, d, 0);
         ok = err < 1;
         power = pow(err, DOP853_EXPONENT);
         grow = err == 0 ? DOP853_MAX_FACTOR : dp8_min(DOP853_MAX_FACTOR, DOP853_SAFETY * power);
@@ -432,4 +447,82 @@ int glide_dop853_glides(int n, int first, int mode, int d, const double *y0, con
         used += rows[j];
     }
     return j;
+}
+
+/* --- the orbit flow: solve_ivp(method="DOP853") on the orbit solver's variational system -------------------------
+ * glidecore.analysis.orbits._flow in C: the 8 components y = (vx, vz, Phi (row major), w) of glide_orbit_rhs at
+ * pitch (rad) from y0 over [0, T] (T > 0), by the DOP853 step above (dp8_step, mode 3) with the controller of
+ * scipy's RungeKutta._step_impl (its smallest step 10 ulp of t, to which a smaller step is raised and below which
+ * it fails; the step h = (t + h) - t, cut to end exactly at T; the factors as Python's min and max give them) and
+ * the event of solve_ivp's loop: the stray margin min(range margin + margin, v - v_min, v_max - v) (Python's min,
+ * orbits._flow's rule) checked at the end of every accepted step, and a terminal event where it changes sign
+ * (solve_ivp's find_active_events with direction 0: g <= 0 <= g_new or g >= 0 >= g_new) -- solve_ivp then locates
+ * the root on its dense output; here the flow only stops. y_out: the last state (at T when status 0); steps_out:
+ * accepted steps. Returns 0 at T, 1 the stray event, 2 the step fell below the smallest (solve_ivp's failure),
+ * 3 max_steps accepted steps without reaching T (a guard: solve_ivp has none). */
+static double dp8_stray(const dp8_copy *c, const double *y, double margin, double v_min, double v_max)
+{
+    double v = hypot(y[0], y[1]), m = glide_range_margin(glide_gamma(y[0], y[1]) + c->pitch) + margin;
+    if (v - v_min < m) m = v - v_min;
+    if (v_max - v < m) m = v_max - v;
+    return m;
+}
+
+int glide_dop853_orbit(double pitch, const double *y0, double T, double rtol, double atol, double margin,
+                       double v_min, double v_max, long long max_steps, double *y_out, long long *steps_out)
+{
+    dp8_copy c;
+    double t = 0.0, y[DP8_D], f[DP8_D], y_new[DP8_D], scale[DP8_D], K[DP8_K][DP8_D], h_abs, g, g_new;
+    long long steps = 0;
+    int j, d = 8, status = -1;
+    memset(&c, 0, sizeof c);
+    c.s = glide_kernel_state(1, 1.0, 1.0);
+    c.mode = 3;
+    c.d = d;
+    c.pitch = pitch;
+    for (j = 0; j < d; j++) y[j] = y0[j];
+    dp8_fun(&c, y, f);
+    h_abs = dp8_initial_step(&c, y, f, T, rtol, atol, 1);
+    g = dp8_stray(&c, y, margin, v_min, v_max);
+    while (status < 0) {
+        double min_step = 10 * fabs(nextafter(t, HUGE_VAL) - t), t_new = t, h, err, factor;
+        int accepted = 0, rejected = 0;
+        if (h_abs < min_step) h_abs = min_step;
+        while (!accepted) {
+            if (h_abs < min_step) { status = 2; break; }
+            t_new = t + h_abs;
+            if (t_new - T > 0) t_new = T;
+            h = t_new - t;
+            h_abs = fabs(h);
+            dp8_step(&c, y, f, h, K, y_new);
+            for (j = 0; j < d; j++) scale[j] = atol + dp8_max(fabs(y[j]), fabs(y_new[j])) * rtol;
+            err = dp8_error(K, h, scale, d, 1);
+            if (err < 1) {
+                if (err == 0) factor = DOP853_MAX_FACTOR;
+                else {
+                    factor = DOP853_SAFETY * pow(err, DOP853_EXPONENT);
+                    if (!(factor < DOP853_MAX_FACTOR)) factor = DOP853_MAX_FACTOR;  /* min(MAX_FACTOR, x) */
+                }
+                if (rejected && !(factor < 1)) factor = 1;                         /* min(1, factor) */
+                h_abs *= factor;
+                accepted = 1;
+            } else {
+                factor = DOP853_SAFETY * pow(err, DOP853_EXPONENT);
+                h_abs *= factor > DOP853_MIN_FACTOR ? factor : DOP853_MIN_FACTOR;  /* max(MIN_FACTOR, x) */
+                rejected = 1;
+            }
+        }
+        if (!accepted) break;
+        t = t_new;
+        for (j = 0; j < d; j++) { y[j] = y_new[j]; f[j] = K[DOP853_STAGES][j]; }
+        steps++;
+        g_new = dp8_stray(&c, y, margin, v_min, v_max);
+        if ((g <= 0 && g_new >= 0) || (g >= 0 && g_new <= 0)) status = 1;
+        else if (t - T >= 0) status = 0;
+        else if (steps >= max_steps) status = 3;
+        g = g_new;
+    }
+    for (j = 0; j < d; j++) y_out[j] = y[j];
+    *steps_out = steps;
+    return status;
 }
