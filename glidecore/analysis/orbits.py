@@ -41,11 +41,15 @@ class _Diverged(Exception):
     pass
 
 
+#: the speeds (rescaled) outside which a trial orbit is abandoned
+SPEED_RANGE = (0.05, 20.0)
+
+
 def _flow(system, pitch, x0, T):
     """Integrate the state, its state-transition matrix Phi and w = dx/d theta together (8 states).
 
     Raises _Diverged when the trajectory strays ABANDON_MARGIN past the data range or the speed leaves
-    [0.05, 20] (a Newton overshoot: the spline's continued end pieces are meaningless out there).
+    SPEED_RANGE (a Newton overshoot: the spline's continued end pieces are meaningless out there).
     """
     def rhs(t, y):
         f, J, f_th = system.linearization(y[0], y[1], pitch, outside="extend")
@@ -57,9 +61,9 @@ def _flow(system, pitch, x0, T):
 
     def stray(t, y):
         v = np.hypot(y[0], y[1])
-        return min(system.range_margin(y[0], y[1], pitch) + ABANDON_MARGIN, v - 0.05, 20.0 - v)
+        return min(system.range_margin(y[0], y[1], pitch) + ABANDON_MARGIN, v - SPEED_RANGE[0], SPEED_RANGE[1] - v)
 
-    y0 = np.concatenate([x0, np.eye(2).ravel(), [0.0, 0.0]])
+    y0 = _start(x0)
     try:
         one = solve_one(rhs, (0.0, T), y0, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=True,
                         events=[StopEvent(Stop.DIVERGED, stray, direction=0.0)])
@@ -68,6 +72,28 @@ def _flow(system, pitch, x0, T):
     if one.stop is not Stop.TIME_LIMIT:
         raise _Diverged(one.sol.message)
     return one.sol
+
+
+def _start(x0):
+    """The flow's initial state: x0, Phi = I, w = 0."""
+    return np.concatenate([x0, np.eye(2).ravel(), [0.0, 0.0]])
+
+
+def _flow_end(system, pitch, x0, T):
+    """The last state (8,) of :func:`_flow`: by the compiled flow (:func:`glidecore.kernels.orbit_flow`, solve_ivp's
+    DOP853 in C, the same stray rule) when kernels are available, else :func:`_flow`'s solution's last column;
+    raises _Diverged as :func:`_flow` does. Returns (y, sol): sol is the dense solution on the Python path, None
+    on the compiled one."""
+    fast = kernels.orbit_flow(system.coefficients, system.alpha_range, pitch, _start(x0), T, RTOL, ATOL,
+                              ABANDON_MARGIN, *SPEED_RANGE)
+    if fast is None:
+        sol = _flow(system, pitch, x0, T)
+        return sol.y[:, -1], sol
+    y, reached, _ = fast
+    if not reached:
+        raise _Diverged("the flow strayed out of the data range or the speed range, or its step collapsed "
+                        "(compiled flow)")
+    return y, None
 
 
 def _section(system, alpha_e):
@@ -86,11 +112,11 @@ def _section_derivatives(system, alpha_e, s):
 
 
 def _residual(system, s, T, alpha_e):
-    """R = Phi_T(x0) - x0, dR/d(s, T, alpha_e) (2x3), and the solution (dense) of the flow."""
+    """R = Phi_T(x0) - x0, dR/d(s, T, alpha_e) (2x3), and the solution (dense) of the flow, None when the
+    compiled flow gave only its last state (:func:`_flow_end`; :func:`_orbit` integrates again then)."""
     th, v, u = _section(system, alpha_e)
     x0 = (v + s) * u
-    sol = _flow(system, th, x0, T)
-    y = sol.y[:, -1]
+    y, sol = _flow_end(system, th, x0, T)
     R = y[:2] - x0
     M = y[2:6].reshape(2, 2)
     f = system.rhs(0.0, y[:2], th, outside="extend")
@@ -131,8 +157,11 @@ class PeriodicOrbit:
 
 
 def _orbit(system, s, T, alpha_e, sol, n=400) -> PeriodicOrbit:
-    """The orbit record from a converged (s, T, alpha_e) and the flow solution of its last residual."""
+    """The orbit record from a converged (s, T, alpha_e) and the flow solution of its last residual (dense; when
+    None, that flow is integrated again by :func:`_flow`, the one dense integration per converged orbit)."""
     th, v, u = _section(system, alpha_e)
+    if sol is None:
+        sol = _flow(system, th, (v + s) * u, T)
     tt = np.linspace(0, min(T, sol.t[-1]), n)
     y = sol.sol(tt)
     g = glide_angle(y[0], y[1])

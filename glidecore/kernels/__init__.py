@@ -413,9 +413,10 @@ def dop853_glides(model, alpha_range, mode: int, y0, pitch, t_end: float, rtol: 
     return ts, ys, fs, code, t_stop, steps
 
 
-#: the orbit flow's guard on accepted steps (solve_ivp has none): beyond it the kernel gives up and the caller
-#: runs solve_ivp (at ~50 us a step, 10^7 steps would take minutes there)
-ORBIT_MAX_STEPS = 10**7
+#: the orbit flow's guard on accepted steps (solve_ivp has none), after which it is reported diverged: a flow of
+#: a converged orbit takes 30-150 steps a period; one started next to v = 0, where the equations are singular,
+#: never ends (solve_ivp neither: it crawls on at ~50 us a step), and 10^6 steps take ~6 s in C
+ORBIT_MAX_STEPS = 10**6
 
 
 def orbit_flow(model, alpha_range, pitch: float, y0, T: float, rtol: float, atol: float, margin: float,
@@ -426,10 +427,10 @@ def orbit_flow(model, alpha_range, pitch: float, y0, T: float, rtol: float, atol
     where the stray margin min(range margin + ``margin``, v - ``v_min``, ``v_max`` - v) changes sign at the end
     of a step (solve_ivp's terminal event, not located: only whether it fired).
 
-    Returns (y (8,), reached, steps): the last state, whether the flow reached T (False: the stray event fired,
-    or the step fell below solve_ivp's smallest: the flow diverged) and the accepted steps; or None when kernels
-    are off, ``model`` has no tables, its range differs from ``alpha_range``, T is not > 0, or the flow needed
-    more than ``max_steps`` steps (then run solve_ivp).
+    Returns (y (8,), reached, steps): the last state, whether the flow reached T (False: the flow diverged: the
+    stray event fired, the step fell below solve_ivp's smallest, or ``max_steps`` steps did not reach T) and the
+    accepted steps; or None when kernels are off, ``model`` has no tables, its range differs from
+    ``alpha_range``, or T is not > 0 (then run solve_ivp).
     """
     tables = tables_of(model)
     lib = None if tables is None else library(tables)
@@ -458,8 +459,6 @@ def orbit_flow(model, alpha_range, pitch: float, y0, T: float, rtol: float, atol
     code = lib.glide_dop853_orbit(float(pitch), y.ctypes.data, float(T), float(rtol), float(atol), float(margin),
                                   float(v_min), float(v_max), int(max_steps), out.ctypes.data,
                                   ctypes.addressof(steps))
-    if code == 3:
-        return None
-    if code not in (0, 1, 2):
+    if code not in (0, 1, 2, 3):
         raise RuntimeError(f"orbit_flow: unexpected status {code} from the kernel")
     return out, code == 0, int(steps.value)

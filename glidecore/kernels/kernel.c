@@ -437,7 +437,7 @@ int glide_dop853_glides(int n, int first, int mode, int d, const double *y0, con
     c.box = box;
     c.k = tg ? k : 0;
     c.capture = capture;
-    if (d < 2 || d > DP8_D || max_steps < 0) return first;
+    if (d < 2 || d > 3 || mode < 0 || mode > 2 || max_steps < 0) return first;  /* (mode 3 is the orbit flow's) */
     for (j = first; j < n; j++) {
         if (cap - used < (long long)max_steps + 2) break;
         c.pitch = pitch[j];
@@ -459,7 +459,7 @@ int glide_dop853_glides(int n, int first, int mode, int d, const double *y0, con
  * (solve_ivp's find_active_events with direction 0: g <= 0 <= g_new or g >= 0 >= g_new) -- solve_ivp then locates
  * the root on its dense output; here the flow only stops. y_out: the last state (at T when status 0); steps_out:
  * accepted steps. Returns 0 at T, 1 the stray event, 2 the step fell below the smallest (solve_ivp's failure),
- * 3 max_steps accepted steps without reaching T (a guard: solve_ivp has none). */
+ * 3 max_steps accepted steps without reaching T (a guard: solve_ivp has none; diverged too). */
 static double dp8_stray(const dp8_copy *c, const double *y, double margin, double v_min, double v_max)
 {
     double v = hypot(y[0], y[1]), m = glide_range_margin(glide_gamma(y[0], y[1]) + c->pitch) + margin;
