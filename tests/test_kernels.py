@@ -164,7 +164,8 @@ def test_the_orbit_right_hand_side_in_c_equals_the_python_one(sid):
 @pytest.mark.slow
 @needs_cc
 def test_orbits_with_and_without_kernels_agree_to_the_shooting_tolerance(monkeypatch):
-    """The sugar glider's branch continued with the compiled right-hand side and with the Python one: the same
+    """The sugar glider's branch continued with the compiled flow (its right-hand side and DOP853 in C) and with the
+    Python right-hand side on solve_ivp: the same
     orbits (pitch, period, amplitude, start) to 1e-9, the shooting's own tolerance (measured: 5e-12; the
     kinematic squirrel's branch from -0.755 deg, near its Hopf point, 5e-9)."""
     from glidecore.analysis.bifurcation import critical_points
@@ -179,6 +180,132 @@ def test_orbits_with_and_without_kernels_agree_to_the_shooting_tolerance(monkeyp
     for a, b in zip(fast.orbits, slow.orbits):
         assert abs(a.pitch - b.pitch) < 1e-9 and abs(a.period - b.period) < 1e-9 and abs(a.s - b.s) < 1e-9
         assert np.max(np.abs(np.asarray(a.x0) - np.asarray(b.x0))) < 1e-9
+
+
+def _orbit_cases(sid):
+    """(pitch, x0, T) of the orbit flows to test: three converged orbits of ``sid``'s branches (first, middle,
+    last), and each also from a point 3 % further out for 0.7 of its period (a Newton iterate, off the orbit)."""
+    from glidecore.analysis.orbits import orbit_branches
+
+    orbits = [o for br in orbit_branches(sid) for o in br.orbits]
+    out = []
+    for o in (orbits[0], orbits[len(orbits) // 2], orbits[-1]):
+        x0 = np.asarray(o.x0, float)
+        out += [(o.pitch, x0, o.period), (o.pitch, 1.03 * x0, 0.7 * o.period)]
+    return out
+
+
+@needs_cc
+@pytest.mark.parametrize("sid", ["kinematic_squirrel", "sugar_glider"])
+def test_the_orbit_flow_in_c_ends_where_solve_ivp_does(sid):
+    """The compiled orbit flow (solve_ivp's DOP853 in C) against solve_ivp's (orbits._flow, the same right-hand side
+    compiled, the same tolerances): the state (vx, vz) to 1e-10 and the variational part (Phi, w) to 1e-7 relative.
+    Not bit for bit: scipy sums the stages with numpy's dot (BLAS, its own order), C in the tableau's order, and at
+    rtol 1e-11 the error estimate is a difference of stages so close to rounding that it differs by ~1e-6 relative,
+    so the step sizes differ in their 8th digit and the step sequences part near the splines' knots (C2 only), where
+    DOP853's estimate lets errors of ~1e-8 into Phi (measured: state 2e-13, Phi and w 6e-8). What the shooting uses
+    is R = x(T) - x0 (to 1e-10: its tolerance) and Phi only in its Jacobian (Newton's rate, not its root)."""
+    from glidecore.analysis.orbits import ABANDON_MARGIN, ATOL, RTOL, SPEED_RANGE, _flow, _start
+    from glidecore.species import system_of
+
+    system = system_of(sid)
+    for pitch, x0, T in _orbit_cases(sid):
+        sol = _flow(system, pitch, x0, T)
+        got = kernels.orbit_flow(system.coefficients, system.alpha_range, pitch, _start(x0), T, RTOL, ATOL,
+                                 ABANDON_MARGIN, *SPEED_RANGE)
+        assert got is not None
+        y, reached, steps = got
+        want = sol.y[:, -1]
+        assert reached and steps > 10
+        assert np.max(np.abs(y[:2] - want[:2])) < 1e-10, (pitch, x0, T)
+        assert np.max(np.abs(y[2:] - want[2:])) < 1e-7 * max(1.0, np.max(np.abs(want[2:]))), (pitch, x0, T)
+
+
+@needs_cc
+@pytest.mark.parametrize("sid", ["kinematic_squirrel", "sugar_glider"])
+@pytest.mark.parametrize("factor", [3.0, 30.0])
+def test_a_diverging_orbit_flow_is_reported_diverged(sid, factor):
+    """A Newton overshoot (an orbit's section point three times as fast: it strays out of the data range; thirty
+    times: it starts above the top speed, and stops where it falls below it, solve_ivp's event firing on either
+    crossing) over ten periods: solve_ivp's flow raises _Diverged, the compiled one says it did not reach T, and
+    so _residual's flow raises _Diverged both ways; the orbit itself reaches T."""
+    from glidecore.analysis import orbits as ob
+    from glidecore.species import system_of
+
+    system = system_of(sid)
+    pitch, x0, T = _orbit_cases(sid)[0]
+    far = factor * x0
+    args = (ob.RTOL, ob.ATOL, ob.ABANDON_MARGIN, *ob.SPEED_RANGE)
+    with pytest.raises(ob._Diverged):
+        ob._flow(system, pitch, far, 10 * T)
+    y, reached, steps = kernels.orbit_flow(system.coefficients, system.alpha_range, pitch, ob._start(far), 10 * T,
+                                           *args)
+    assert not reached and steps >= 1 and np.all(np.isfinite(y))
+    with pytest.raises(ob._Diverged):
+        ob._flow_end(system, pitch, far, 10 * T)
+    assert kernels.orbit_flow(system.coefficients, system.alpha_range, pitch, ob._start(x0), T, *args)[1]
+
+
+@needs_cc
+def test_the_orbit_flow_kernel_refuses_bad_input_before_c_sees_it():
+    """Shapes and finite values are checked in Python; a span that is not forward (solve_ivp's own case) and a
+    range other than the tables' give None (the caller runs solve_ivp); a flow that cannot end in max_steps is
+    diverged."""
+    from glidecore.analysis import orbits as ob
+    from glidecore.species import system_of
+
+    system = system_of("sugar_glider")
+    c, rng = system.coefficients, system.alpha_range
+    pitch, x0, T = _orbit_cases("sugar_glider")[0]
+    y0 = ob._start(x0)
+    args = (ob.RTOL, ob.ATOL, ob.ABANDON_MARGIN, *ob.SPEED_RANGE)
+    for bad in (y0[:7], y0.reshape(2, 4), np.where(np.arange(8) == 3, np.nan, y0), y0.astype(complex)):
+        with pytest.raises(ValueError):
+            kernels.orbit_flow(c, rng, pitch, bad, T, *args)
+    for kw in ({"T": np.nan}, {"T": np.inf}, {"pitch": np.nan}, {"rtol": 0.0}, {"v_max": np.inf}):
+        call = {"pitch": pitch, "T": T, "rtol": ob.RTOL, "atol": ob.ATOL, "margin": ob.ABANDON_MARGIN,
+                "v_min": ob.SPEED_RANGE[0], "v_max": ob.SPEED_RANGE[1], **kw}
+        with pytest.raises(ValueError):
+            kernels.orbit_flow(c, rng, y0=y0, **call)
+    with pytest.raises(ValueError):
+        kernels.orbit_flow(c, rng, pitch, y0, T, *args, max_steps=0)
+    assert kernels.orbit_flow(c, rng, pitch, y0, 0.0, *args) is None
+    assert kernels.orbit_flow(c, rng, pitch, y0, -T, *args) is None
+    assert kernels.orbit_flow(c, (rng[0], rng[1] + 0.1), pitch, y0, T, *args) is None
+    y, reached, steps = kernels.orbit_flow(c, rng, pitch, y0, T, *args, max_steps=5)
+    assert not reached and steps == 5
+
+
+@pytest.mark.slow
+@needs_cc
+@pytest.mark.parametrize("sid", ["kinematic_squirrel", "sugar_glider"])
+def test_orbit_branches_with_and_without_the_compiled_flow_agree(sid, monkeypatch):
+    """All the periodic-orbit branches of ``sid`` (orbits._orbit_branches: Hopf points, continuation, other ends)
+    with the compiled flow and with solve_ivp's: the same branches, ends and orbit counts, and the same orbits to
+    the shooting tolerance: the focus (alpha_e, pitch), the offset and the start to 1e-9 (measured 1e-10, the
+    shooting's |R| < 1e-10); the period to 1e-8 (measured 1.3e-9: near a Hopf point dR/dT ~ s is small, so T is
+    the least well conditioned unknown); the glide-angle and angle-of-attack ranges to 1e-8 (measured 4e-10 rad);
+    the Floquet multipliers, eigenvalues of Phi(T), to 1e-7 (measured 1e-8: Phi is integrated to ~1e-8 near the
+    splines' knots). The sugar glider agrees to 1e-11 throughout; both beat the earlier path (scipy stepping on the
+    compiled right-hand side: period 5e-9, multipliers 4e-8 for the kinematic squirrel)."""
+    from glidecore.analysis.orbits import _orbit_branches
+    from glidecore.species import system_of
+
+    fast = _orbit_branches(system_of(sid))
+    monkeypatch.setenv("GLIDE_KERNELS", "0")
+    slow = _orbit_branches(system_of(sid))
+    assert [b.end for b in fast] == [b.end for b in slow]
+    assert [len(b.orbits) for b in fast] == [len(b.orbits) for b in slow] and sum(len(b.orbits) for b in fast) >= 5
+    assert [b.other_hopf is None for b in fast] == [b.other_hopf is None for b in slow]
+    for p, q in zip(fast, slow):
+        for a, b in zip(p.orbits, q.orbits):
+            for name in ("pitch", "s", "alpha_e"):
+                assert abs(getattr(a, name) - getattr(b, name)) < 1e-9, (name, a, b)
+            assert np.max(np.abs(np.asarray(a.x0) - np.asarray(b.x0))) < 1e-9
+            for name in ("period", "gamma_min", "gamma_max", "alpha_min", "alpha_max"):
+                assert abs(getattr(a, name) - getattr(b, name)) < 1e-8, (name, a, b)
+            assert np.max(np.abs(np.sort_complex(a.multipliers) - np.sort_complex(b.multipliers))) < 1e-7
+            assert a.stable == b.stable and a.outside_data == b.outside_data
 
 
 @needs_cc
