@@ -21,7 +21,14 @@ in ``tests/test_kernels.py``):
   velocity polar diagrams, their manifold branches, the slider's frames), the numpy ``solve_many`` copy by copy;
   given numpy's own model (the tables) and C's order of the stage sums, bit for bit; against the numpy loop on
   the spline the same statuses, paths and ends to 1e-8 at rtol 1e-12 (step sequences differ by rounding); a
-  VPD's paths 19-57x faster, a VPD 2.4-7.2x (85-372 ms -> 34-52 ms; benchmark 10).
+  VPD's paths 19-57x faster, a VPD 2.4-7.2x (85-372 ms -> 34-52 ms; benchmark 10);
+* :func:`orbit_flow`: the orbit shooting's flow (the last state of :func:`glidecore.analysis.orbits._flow`, for
+  Newton's residual) on the same C DOP853 (8 components) with solve_ivp's step-size control and its stray event
+  (a sign change at a step's end: diverged); not bit for bit (scipy sums the stages with BLAS, and at rtol 1e-11
+  its error estimate feels that rounding): final states to 1e-13, Phi to 1e-7, the orbits to the shooting
+  tolerance (period 1.3e-9, multipliers 1e-8 near the kinematic squirrel's Hopf point, closer to the Python
+  path than scipy's stepping on the compiled right-hand side was); the converged orbits' dense output stays
+  scipy's, once per orbit, now most of the time left (benchmark 10).
 """
 
 from __future__ import annotations
