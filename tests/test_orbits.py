@@ -8,6 +8,7 @@ from conftest import model
 from glidecore.analysis.bifurcation import critical_points
 from glidecore.runtime.system import cartesian_jacobian, cartesian_rhs
 from glidecore.analysis.orbits import continue_orbits
+import glidecore as g
 
 
 @pytest.fixture(scope="module")
@@ -125,3 +126,19 @@ def _orbit_at_pitch(job):
     if o is None:
         return False, np.nan, np.nan, np.nan, np.nan
     return True, o.pitch, o.s, o.gamma_max - o.gamma_min, _independent_return_error(c, o)
+
+
+def test_a_dense_flow_that_strays_after_a_compiled_convergence_is_an_error_not_a_crash(monkeypatch):
+    """_orbit integrates the converged orbit once more with scipy (the compiled flow gives only its end): if that
+    flow strayed, the orbit is refused with a ParameterError that says so (never the private _Diverged)."""
+    import importlib
+
+    O = importlib.import_module("glidecore.analysis.orbits")
+
+    def strays(*a, **k):
+        raise O._Diverged("test")
+
+    monkeypatch.setattr(O, "_flow", strays)
+    sys_ = g.system_of("sugar_glider")
+    with pytest.raises(g.ParameterError, match="dense flow strayed"):
+        O._orbit(sys_, 0.01, 10.0, 0.5, None)

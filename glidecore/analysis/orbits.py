@@ -161,7 +161,11 @@ def _orbit(system, s, T, alpha_e, sol, n=400) -> PeriodicOrbit:
     None, that flow is integrated again by :func:`_flow`, the one dense integration per converged orbit)."""
     th, v, u = _section(system, alpha_e)
     if sol is None:
-        sol = _flow(system, th, (v + s) * u, T)
+        try:
+            sol = _flow(system, th, (v + s) * u, T)
+        except _Diverged as exc:  # the compiled flow reached T, the dense one strayed: not an orbit to report
+            raise ParameterError(f"the orbit at alpha_e = {np.rad2deg(alpha_e):.4f} deg converged on the compiled "
+                                 f"flow, but its dense flow strayed ({exc}); run with GLIDE_KERNELS=0") from None
     tt = np.linspace(0, min(T, sol.t[-1]), n)
     y = sol.sol(tt)
     g = glide_angle(y[0], y[1])
@@ -330,7 +334,11 @@ def continue_orbits(species, hopf: HopfPoint, ds: float = 0.01, max_steps: int =
         if s < 0.5 * out.orbits[0].s:
             out.end = "amplitude returned to zero (another Hopf point)"
             return out
-        o = _orbit(system, s, T, a, sol)
+        try:
+            o = _orbit(system, s, T, a, sol)
+        except ParameterError as exc:
+            out.end = f"continuation failed: {exc}"
+            return out
         if not extrapolate and o.outside_data:
             out.end = "orbit left the data range of the coefficients"
             return out
