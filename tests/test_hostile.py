@@ -120,6 +120,14 @@ CASES = [
 ]
 
 
+def _sigint_default():
+    """In the child before exec: SIGINT to its default, so that Python installs its Ctrl-C handler even when the
+    tests run where SIGINT is ignored (a background job of a shell without job control ignores it, and so would
+    every child it starts)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
 
 def _tree(root: Path) -> dict:
     """Every path under ``root`` with its size (links not followed)."""
@@ -412,7 +420,8 @@ def test_ctrl_c_during_a_report_is_one_line_and_exit_130(tmp_path):
     out = tmp_path / "out"
     p = subprocess.Popen([sys.executable, "-m", "glidecore.cli", "report", "--out", str(out), "--jobs", "2",
                           "--species", "snake", "--species", "squirrel"], stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
+                         stderr=subprocess.PIPE, text=True, env=env, start_new_session=True,
+                            preexec_fn=_sigint_default)
     time.sleep(12)
     os.killpg(p.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
     try:

@@ -34,6 +34,15 @@ def f(alpha, cl, cd, value):
 """
 
 
+def _sigint_default():
+    """In the child before exec: SIGINT to its default, so that Python installs its Ctrl-C handler even when the
+    tests run where SIGINT is ignored (a background job of a shell without job control ignores it, and so would
+    every child it starts)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def user_sweep(tmp_path, values, timeout_s=2, body=BAD_USER):
     (tmp_path / "f.py").write_text(body)
     toml = tmp_path / "s.toml"
@@ -275,7 +284,8 @@ def test_ctrl_c_stops_with_one_line_exit_130_and_complete_files_only(tmp_path, e
     cmd += ["--serial"] if executor == "serial" else ["--workers", "2"]
     # its own process group: the signal goes to every process of it, as Ctrl-C in a terminal does
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO,
-                            start_new_session=True)
+                            start_new_session=True,
+                            preexec_fn=_sigint_default)
     try:
         t0 = time.monotonic()
         while not glob.glob(str(out / "*.sha256")) and time.monotonic() - t0 < 120 and proc.poll() is None:
