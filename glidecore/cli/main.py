@@ -138,8 +138,12 @@ def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     _log_to_stderr()
+    from ..io.interrupts import check, install
+
+    install()  # a Ctrl-C that Python swallows (in a finalizer) is kept and raised at the next check
     try:
         code = args.func(args)
+        check()  # ... at the latest here: the command exits 130 as for any Ctrl-C
         sys.stdout.flush()  # a write error of the output (a full disk) surfaces here, inside the handler
         return code
     except GlideError as exc:

@@ -63,6 +63,10 @@ def process_pool(jobs: int, initializer=ignore_interrupts):
                                mp_context=multiprocessing.get_context("spawn"))
 
 
+#: how often the loop waiting for a pool looks for a swallowed Ctrl-C (s)
+POLL_S = 0.2
+
+
 def run_in_pool(jobs: int, func, calls, on_result) -> None:
     """Run ``func(*args, **kwargs)`` for every ``(key, args, kwargs)`` of ``calls`` in a :func:`process_pool`
     of at most ``jobs`` workers (submitted in the order given: put the heaviest first), and hand each finished
@@ -72,21 +76,27 @@ def run_in_pool(jobs: int, func, calls, on_result) -> None:
     A pool whose workers died (killed, or before they could start: a script that starts the pool at import
     time, whose spawned workers import the script again) is a :class:`GlideError` naming both causes.
     """
-    from concurrent.futures import as_completed
+    from concurrent.futures import FIRST_COMPLETED, wait
     from concurrent.futures.process import BrokenProcessPool
+
+    from .interrupts import check
 
     calls = list(calls)
     pool = process_pool(max(1, min(jobs, len(calls))))
     try:
         futures = {pool.submit(func, *args, **kwargs): key for key, args, kwargs in calls}
-        for fut in as_completed(futures):
-            try:
-                on_result(futures[fut], fut)
-            except BrokenProcessPool as exc:
-                raise GlideError(
-                    f"a worker process ended abruptly ({exc}): killed (out of memory?), or, when glide's parallel "
-                    "work (jobs > 1) is started from a script, the call is not under `if __name__ == "
-                    "\"__main__\":` (the workers are spawned and import the script); or use jobs=1") from exc
+        pending = set(futures)
+        while pending:
+            done, pending = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
+            check()  # a Ctrl-C that Python swallowed meanwhile (io.interrupts) stops the pool as one raised here
+            for fut in sorted(done, key=list(futures).index):  # (in the order submitted, when several finish)
+                try:
+                    on_result(futures[fut], fut)
+                except BrokenProcessPool as exc:
+                    raise GlideError(
+                        f"a worker process ended abruptly ({exc}): killed (out of memory?), or, when glide's "
+                        "parallel work (jobs > 1) is started from a script, the call is not under `if __name__ == "
+                        "\"__main__\":` (the workers are spawned and import the script); or use jobs=1") from exc
     except BaseException:
         stop_pool(pool)
         raise
