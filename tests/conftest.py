@@ -94,13 +94,14 @@ def model(sid):
 SHARED_FIXTURES = {"built_reports": "reports", "browser": "reports", "library_runs": "scenario-library"}
 
 
+@pytest.hookimpl(tryfirst=True)  # before pytest-xdist's own hook, which reads the groups into the test ids
 def pytest_collection_modifyitems(config, items):
     """Under pytest-xdist (``make test``, ``make check``: ``--dist loadgroup``) every test file runs in one
     worker (its module fixtures are built once), and the tests of the session's shared fixtures -- the built
     reports and the browser, the scenario library's runs -- in one worker (each is built once per run); a test
     marked ``xdist_group`` itself keeps its group (the CLI's report shares the report tests' cache)."""
-    if not getattr(config.option, "numprocesses", None):
-        return
+    if not (getattr(config.option, "numprocesses", None) or hasattr(config, "workerinput")):
+        return  # one process: nothing to group (a worker collects, so it is asked there)
     for item in items:
         if item.get_closest_marker("xdist_group"):  # a test that says where it belongs
             continue
