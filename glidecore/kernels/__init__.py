@@ -314,6 +314,16 @@ DOP853_MAX_STEPS = 2**31 - 3
 DOP853_ROWS = 1 << 16
 
 
+def _library_for(model, alpha_range):
+    """The kernel library of ``model``'s tables, or None: kernels off, no tables, or a data range that is not
+    the tables' (the kernel's range margin would not be the system's)."""
+    tables = tables_of(model)
+    lib = None if tables is None else library(tables)
+    if lib is None or tuple(float(a) for a in tables.alpha_range) != tuple(float(a) for a in alpha_range):
+        return None
+    return lib
+
+
 def dop853_glides(model, alpha_range, mode: int, y0, pitch, t_end: float, rtol: float, atol: float,
                   max_steps: int, box=None, targets=None, capture: float = 0.0):
     """:func:`glidecore.integrate.dop853.solve_many` on the glides of
@@ -348,11 +358,8 @@ def dop853_glides(model, alpha_range, mode: int, y0, pitch, t_end: float, rtol: 
         off, ``model`` has no tables, its range differs, or ``max_steps`` or the number of copies exceed a C int
         (then run the numpy loop).
     """
-    tables = tables_of(model)
-    lib = None if tables is None else library(tables)
+    lib = _library_for(model, alpha_range)
     if lib is None:
-        return None
-    if tuple(float(a) for a in tables.alpha_range) != tuple(float(a) for a in alpha_range):
         return None
     if mode not in (0, 1, 2):
         raise ValueError(f"dop853_glides: mode must be 0, 1 or 2, got {mode!r}")
@@ -439,11 +446,8 @@ def orbit_flow(model, alpha_range, pitch: float, y0, T: float, rtol: float, atol
     accepted steps; or None when kernels are off, ``model`` has no tables, its range differs from
     ``alpha_range``, or T is not > 0 (then run solve_ivp).
     """
-    tables = tables_of(model)
-    lib = None if tables is None else library(tables)
+    lib = _library_for(model, alpha_range)
     if lib is None:
-        return None
-    if tuple(float(a) for a in tables.alpha_range) != tuple(float(a) for a in alpha_range):
         return None
     y = np.asarray(y0)
     if y.dtype.kind not in "fiu" or y.shape != (8,):
