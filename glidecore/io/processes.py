@@ -85,11 +85,12 @@ def run_in_pool(jobs: int, func, calls, on_result) -> None:
     pool = process_pool(max(1, min(jobs, len(calls))))
     try:
         futures = {pool.submit(func, *args, **kwargs): key for key, args, kwargs in calls}
+        submitted = {fut: i for i, fut in enumerate(futures)}
         pending = set(futures)
         while pending:
             done, pending = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
             check()  # a Ctrl-C that Python swallowed meanwhile (io.interrupts) stops the pool as one raised here
-            for fut in sorted(done, key=list(futures).index):  # (in the order submitted, when several finish)
+            for fut in sorted(done, key=submitted.get):  # (in the order submitted, when several finish)
                 try:
                     on_result(futures[fut], fut)
                 except BrokenProcessPool as exc:
