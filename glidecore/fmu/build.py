@@ -20,7 +20,6 @@ values and ModelStructure, so that ``fmpy.validate_fmu`` finds nothing.
 from __future__ import annotations
 
 import shutil
-import sys
 import tempfile
 import zipfile
 from dataclasses import dataclass
@@ -34,6 +33,7 @@ from ..io.jsonfile import dumps
 from ..io.names import c_name
 from ..io.output import output_folder
 from ..species import get_species
+from .builder_imports import installed_builder
 from .spec import model_spec
 from .xml import complete_model_description
 
@@ -136,43 +136,6 @@ def build_fmu(species, fmi: int = 2, out_dir=".", data_dir=None, overrides: dict
     return _build(plan, out / (filename or plan.filename))
 
 
-def _builder(fmi: int):
-    """pythonfmu's or pythonfmu3's FmuBuilder, from the installed package.
-
-    Every FMU that runs in this process carries its own copy of pythonfmu(3) and puts it on ``sys.path``; if
-    that copy was imported first, its builder finds no binaries (its folder is a deleted temporary one) and
-    writes FMUs without them. Such copies are dropped and the installed package imported instead.
-    """
-    import importlib
-
-    name = "pythonfmu" if fmi == 2 else "pythonfmu3"
-
-    def usable(mod):
-        return (Path(mod.__file__).parent / "resources" / "binaries").is_dir()
-
-    mod = sys.modules.get(name)
-    if mod is not None and not usable(mod):
-        for key in [k for k in sys.modules if k == name or k.startswith(name + ".")]:
-            del sys.modules[key]
-        saved = list(sys.path)
-        sys.path[:] = [p for p in sys.path if not (Path(p) / name).is_dir() or "site-packages" in p]
-        try:
-            mod = importlib.import_module(name)
-        finally:
-            sys.path[:] = saved
-    mod = importlib.import_module(name)
-    if not usable(mod):
-        raise OutputError(f"{name} at {mod.__file__} has no prebuilt binaries; reinstall {name}")
-    return importlib.import_module(f"{name}.builder").FmuBuilder
-
-
-def _forget_modules(model_id: str, runtime: str) -> None:
-    """Drop an FMU's slave module and runtime package from ``sys.modules`` (instances keep their objects)."""
-    for name in list(sys.modules):
-        if name == model_id or name == runtime or name.startswith(runtime + "."):
-            del sys.modules[name]
-
-
 def _build(plan: BuildPlan, target: Path) -> Path:
     model_id, rt, fmi, spec = plan.model_id, plan.runtime, plan.fmi, plan.spec
     with tempfile.TemporaryDirectory(prefix="glide_fmu_") as tmp:
@@ -185,13 +148,8 @@ def _build(plan: BuildPlan, target: Path) -> Path:
         pkg = write_runtime_package(files)
         (files / "glide_model.json").write_text(plan.spec_text, encoding="utf-8")
         built = tmp / f"{model_id}.fmu"
-        added = [str(src), str(files)]
-        # an FMU with this model id that ran in this process left its slave module (bound to the FMU's own
-        # pythonfmu copy) in sys.modules; the builder would inspect that one and find no slave class of its own
-        _forget_modules(model_id, rt)
-        sys.path[:0] = added
-        try:
-            FmuBuilder = _builder(fmi)
+        # apart from the pythonfmu(3) copies and slave modules of FMUs that ran in this process (builder_imports)
+        with installed_builder(fmi, own_modules=(model_id, rt), build_dirs=(src, files)) as FmuBuilder:
             if fmi == 2:
                 FmuBuilder.build_FMU(src / f"{model_id}.py", dest=built, project_files=[pkg, files / "glide_model.json"],
                                      canGetAndSetFMUstate=True, canSerializeFMUstate=True,
@@ -200,13 +158,6 @@ def _build(plan: BuildPlan, target: Path) -> Path:
                 FmuBuilder.build_FMU(src / f"{model_id}.py", dest=tmp, project_files=[pkg, files / "glide_model.json"],
                                      canGetAndSetFMUState=True, canSerializeFMUState=True,
                                      canHandleVariableCommunicationStepSize=True, needsExecutionTool=True)
-        finally:
-            for p in added:
-                while p in sys.path:
-                    sys.path.remove(p)
-            # the builders import the script and the runtime package from the build folder: forget them, so
-            # that an FMU loaded later in this process runs its own copy
-            _forget_modules(model_id, rt)
         complete_model_description(built, spec, fmi)
         with zipfile.ZipFile(built) as z:
             if not any(n.startswith("binaries/") for n in z.namelist()):

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import math
 import shutil
-import sys
 import tempfile
 from dataclasses import asdict, dataclass
 from importlib import resources
@@ -148,7 +147,7 @@ def build_controller(design: PIDesign | None = None, out_dir=".", *, kp=None, ki
                      pitch_trim=0.0, pitch_limits=(-math.pi / 4, math.pi / 4), step=0.01, stop_time=10.0) -> Path:
     """Write the PI controller FMU (FMI 2.0 CS) with the design's gains (or the given ones); returns its path."""
     from ..io.cache import content_hash as _hash
-    from .build import _builder
+    from .builder_imports import installed_builder
     from .xml import complete_model_description
 
     if design is not None:
@@ -183,14 +182,11 @@ def build_controller(design: PIDesign | None = None, out_dir=".", *, kp=None, ki
         (tmp / "glide_controller.json").write_text(spec_text, encoding="utf-8")
         built = tmp / "out" / f"{model_id}.fmu"
         built.parent.mkdir()
-        try:
-            _builder(2).build_FMU(script, dest=built, project_files=[tmp / "glide_controller.json"],
-                                  canGetAndSetFMUstate=True, canSerializeFMUstate=True,
-                                  canHandleVariableCommunicationStepSize=True)
-        finally:
-            while str(tmp) in sys.path:
-                sys.path.remove(str(tmp))
-            sys.modules.pop(model_id, None)
+        # apart from the copies of pythonfmu and of this controller's slave module that a host left in this process
+        with installed_builder(2, own_modules=(model_id,), build_dirs=(tmp,)) as FmuBuilder:
+            FmuBuilder.build_FMU(script, dest=built, project_files=[tmp / "glide_controller.json"],
+                                 canGetAndSetFMUstate=True, canSerializeFMUstate=True,
+                                 canHandleVariableCommunicationStepSize=True)
         complete_model_description(built, spec, 2)
         tmp_target = target.with_name(f".{target.name}.tmp")
         shutil.move(str(built), tmp_target)
