@@ -9,7 +9,6 @@ import math
 import os
 import subprocess
 import sys
-import venv
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +21,7 @@ from glidecore.design.spec import example, examples, parse_design
 from glidecore.design.verify import all_met, saddle_pitches, verify
 from glidecore.errors import DataFileError, GlideError
 from glidecore.species import get_species, load_species_file
+from wheel_env import clean_env, install_wheel
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -432,27 +432,13 @@ def test_squirrel_example_end_to_end(glide, tmp_path, monkeypatch):
 def test_examples_from_the_wheel(tmp_path):
     """The examples are package data: from a wheel installed in a fresh environment, in another folder (the
     environment borrows the test environment's third-party packages, as in test_package)."""
-    import zipfile
-
-    dist = tmp_path / "dist"
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(dist),
-                    str(REPO)], check=True, capture_output=True)
-    (whl,) = dist.glob("glide-*.whl")
-    names = zipfile.ZipFile(whl).namelist()
+    w = install_wheel(tmp_path)
+    names, py = w.names, w.python
     for needed in ("glidecore/design/spec.py", "glidecore/design/examples/squirrel_switch.toml",
                    "glidecore/design/examples/snake_takeoff.toml", "glidecore/cli/design.py"):
         assert needed in names, f"{needed} is not in the wheel: add glidecore.design to pyproject's packages and " \
                                 "its examples/*.toml to package-data"
-    env_dir = tmp_path / "venv"
-    venv.create(env_dir, with_pip=False)
-    py = env_dir / "bin" / "python"
-    subprocess.run([sys.executable, "-m", "pip", "--python", str(py), "install", "--no-deps", "-q", str(whl)],
-                   check=True, capture_output=True)
-    site = subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-                          capture_output=True, text=True).stdout.strip()
-    Path(site, "_outer_deps.pth").write_text("\n".join(p for p in sys.path if p.endswith("site-packages")) + "\n")
-    env = {k: v for k, v in os.environ.items() if k not in ("GLIDE_DATA", "PYTHONPATH")}
-    env["GLIDE_CACHE"] = str(tmp_path / "cache")
+    env = clean_env(GLIDE_CACHE=str(tmp_path / "cache"))
     code = ("from glidecore.design.run import run_design\n"
             "from glidecore.design.spec import examples\n"
             "for name in sorted(examples()):\n"

@@ -8,13 +8,13 @@ import re
 import shutil
 import subprocess
 import sys
-import venv
 from pathlib import Path
 
 import pytest
 
 import glidecore
 from glidecore.io.datadir import PACKAGE_DATA_DIR
+from wheel_env import clean_env, install_wheel
 
 PKG = Path(glidecore.__file__).resolve().parent
 REPO = PKG.parent
@@ -221,35 +221,17 @@ def test_wheel_installs_and_runs_anywhere(tmp_path):
     The fresh environment borrows the test environment's third-party packages through a .pth file (so the
     test needs no network and takes seconds); glidecore itself comes from the wheel only.
     """
-    dist = tmp_path / "dist"
-    r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w",
-                        str(dist), str(REPO)], capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
-    (whl,) = dist.glob("glide-*.whl")
-    import zipfile
-
-    names = zipfile.ZipFile(whl).namelist()
+    w = install_wheel(tmp_path)
+    whl, names, env_dir, py = w.wheel, w.names, w.env_dir, w.python
     assert {n.split("/")[0] for n in names} == {"glidecore", f"{whl.name.split('-')[0]}-{whl.name.split('-')[1]}.dist-info"}
     for needed in ("glidecore/data/scaling/epsilon.csv", "glidecore/data/README.md", "glidecore/species/builtin.toml",
                    "glidecore/templates/species.html.j2", "glidecore/templates/index.html.j2",
                    "glidecore/data/kinematics/Bahlman2013/bahlman2013_rsif20120794_supp2.xls"):
         assert needed in names, needed
 
-    env_dir = tmp_path / "venv"
-    venv.create(env_dir, with_pip=False)
-    py = env_dir / "bin" / "python"
-    r = subprocess.run([sys.executable, "-m", "pip", "--python", str(py), "install", "--no-deps", "-q", str(whl)],
-                       capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
-    site = subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-                          capture_output=True, text=True).stdout.strip()
-    outer = [p for p in sys.path if p.endswith("site-packages")]
-    Path(site, "_outer_deps.pth").write_text("\n".join(outer) + "\n")
-
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
-    env = {k: v for k, v in os.environ.items() if k not in ("GLIDE_DATA", "PYTHONPATH")}
-    env["GLIDE_CACHE"] = str(tmp_path / "fmu_cache")  # scenarios build FMUs: not into the user's cache
+    env = clean_env(GLIDE_CACHE=str(tmp_path / "fmu_cache"))  # scenarios build FMUs: not into the user's cache
     glide = str(env_dir / "bin" / "glide")
 
     def run(*args):
