@@ -7,10 +7,14 @@ STAMP := $(VENV)/.installed
 
 .PHONY: report test check bench docs clean
 
+# pip shows its progress (1-2 min the first time); PYTHONWARNINGS hides setuptools' notice box about editable
+# installs ("Please be careful with folders ... with the same name as your package"), which asks nothing of
+# the user: this clone's glidecore/ is the package the editable install points at.
 $(STAMP): pyproject.toml
+	@echo "make: creating $(VENV) and installing glide with its test extra into it (once; 1-2 min)"
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[test]'
+	PYTHONWARNINGS="ignore:Editable installation" $(BIN)/pip install -e '.[test]'
 	touch $(STAMP)
 
 report: $(STAMP)

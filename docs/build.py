@@ -62,14 +62,18 @@ def main(argv=None) -> int:
 
 def stop_gallery_workers() -> None:
     """End the gallery's joblib (loky) worker processes now: ``exit_process`` leaves with ``os._exit``, which
-    skips joblib's own shutdown, and the idle workers would outlive the build for minutes."""
+    skips joblib's own shutdown, and the idle workers would outlive the build for minutes.
+
+    The workers are asked to stop and exit on their own (``kill_workers=False``), so that each releases
+    what it holds (the semaphores of the process pools the gallery's scripts used, joblib's memory-mapping
+    folder): killed, they left the resource trackers to warn of "leaked" objects at the end of the build."""
     try:
         from joblib.externals.loky import reusable_executor
     except ImportError:
         return
     executor = getattr(reusable_executor, "_executor", None)  # the running one, if the gallery started it
     if executor is not None:
-        executor.shutdown(wait=True, kill_workers=True)
+        executor.shutdown(wait=True, kill_workers=False)
 
 
 if __name__ == "__main__":

@@ -1,6 +1,7 @@
 """The glide command line: output formats and help."""
 
 import csv
+import re
 import io
 import json
 
@@ -98,3 +99,49 @@ def test_report_renders_every_kind_of_species(cli, tmp_path):
     rows = json.loads((tmp_path / "species.json").read_text())
     kin = next(x for x in rows if x["id"] == "kinematic_squirrel")
     assert [round(h["pitch_deg"], 2) for h in kin["hopf"]] == [-0.76, 5.62, 6.17]
+
+
+def test_a_bare_glide_prints_the_list_of_commands(cli):
+    r = cli()
+    assert r.returncode == 0 and r.stderr == ""
+    assert "commands:" in r.stdout and all(f"\n    {cmd}" in r.stdout for cmd in COMMANDS)
+
+
+def test_report_takes_the_species_positionally_and_with_species(cli, monkeypatch, tmp_path):
+    import glidecore.report
+
+    seen = []
+    monkeypatch.setattr(glidecore.report, "build_reports", lambda out, species=None, **kw: seen.append(species) or [])
+    for args, want in ((("snake", "chukar"), ["snake", "chukar"]), (("--species", "snake", "chukar"), ["snake", "chukar"]),
+                       (("snake", "--species", "chukar"), ["snake", "chukar"]), ((), None)):
+        r = cli("report", *args, "--out", tmp_path)
+        assert r.returncode == 0, r.stderr
+        assert seen.pop() == want, args
+
+
+def test_help_names_the_documentation_without_a_path_of_a_build_tree(cli, monkeypatch, tmp_path):
+    from glidecore.io import docs_links
+
+    site = tmp_path / "clone" / "docs" / "_build" / "html"  # a clone whose site is built
+    site.mkdir(parents=True)
+    (site / "index.html").write_text("<html></html>")
+    monkeypatch.setattr(docs_links, "_clone_site", lambda: site)
+    monkeypatch.delenv(docs_links.ENV_VAR, raising=False)
+    for cmd in ((), *((c,) for c in COMMANDS)):
+        r = cli(*cmd, "--help")
+        line = next(x for x in r.stdout.split("\n\n") if x.startswith("Documentation:"))
+        assert "_build" not in line and str(tmp_path) not in line and "/" not in line.split("(")[1].split(")")[0][:1]
+        assert re.search(r"\((guide/)?[\w-]+\.html\)", line), line
+
+
+def test_the_vpd_title_names_the_species_by_its_display_name():
+    import math
+
+    from matplotlib.figure import Figure
+
+    from glidecore.analysis.vpd import velocity_polar_diagram
+    from glidecore.report.vpd_figure import draw_vpd
+
+    d = velocity_polar_diagram("snake", math.radians(5), n_edge=2, n_takeoff=(2, 2), grid=31, orbits=False, trial=False)
+    ax = draw_vpd(Figure().add_subplot(1, 1, 1), d)
+    assert ax.get_title() == f"{get_species('snake').name}, pitch 5 deg" == "Flying snake (airfoil), pitch 5 deg"

@@ -230,11 +230,18 @@ def test_docs_links_name_pages_without_a_site_and_link_them_inside_the_clone(tmp
     monkeypatch.delenv(dl.ENV_VAR, raising=False)
     assert dl.docs_root() is None
     assert "Using the FMU (guide/fmu.html)" in dl.docs_epilog("fmu") and "make docs" in dl.docs_epilog("fmu")
-    assert all(d["href"] is None for d in dl.docs_links(from_dir=tmp_path))
+    assert all(d["href"] is None for d in dl.docs_links(from_dir=tmp_path))  # no clone: names, no links
+    (clone / "docs" / "guide").mkdir(parents=True)
+    (clone / "docs" / "guide" / "reports.md").write_text("# Reports\n")
+    (clone / "reports").mkdir()
+    # in a clone whose site is not built yet: links to the pages' sources (none for a page without one)
+    before = dl.docs_links(["reports", "fmu"], from_dir=clone / "reports")
+    assert [d["href"] for d in before] == ["../docs/guide/reports.md", None]
     site.mkdir(parents=True)
     (site / "index.html").write_text("<html></html>")
     assert dl.docs_location("fmu") == str(site.resolve() / "guide" / "fmu.html")
-    (clone / "reports").mkdir()
+    # --help names the page the same way whether or not the clone's site is built: no path of its build tree
+    assert str(site) not in dl.docs_epilog("fmu") and "Using the FMU (guide/fmu.html)" in dl.docs_epilog("fmu")
     inside = dl.docs_links(["reports", "fmu"], from_dir=clone / "reports")
     assert [d["href"] for d in inside] == ["../docs/_build/html/guide/reports.html", "../docs/_build/html/guide/fmu.html"]
     outside = dl.docs_links(["reports"], from_dir=tmp_path / "elsewhere")
@@ -274,3 +281,166 @@ def test_sphinx_build_succeeds_with_warnings_as_errors(tmp_path):
     html = copy / "_build" / "html"
     for page in ("index.html", "api.html", "guide/fmu.html", "architecture.html", "generated/glidecore.Basins.html"):
         assert (html / page).is_file(), page
+
+
+# --- every "see X" names a page or a section that exists ---------------------------------------------------
+
+def _plain(text: str) -> str:
+    return re.sub(r"[*_`]", "", text).strip().rstrip(".:").strip().lower()
+
+
+def _md_pages() -> list[Path]:
+    skip = ("_build", "auto_gallery", "generated", "_templates", "node_modules")
+    return [REPO / "README.md"] + sorted(p for p in DOCS.rglob("*.md") if not any(s in p.parts for s in skip))
+
+
+def _headings(path: Path) -> set:
+    """The titles of a markdown page, of its sections and of its named items (``* **T** ...``), plain and
+    lower-case."""
+    out, fence = set(), False
+    for line in path.read_text(encoding="utf-8").splitlines():
+        if line.startswith("```"):
+            fence = not fence
+        m = None if fence else (re.match(r"#{1,6}\s+(.*)", line) or re.match(r"[*-] \*\*([^*]+)\*\*", line))
+        if m:
+            out.add(_plain(m.group(1)))
+    return out
+
+
+def see_references(text: str) -> list[tuple[str | None, str | None]]:
+    """The cross-references of a text as (page named, section or page title named): ``see [*T*](page.md)``,
+    ``see [T](page.md)``, ``see README, "T"``, ``section "T"``, ``see T`` (a title), ``docs: T`` and
+    ``docs: T, 'U'`` (--help). A page is None where none is named."""
+    refs = []
+    for m in re.finditer(r"\b[Ss]ee (?:the )?\[(\*?)([^\]]+?)\*?\]\(([^)#\s]*)(?:#[^)]*)?\)", text):
+        refs.append((m.group(3) or None, m.group(2) if m.group(1) else None))
+    for m in re.finditer(r"\b[Ss]ee ([A-Za-z][\w./-]*), \"([^\"]+)\"", text):
+        refs.append((m.group(1), m.group(2)))
+    for m in re.finditer(r"\bsections? [\"“]([^\"”]+)[\"”]", text):
+        refs.append((None, m.group(1)))
+    for m in re.finditer(r"\bdocs: ([A-Z][^,;.)\n]+)(?:, '([^']+)')?", text):
+        refs.append((None, m.group(1)))
+        if m.group(2):
+            refs.append((None, m.group(2)))
+    for m in re.finditer(r"\b[Ss]ee ([A-Z][a-z]+(?: [a-z]+){0,3})\b(?![\],\"(])", text):
+        refs.append((None, m.group(1)))
+    return refs
+
+
+def _help_texts() -> str:
+    from glidecore.cli.main import _subcommands, build_parser
+
+    out, stack = [], [build_parser()]
+    while stack:
+        p = stack.pop()
+        out.append(p.format_help())
+        stack.extend(_subcommands(p).values())
+    return "\n".join(out)
+
+
+def test_every_see_reference_names_a_page_or_section_that_exists():
+    every = set().union(*(_headings(p) for p in _md_pages()))
+    from glidecore.io.docs_links import PAGES
+
+    every |= {_plain(title) for _, title in PAGES.values()}
+    sources = [(p, p.read_text(encoding="utf-8")) for p in _md_pages()]
+    sources += [(p, p.read_text(encoding="utf-8")) for p in sorted((REPO / "templates").glob("*.j2"))]
+    sources.append((REPO / "glidecore" / "cli" / "main.py", _help_texts()))
+    bad, n = [], 0
+    for path, text in sources:
+        for page, title in see_references(text):
+            n += 1
+            where = path.relative_to(REPO)
+            if page is not None and not page.startswith(("http:", "https:")):
+                target = (REPO / "README.md") if page == "README" else (path.parent / page)
+                if page != "README" and path.parent == REPO / "templates":
+                    target = REPO / page
+                if not target.is_file():
+                    bad.append(f"{where}: see {page!r}: no such page")
+                    continue
+                if title is not None and target.suffix == ".md" and _plain(title) not in _headings(target):
+                    bad.append(f"{where}: see {page}, {title!r}: no such section in {target.relative_to(REPO)}")
+            elif title is not None and _plain(title) not in every:
+                bad.append(f"{where}: {title!r}: no page or section of that title")
+    assert n >= 20  # the references are found at all
+    assert not bad, "\n".join(bad)
+
+
+def test_the_see_reference_check_catches_a_missing_section():
+    assert see_references('(see README, "Using the FMU")') == [("README", "Using the FMU")]
+    assert not {"using the fmu"} <= _headings(REPO / "README.md")  # the reference the report had, caught
+    assert ("fmu.md", "Process exit") in see_references("see [*Process exit*](fmu.md)")
+
+
+# --- the prose against the Makefile and the command line ----------------------------------------------------
+
+def _make_recipe(target: str) -> str:
+    """The recipe lines of ``target`` in the Makefile (and of the install stamp every target depends on)."""
+    lines = (REPO / "Makefile").read_text(encoding="utf-8").splitlines()
+    out, inside = [], False
+    for line in lines:
+        if re.match(rf"^{re.escape(target)}:", line):
+            inside = True
+            continue
+        if inside:
+            if not line.startswith("\t"):
+                break
+            out.append(line.strip())
+    return "\n".join(out)
+
+
+def test_the_set_up_page_says_what_the_makefile_does():
+    page = (DOCS / "guide" / "install.md").read_text(encoding="utf-8")
+    prose = re.sub(r"\s+", " ", page)
+    test = _make_recipe("test")
+    assert "-n auto" in test  # make test runs on every core ...
+    said = re.search(r"`make test` runs everything,([^.]*)", prose).group(1)
+    assert "one process" not in said.split(";")[0] and "every core" in said  # ... and the page says so
+    extra = re.search(r"pip install[^\n]*-e '\.\[(\w+)\]'", _make_recipe("$(STAMP)")).group(1)
+    docs_line = next(line for line in page.splitlines() if line.startswith("make docs"))
+    assert f"its {extra} extra" in docs_line  # the extra `make docs` installs is the one named
+    assert "axe-core" in prose and "npm ci --prefix tests" in prose  # what the skipped accessibility tests need
+
+
+def test_the_install_step_shows_progress_and_no_editable_install_box():
+    stamp = _make_recipe("$(STAMP)")
+    install = next(line for line in stamp.splitlines() if "-e '." in line)
+    assert "--quiet" not in install and "-q " not in install  # pip's progress is shown
+    # setuptools' notice box ("Editable installation ... Please be careful with folders ..."), hidden
+    assert 'PYTHONWARNINGS="ignore:Editable installation"' in install
+
+
+def test_readme_keeps_exactly_the_two_set_up_commands_at_its_top():
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    first = re.search(r"```sh\n(.*?)```", text, re.S).group(1)
+    assert [line.split("#")[0].strip() for line in first.strip().splitlines()] == ["make report", "make test"]
+
+
+def test_readme_states_its_times_as_ranges_with_the_machine():
+    text = re.sub(r"\s+", " ", (REPO / "README.md").read_text(encoding="utf-8"))
+    times = list(re.finditer(r"(\d+(?:\.\d+)?)(-\d+(?:\.\d+)?)? ?(?:minutes|min)\b", text))
+    assert len(times) >= 3
+    assert all(m.group(2) for m in times), [m.group(0) for m in times if not m.group(2)]  # a range, each
+    assert re.search(r"\d+ AMD EPYC cores, \d+ GB, shared with other jobs", text)  # ... on which machine
+
+
+def test_readme_tour_writes_no_file_into_the_clone():
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"```sh\n(.*?)```", text, re.S)
+    outs = [m.group(1) for b in blocks for m in re.finditer(r"--out (\S+)", b)]
+    assert outs
+    ignored = (REPO / ".gitignore").read_text(encoding="utf-8").split() if (REPO / ".gitignore").is_file() else []
+    for out in outs:  # outside the clone, or into a folder git ignores (reports/)
+        assert out.startswith("/tmp/") or any(out.rstrip("/").startswith(g.strip("/")) for g in ignored), out
+
+
+def test_load_species_file_docstring_states_the_fit_it_makes(tmp_path):
+    from glidecore.species.files import load_species_file
+
+    f = tmp_path / "w.csv"
+    a = np.arange(-10.0, 21.0, 2.0)
+    f.write_text("alpha_deg,cl,cd\n" + "".join(f"{x},{0.1 * x},{0.5 + 0.001 * x * x}\n" for x in a))
+    sp = load_species_file(f)
+    doc = re.sub(r"\s+", " ", load_species_file.__doc__)
+    assert f"degree {sp.recipe.degree}" in doc and f"smoothing ``{sp.recipe.smoothing!r}``" in doc
+    assert "1e-4" not in doc

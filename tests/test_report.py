@@ -150,7 +150,7 @@ def test_provenance_names_files_with_their_sha256(built_reports):
     for f, path in zip(pv["files"], sp.data_files()):
         assert f["sha256"] == hashlib.sha256(path.read_bytes()).hexdigest()
         assert not Path(f["name"]).is_absolute()
-    assert "glide report --species squirrel" in pv["commands"]
+    assert "glide report squirrel" in pv["commands"]
 
 
 def test_second_build_renders_from_the_cache(built_reports, tmp_path, monkeypatch):

@@ -175,7 +175,8 @@ def cmd_report(args) -> int:
     if args.jobs < 1:
         raise ParameterError(f"--jobs must be >= 1, got {args.jobs}")
     error = args.digitisation_error if args.digitisation_error_absolute is None else args.digitisation_error_absolute
-    paths = build_reports(args.out, data_dir=args.data, species=args.species, jobs=args.jobs,
+    species = [*args.species, *(args.species_option or [])] or None  # positional and --species together
+    paths = build_reports(args.out, data_dir=args.data, species=species, jobs=args.jobs,
                           use_cache=not args.no_cache, digitisation_error=error)
     for p in paths:
         print(p)
@@ -267,9 +268,11 @@ def add_parsers(sub) -> None:
                                    "into place. A species that fails is listed on the index with its error, the "
                                    "others are written, and the exit status is 2 (failures listed on stderr).")
     data_argument(s)
+    s.add_argument("species", nargs="*", metavar="SPECIES",
+                   help="only these species (ids or species files; default: every registered species)")
     s.add_argument("--out", default="reports", metavar="DIR", help="output folder (default reports/)")
-    s.add_argument("--species", nargs="*", default=None, metavar="SPECIES",
-                   help="only these species (ids or species files)")
+    s.add_argument("--species", nargs="*", default=None, metavar="SPECIES", dest="species_option",
+                   action="extend", help="the same as the positional SPECIES (kept for older scripts)")
     s.add_argument("--jobs", type=int, default=min(4, os.cpu_count() or 1), metavar="N",
                    help="species computed in parallel processes (default: the number of cores, at most 4)")
     s.add_argument("--no-cache", action="store_true", help="recompute every page (the cache is refreshed)")

@@ -2,7 +2,7 @@
 
 :func:`main` is the one place where exceptions become messages. Exit statuses:
 
-* 0: done; 1: the command ran but a check or task failed (scenarios, sweeps say which);
+* 0: done (also a bare ``glide``, which prints the list of commands); 1: the command ran but a check or task failed (scenarios, sweeps say which);
 * 2: an error in the input or the environment, one line ``glide: error: ...`` on stderr and no
   traceback: bad input (:class:`~glidecore.errors.GlideError`), a file that cannot be written (a full
   disk, no permission), input nested too deeply to parse, or a job too large for memory;
@@ -48,7 +48,8 @@ def build_parser() -> Parser:
     p = Parser(prog="glide", description=DESCRIPTION)
     p.add_argument("--version", action="version", version=f"glide {__version__}")
     data_argument(p, top=True)
-    sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", title="commands",
+                           description="`glide COMMAND --help` describes one; a bare `glide` prints this list")
     commands.add_parsers(sub)
     dynamics.add_parsers(sub)
     figures.add_parsers(sub)
@@ -137,6 +138,9 @@ def main(argv=None) -> int:
     module docstring)."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.command is None:  # a bare `glide` (or only --data): the commands, on stdout, and done
+        parser.print_help()
+        return 0
     _log_to_stderr()
     from ..io.interrupts import check, install
 

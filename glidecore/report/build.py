@@ -57,6 +57,7 @@ def _env() -> Environment:
     env = Environment(loader=FileSystemLoader(str(template_dir())), autoescape=select_autoescape(["html", "j2"]),
                       undefined=StrictUndefined, trim_blocks=True, lstrip_blocks=True)
     env.filters["g"] = _value
+    env.filters["capitalize_first"] = lambda s: s[:1].upper() + s[1:]  # a caption's first word, the rest kept
     return env
 
 

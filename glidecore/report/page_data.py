@@ -107,6 +107,7 @@ def _reading(d) -> str:
 
 def vpd_section(sp, model, diag, pitches, with_orbits: bool, data_dir=None) -> list[dict]:
     from ..analysis.vpd import velocity_polar_diagram
+    from .vpd_figure import vpd_caption
 
     out = []
     for p, panel in pitches:
@@ -116,7 +117,7 @@ def vpd_section(sp, model, diag, pitches, with_orbits: bool, data_dir=None) -> l
             from ..analysis.vpd import trial_track
 
             d.trial = trial_track(sp, data_dir)
-        out.append({"pitch_deg": p, "panel": panel, "reading": _reading(d),
+        out.append({"pitch_deg": p, "panel": panel, "reading": _reading(d), "caption": vpd_caption(d),
                     "figure": sf.embed(sf.vpd_panel(d), f"{sp.id}-vpd-{p:g}")})
     return out
 
@@ -327,7 +328,7 @@ def provenance(sp, data_dir=None) -> dict:
     cmds = [f"glide coefficients {name}{d}", f"glide bifurcation {name}{d}",
             f"glide equilibria {name} --pitch 0{d}", f"glide vpd {name} --pitch 0 --out {sp.id}_vpd.svg{d}",
             f"glide linearize {name}{d}", f"glide fmu build {name}{d}",
-            f"glide report --species {name}{d}"]
+            f"glide report {name}{d}"]
     return {"files": files, "recipe": summary["recipe"], "version": __version__,
             "user_file": None if sp.file is None else sp.file.name,
             "computed": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "commands": cmds}

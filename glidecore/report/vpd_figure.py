@@ -123,12 +123,57 @@ def draw_vpd(ax, d, nullclines=("vz",), legend: bool = True, title: str | None =
     ax.set_aspect("equal")
     ax.set_xlabel("horizontal velocity $\\hat v_x$ (rescaled)")
     ax.set_ylabel("vertical velocity $\\hat v_z$ (rescaled)")
-    ax.set_title(title if title is not None else f"{d.species}, pitch {np.degrees(d.pitch):g} deg", fontsize=10)
+    ax.set_title(title if title is not None else f"{display_name(d.species)}, pitch {np.degrees(d.pitch):g} deg",
+                 fontsize=10)
     if inset and d.saddles:
         _approximation_inset(ax, d)
     if legend:
         ax.legend(fontsize=7, loc="upper right" if inset else "lower left", framealpha=0.85)
     return ax
+
+
+def display_name(species: str) -> str:
+    """The species' display name ("Flying snake (airfoil)") for a registered id ("snake"); anything else
+    (a name already, a user's file) as it is."""
+    from ..species.registry import REGISTRY
+
+    sp = REGISTRY.get(species) if isinstance(species, str) else None
+    return sp.name if sp is not None and sp.name else str(species)
+
+
+def vpd_caption(d) -> str:
+    """The key of the diagram ``d`` as :func:`draw_vpd` draws it, in words: only what the figure holds (no
+    saddle manifolds where there is no saddle, no nullcline where none crosses the box, ...)."""
+    return "; ".join(text for _, text in caption_items(d)) + "."
+
+
+def caption_items(d) -> list[tuple[str, str]]:
+    """(legend label, caption text) of each kind of mark :func:`draw_vpd` puts on the diagram ``d``, in the
+    legend's order; the labels are exactly the legend's (a test holds the two together)."""
+    items = []
+    if _poly_patch(d.low_acceleration) is not None:
+        items.append((f"|a| < {d.threshold:g} g", f"purple shading: |a| &lt; {d.threshold:g} g"))
+    if _poly_patch(d.out_of_data) is not None:
+        items.append(("outside the data range", "hatched: outside the data range"))
+    if len(d.paths):
+        items.append(("trajectories", "grey: trajectories to t = 30"))
+    if d.nullclines.get("vz"):
+        items.append(("vz nullcline (vz' = 0)", "purple line: the v<sub>z</sub> nullcline"))
+    if any(sm.stable or sm.unstable for sm in d.saddles):
+        items.append(("saddle manifolds", "red: saddle manifolds"))
+    for o, _, _ in d.orbits:
+        kind = "stable" if o.stable else "unstable"
+        items.append((f"{kind} periodic orbit (T = {o.period:.2f})", f"black: the {kind} periodic orbit"))
+    if d.trial is not None:
+        items.append((f"trial {d.trial.number} (measured)", f"blue: trial {d.trial.number} as filmed"))
+        items.append((f"every {0.08:g} s", "blue dots every 0.08 s"))
+    seen = []
+    for e in d.equilibria:
+        if d.contains(e.vx, e.vz) and e.type not in seen:
+            seen.append(e.type)
+    items.extend((kind, f"{dict(o='circle', D='diamond', s='square').get(EQ_STYLE.get(kind, ('o',))[0], 'marker')}: "
+                  f"{kind}") for kind in seen)
+    return items
 
 
 def _approximation_inset(ax, d):

@@ -221,8 +221,9 @@ def load_species_file(path) -> Species:
     """Define a species from a file, without editing the package.
 
     ``*.csv``
-        One table with header ``alpha_deg,cl,cd``; spline degree 3, s = 1e-4;
-        valid range = the span of the data.
+        One table with header ``alpha_deg,cl,cd``; spline degree 3, smoothing ``'auto'`` (s = n sigma^2
+        with each curve's noise sigma estimated from its own points,
+        :func:`glidecore.aero.fitting.resolve_smoothing`); valid range = the span of the data.
     ``*.toml``
         A species table (see :mod:`glidecore.species.files`); relative file
         names are relative to the TOML file.
