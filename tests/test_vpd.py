@@ -11,7 +11,7 @@ from glidecore.analysis import phaseplane as pp
 from glidecore.analysis.vpd import BOX, launch_velocities, velocity_polar_diagram
 from glidecore.runtime.system import GlideSystem, acceleration_magnitude, cartesian_jacobian, cartesian_rhs
 
-CASES = [("snake", 5.0), ("squirrel", 0.0), ("chukar", 13.0), ("flying_fish", -10.0)]
+CASES = [("snake", 5.0), ("squirrel", 0.0), ("chukar", 13.0), ("flying_fish", -10.0), ("snake", 0.0)]  # snake at 0: no saddle
 
 
 @pytest.fixture(scope="module")
@@ -224,3 +224,27 @@ def test_one_acceleration_field_serves_the_nullclines_and_the_low_acceleration_r
     assert all(np.array_equal(u, v) for pa, pb in zip(ra, rb) for u, v in zip(pa, pb))
     with pytest.raises(g.ParameterError, match="acceleration_field"):
         pp.nullclines(c, p, BOX, 101, field=(x, z, ax))
+
+
+@pytest.mark.parametrize("sid, deg", CASES)
+def test_the_caption_names_exactly_what_the_figure_draws(diagrams, sid, deg):
+    from matplotlib.figure import Figure
+
+    from glidecore.report.vpd_figure import caption_items, draw_vpd, vpd_caption
+
+    d = diagrams[(sid, deg)]
+    ax = draw_vpd(Figure().add_subplot(1, 1, 1), d)
+    _, labels = ax.get_legend_handles_labels()
+    assert [label for label, _ in caption_items(d)] == sorted(labels, key=[lab for lab, _ in caption_items(d)].index)
+    assert set(labels) == {label for label, _ in caption_items(d)}
+    assert ("saddle manifolds" in vpd_caption(d)) == bool(d.saddles)  # no saddle, no word of its manifolds
+
+
+def test_a_diagram_without_a_saddle_has_no_saddle_in_its_caption(diagrams):
+    from glidecore.report.vpd_figure import vpd_caption
+
+    no_saddle = [d for d in diagrams.values() if not d.saddles]
+    with_saddle = [d for d in diagrams.values() if d.saddles]
+    assert no_saddle and with_saddle  # both kinds are among the cases
+    assert all("saddle" not in vpd_caption(d) for d in no_saddle)
+    assert all("red: saddle manifolds" in vpd_caption(d) for d in with_saddle)

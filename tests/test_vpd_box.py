@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 from conftest import ALL_SPECIES, model
 from glidecore.analysis.bifurcation import critical_points
 from glidecore.analysis.equilibria import equilibria
-from glidecore.analysis.vpd import BOX, BOX_MARGIN, BOX_STEP, STAGES, box_containing, box_for, velocity_polar_diagram
+from glidecore.analysis.vpd import BOX, BOX_CLEARANCE, BOX_MARGIN, BOX_STEP, STAGES, box_containing, box_for, velocity_polar_diagram
 from glidecore.report import slider
 from glidecore.report.species_figures import vpd_pitches
 from glidecore.report.vpd_figure import draw_vpd
@@ -40,6 +40,12 @@ def in_box(box, vx, vz):
     return box[0] <= vx <= box[1] and box[2] <= vz <= box[3]
 
 
+def clear_in_box(box, vx, vz):
+    """Inside ``box`` and at least BOX_CLEARANCE from each side (where the box is kept as it is)."""
+    c = BOX_CLEARANCE
+    return box[0] + c <= vx <= box[1] - c and box[2] + c <= vz <= box[3] - c
+
+
 def cheap_vpd(species, deg, **kw):
     return velocity_polar_diagram(species, math.radians(deg), n_edge=3, n_takeoff=(2, 2), grid=41, orbits=False,
                                   trial=False, **kw)
@@ -49,8 +55,20 @@ def cheap_vpd(species, deg, **kw):
 
 def test_points_in_the_papers_box_keep_it_exactly():
     assert box_containing([], []) == BOX
-    assert box_containing([0.0, 1.25, 0.7], [0.0, -1.25, -0.3]) == BOX  # edges included
+    c = BOX_CLEARANCE
+    assert box_containing([c, 1.25 - c, 0.7], [-c, -1.25 + c, -0.3]) == BOX  # clear of the edges by BOX_CLEARANCE
     assert box_containing([0.5, np.nan], [-0.5, -7.0]) == BOX  # non-finite points ignored
+
+
+@pytest.mark.parametrize("vx, vz", [([1.2, 0.9], [-0.02, -0.4]), ([1.0], [0.0]), ([1.24], [-0.5]), ([0.6], [-1.23])])
+def test_no_equilibrium_sits_on_a_side_of_the_box(vx, vz):
+    # an airfoil's shallow glide (vz = -0.02) was drawn on the paper's top edge vz = 0
+    b = box_containing(vx, vz)
+    for x, z in zip(vx, vz):
+        assert min(x - b[0], b[1] - x, z - b[2], b[3] - z) >= BOX_CLEARANCE, (x, z, b)
+    for side, base in zip(b, BOX):  # a side moves by whole steps, and only the side the point was near
+        assert (side - base) / BOX_STEP == round((side - base) / BOX_STEP)
+    assert sum(s != base for s, base in zip(b, BOX)) == 1
 
 
 @pytest.mark.parametrize("vx, vz", [([1.305, 0.94], [-0.04, -0.37]), ([3.2], [-0.34]), ([0.3], [-1.39]),
@@ -75,7 +93,7 @@ def test_the_papers_box_stays_for_every_builtin_species_where_it_holds_the_equil
     for deg in pitches:
         eqs = equilibria(c, math.radians(deg))
         box = box_for(c, math.radians(deg))
-        if all(in_box(BOX, e.vx, e.vz) for e in eqs):
+        if all(clear_in_box(BOX, e.vx, e.vz) for e in eqs):
             assert box == BOX, (sid, deg)
         else:  # (the flying fish at the paper's -25 deg: its stable node is faster than vx = 1.25)
             assert box != BOX and box[0] == 0.0 and box[3] == 0.0
@@ -184,7 +202,7 @@ def test_the_slider_keeps_the_papers_box_where_it_holds_every_frames_equilibria(
     box = slider.slider_box(c, pitches)
     eqs = [e for p in pitches for e in equilibria(c, math.radians(p))]
     assert all(in_box(box, e.vx, e.vz) for e in eqs)
-    if all(in_box(BOX, e.vx, e.vz) for e in eqs):
+    if all(clear_in_box(BOX, e.vx, e.vz) for e in eqs):
         assert box == BOX
     else:
         assert box != BOX and box[1] - box[0] == box[3] - box[2]  # square, as the page's plot area

@@ -50,6 +50,10 @@ BOX = (0.0, 1.25, -1.25, 0.0)
 BOX_MARGIN = 0.1
 #: ... and is then rounded outwards to a multiple of this (rescaled velocity)
 BOX_STEP = 0.25
+#: the least distance (rescaled) between an equilibrium and a side of the box: a side closer than this to
+#: the farthest equilibrium moves out by whole steps, so that no equilibrium is drawn on the frame (an airfoil's
+#: shallow glide, vz of a few hundredths, sat on the paper's top edge vz = 0)
+BOX_CLEARANCE = 0.03
 #: the stages of :func:`velocity_polar_diagram`, in order, as its ``progress`` callback names them
 STAGES = ("equilibria", "trajectories", "saddle manifolds", "nullclines and regions", "periodic orbits",
           "filmed trial")
@@ -79,9 +83,11 @@ def box_containing(vx, vz, base=BOX, margin: float = BOX_MARGIN, step: float = B
     -------
     tuple
         (vx_min, vx_max, vz_min, vz_max), rescaled. Exactly ``base`` (the same floats) when every point lies
-        in it, edges included. Otherwise only the sides that some point lies beyond are moved: for a glider
-        (CL > 0, so 0 < gamma* < 90 deg, vx > 0 > vz) vx_max grows and/or vz_min falls, and vx_min = 0,
-        vz_max = 0 stay. Non-finite points are ignored.
+        in it at least :data:`BOX_CLEARANCE` from each side. Otherwise only the sides that some point lies
+        beyond or closer than that to are moved: for a glider (CL > 0, so 0 < gamma* < 90 deg, vx > 0 > vz)
+        vx_max grows and/or vz_min falls, and vx_min = 0 stays; vz_max = 0 stays unless a glide is so
+        shallow (vz > -0.03) that its equilibrium would sit on the top edge, and then it rises by a step.
+        Non-finite points are ignored.
     """
     b = check_box(base)
     if not (math.isfinite(margin) and margin >= 0 and math.isfinite(step) and step > 0):
@@ -100,10 +106,21 @@ def box_containing(vx, vz, base=BOX, margin: float = BOX_MARGIN, step: float = B
     def down(x):
         return math.floor((x - margin * abs(x)) / step + 1e-9) * step
 
+    def high(side, far):  # beyond: grown as above; then by whole steps until the point is clear of the edge
+        s = max(side, up(far)) if far > side else side
+        while s - far < BOX_CLEARANCE:
+            s += step
+        return s
+
+    def low(side, far):
+        s = min(side, down(far)) if far < side else side
+        while far - s < BOX_CLEARANCE:
+            s -= step
+        return s
+
     x0, x1, z0, z1 = b
     hi_x, lo_x, hi_z, lo_z = float(vx.max()), float(vx.min()), float(vz.max()), float(vz.min())
-    return (min(x0, down(lo_x)) if lo_x < x0 else x0, max(x1, up(hi_x)) if hi_x > x1 else x1,
-            min(z0, down(lo_z)) if lo_z < z0 else z0, max(z1, up(hi_z)) if hi_z > z1 else z1)
+    return low(x0, lo_x), high(x1, hi_x), low(z0, lo_z), high(z1, hi_z)
 
 
 def box_for(species, pitches, base=BOX, margin: float = BOX_MARGIN, step: float = BOX_STEP) -> tuple:
