@@ -52,6 +52,9 @@ def figure_png(fig, dpi: int = 110) -> bytes:
     """A matplotlib Figure rendered to PNG bytes (by its own canvas; nothing here imports matplotlib)."""
     import io
 
+    from ..report.legends import settle_legends  # a figure's legends moved off its data (report/legends.py)
+
+    settle_legends(fig)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
     return buf.getvalue()

@@ -22,7 +22,7 @@ import numpy as np
 
 from .bifurcation_figure import ZOOMS, bifurcation_inset, draw_bifurcation, feature_window
 from .plotting import TYPE_COLOURS
-from .vpd_figure import MANIFOLD_RED, PURPLE, draw_vpd
+from .vpd_figure import MANIFOLD_RED, PURPLE, draw_vpd, vpd_caption
 
 DEG = 180.0 / math.pi
 #: the species of figures 4-6 and their figure-5 pitches (deg), panel letters a-f
@@ -320,9 +320,9 @@ def _vpd_panel(fig, panel, sid, pitch_deg, caption_extra="", nullclines=("vz",),
         draw_vpd(ax, d, nullclines=nullclines, inset=inset, title=title)
 
     kinds = ", ".join(f"{e.type} at gamma* = {e.gamma * DEG:.2f} deg" for e in d.equilibria if d.contains(e.vx, e.vz))
+    key = vpd_caption(d, inset=inset, nullclines=nullclines)  # what the panel draws, and nothing it does not
     cap = (f"Velocity polar diagram, {_name(sid)}, pitch {pitch_deg:g} deg: {kinds or 'no equilibrium in the box'}"
-           f". Grey: glides from the border of the box and the take-off region to t = 30; red: saddle "
-           f"manifolds; purple shading: |a| < 0.1 g; hatched: outside the data range{caption_extra}.")
+           f". {key[:1].upper()}{key[1:-1]}{caption_extra}.")
     nums = {"pitch_deg": pitch_deg, "equilibria": [e.as_dict() for e in d.equilibria],
             "orbits": [o.as_dict() for o, _, _ in d.orbits]}
     return Panel(fig, panel, cap, draw, nums, (5.2, 5.2))
@@ -334,10 +334,7 @@ def figure_5(data_dir=None) -> PaperFigure:
         for roman, p in zip(ROMAN, pitches):
             name = letter + roman
             nc = ("vz",) if name in ("bi", "ci", "cii") else ()
-            extra = "; purple line: the vz nullcline" if nc else ""
-            if name == "bii":
-                extra += "; inset: 2nd- and 3rd-order approximations of the unstable manifold near the saddle"
-            panels.append(_vpd_panel("5", name, sid, p, extra, nc, name == "bii", data_dir))
+            panels.append(_vpd_panel("5", name, sid, p, "", nc, name == "bii", data_dir))
     return PaperFigure("5", "Velocity polar diagrams", panels, (3, 4))
 
 
@@ -432,13 +429,12 @@ def figure_7(data_dir=None) -> PaperFigure:
                                          "other_hopf_pitch_deg": (br.other_hopf.pitch * DEG if br.other_hopf
                                                                   else None),
                                          "orbits": [o.as_dict() for o in br.orbits]} for br in branches]})]
-    panels.append(_vpd_panel("7", "ci", "kinematic_squirrel", 0.0, "; black: periodic orbit(s) at this pitch",
+    panels.append(_vpd_panel("7", "ci", "kinematic_squirrel", 0.0,
                              data_dir=data_dir, orbits=True))
-    panels.append(_vpd_panel("7", "cii", "kinematic_squirrel", 6.0, "; black: periodic orbit(s) at this pitch",
+    panels.append(_vpd_panel("7", "cii", "kinematic_squirrel", 6.0,
                              data_dir=data_dir, orbits=True))
     for letter, n in (("d", 54), ("e", 22)):
-        panels.append(_vpd_panel("7", letter, f"squirrel_trial_{n}", 0.0,
-                                 f"; blue: the measured velocity of trial {n}, dots every 0.08 s", data_dir=data_dir))
+        panels.append(_vpd_panel("7", letter, f"squirrel_trial_{n}", 0.0, data_dir=data_dir))
     return PaperFigure("7", "The kinematic flying squirrel", panels, (2, 3))
 
 

@@ -44,6 +44,9 @@ def embed(fig: Figure, name: str, max_svg: int = MAX_SVG) -> dict:
     SVG keeps text as text; its ids are salted with ``name`` so that several SVGs on one page never share
     an id. Above ``max_svg`` bytes the figure is a PNG at 200 dpi (2x the 100-dpi CSS size) instead.
     """
+    from .legends import settle_legends
+
+    settle_legends(fig)  # no legend over the data
     buf = io.StringIO()
     with rc_context({"svg.fonttype": "none", "svg.hashsalt": name}):
         fig.savefig(buf, format="svg", bbox_inches="tight", metadata={"Date": None})  # pages depend on inputs only
@@ -75,6 +78,9 @@ def link(fig: Figure, files_dir, page_id: str, name: str, alt: str) -> dict:
 
     if not re.fullmatch(r"[A-Za-z0-9_-]+(/[A-Za-z0-9_-]+)*", name):
         raise ValueError(f"figure file name {name!r}: only letters, digits, '_', '-' and '/' are allowed")
+    from .legends import settle_legends
+
+    settle_legends(fig)  # no legend over the data
     buf = io.StringIO()
     with rc_context({"svg.fonttype": "none", "svg.hashsalt": name}):
         fig.savefig(buf, format="svg", bbox_inches="tight", metadata={"Date": None})
@@ -177,16 +183,42 @@ def bifurcation_figure(sp_id, model, diag, pitches, orbits=None, features=None) 
         if iv:  # a bar from the 5 % to the 95 % pitch (it need not contain the fit's own point)
             ax.plot(iv, [f["gamma_deg"]] * 2, color="black", lw=1.0, marker="|", ms=6, zorder=6,
                     label="5-95 % interval of the pitch" if k == 0 else None)
+    from .legends import settle_legends
+
     ax.legend(fontsize=7, loc="upper right", framealpha=0.9)
-    bifurcation_inset(ax, model, diag, [0.05, 0.06, 0.34, 0.28],
-                      (float(np.nanmin(th)) - 2, float(np.nanmax(th)) + 2, 0.0, 90.0), "the whole branch")
+    fig.tight_layout()
+    settle_legends(fig)  # the legend first, then the insets where they hide neither the branch nor the legend
+    _, whole = _free_inset(ax, model, diag, 0.34, 0.28,
+                           (float(np.nanmin(th)) - 2, float(np.nanmax(th)) + 2, 0.0, 90.0), "the whole branch")
     zoom = dense_zoom(sp_id, diag)
     if zoom:
-        ins = bifurcation_inset(ax, model, diag, [0.07, 0.6, 0.32, 0.28], zoom,
-                                f"zoom: {zoom[0]:g} to {zoom[1]:g} deg")
+        ins, _ = _free_inset(ax, model, diag, 0.32, 0.28, zoom, f"zoom: {zoom[0]:g} to {zoom[1]:g} deg", [whole])
         ax.indicate_inset_zoom(ins, edgecolor="0.3")
-    fig.tight_layout()
     return fig
+
+
+def _free_inset(ax, model, diag, w, h, window, title, avoid=()):
+    """A bifurcation inset of size (w, h) (axes fractions) where it, its tick labels and its title hide no
+    part of the main diagram, its legend or the rectangles ``avoid``
+    (:func:`glidecore.report.legends.free_inset_bounds`); returns (inset, the rectangle it takes with its
+    labels). Where no place is free at that size, a smaller inset is tried (down to 60 %). The inset is
+    drawn where it is measured, then where it goes."""
+    from .legends import free_inset_bounds
+
+    ins = bifurcation_inset(ax, model, diag, [0.3, 0.3, w, h], window, title)
+    tb = ins.get_tightbbox(ax.figure._get_renderer()).transformed(ax.transAxes.inverted())  # noqa: SLF001
+    labels = (0.3 - tb.x0 + 0.01, 0.3 - tb.y0 + 0.01, tb.x1 - 0.3 - w + 0.01, tb.y1 - 0.3 - h + 0.01)
+    ins.remove()
+    best = None
+    for scale in (1.0, 0.85, 0.72, 0.6):
+        b, n = free_inset_bounds(ax, w * scale, h * scale, avoid, labels)
+        if best is None or n < best[1]:
+            best = (b, n)
+        if n == 0:
+            break
+    b = best[0]
+    taken = (b[0] - labels[0], b[1] - labels[1], b[2] + labels[0] + labels[2], b[3] + labels[1] + labels[3])
+    return bifurcation_inset(ax, model, diag, b, window, title), taken
 
 
 def dense_zoom(sp_id, diag):

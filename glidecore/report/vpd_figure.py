@@ -128,7 +128,8 @@ def draw_vpd(ax, d, nullclines=("vz",), legend: bool = True, title: str | None =
     if inset and d.saddles:
         _approximation_inset(ax, d)
     if legend:
-        ax.legend(fontsize=7, loc="upper right" if inset else "lower left", framealpha=0.85)
+        # below the axes: a diagram's trajectories fill its box, so no place inside is free of data
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3, frameon=False)
     return ax
 
 
@@ -141,24 +142,30 @@ def display_name(species: str) -> str:
     return sp.name if sp is not None and sp.name else str(species)
 
 
-def vpd_caption(d) -> str:
-    """The key of the diagram ``d`` as :func:`draw_vpd` draws it, in words: only what the figure holds (no
-    saddle manifolds where there is no saddle, no nullcline where none crosses the box, ...)."""
-    return "; ".join(text for _, text in caption_items(d)) + "."
+def vpd_caption(d, inset: bool = False, nullclines=("vz",)) -> str:
+    """The key of the diagram ``d`` as :func:`draw_vpd` draws it, in words (plain text): only what the figure
+    holds (no saddle manifolds where there is no saddle, no nullcline where none crosses the box, ...)."""
+    items = [text for _, text in caption_items(d, nullclines)]
+    if inset and d.saddles:
+        items.append("inset: the 2nd- and 3rd-order approximations of the unstable manifold near the saddle")
+    return "; ".join(items) + "."
 
 
-def caption_items(d) -> list[tuple[str, str]]:
-    """(legend label, caption text) of each kind of mark :func:`draw_vpd` puts on the diagram ``d``, in the
-    legend's order; the labels are exactly the legend's (a test holds the two together)."""
+def caption_items(d, nullclines=("vz",)) -> list[tuple[str, str]]:
+    """(legend label, caption text) of each kind of mark :func:`draw_vpd` puts on the diagram ``d`` (with
+    its argument ``nullclines``), in the legend's order; the labels are exactly the legend's (a test holds
+    the two together)."""
     items = []
     if _poly_patch(d.low_acceleration) is not None:
-        items.append((f"|a| < {d.threshold:g} g", f"purple shading: |a| &lt; {d.threshold:g} g"))
+        items.append((f"|a| < {d.threshold:g} g", f"purple shading: |a| < {d.threshold:g} g"))
     if _poly_patch(d.out_of_data) is not None:
         items.append(("outside the data range", "hatched: outside the data range"))
     if len(d.paths):
         items.append(("trajectories", "grey: trajectories to t = 30"))
-    if d.nullclines.get("vz"):
-        items.append(("vz nullcline (vz' = 0)", "purple line: the v<sub>z</sub> nullcline"))
+    if "vz" in nullclines and d.nullclines.get("vz"):
+        items.append(("vz nullcline (vz' = 0)", "purple line: the vz nullcline"))
+    if "vx" in nullclines and d.nullclines.get("vx"):
+        items.append(("vx nullcline (vx' = 0)", "purple dashed: the vx nullcline"))
     if any(sm.stable or sm.unstable for sm in d.saddles):
         items.append(("saddle manifolds", "red: saddle manifolds"))
     for o, _, _ in d.orbits:
@@ -227,6 +234,9 @@ def save_figure(fig: Figure, path) -> Path:
     rc = {"svg.fonttype": "none", "pdf.fonttype": 42}
     from matplotlib import rc_context
 
+    from .legends import settle_legends
+
+    settle_legends(fig)  # no legend over the data
     with rc_context(rc):
         fig.savefig(buf, format=fmt, dpi=150 if fmt == "png" else None, bbox_inches="tight")
     return write_atomic(path, buf.getvalue())

@@ -75,10 +75,12 @@ def _plot_png(scenario: Scenario, runs: list[Run], outcome: Outcome) -> bytes:
     a1, a2, a3 = fig.subplots(1, 3)
     for k, r in enumerate(runs):
         lab = r.label or (f"run {chr(97 + k)}" if len(runs) > 1 else "FMU")
-        line, = a1.plot(r.t, np.degrees(r["gamma"]), lw=1.2, label=f"glide angle, {lab}")
-        a1.plot(r.t, np.degrees(r["pitch"]), "--", lw=1, color=line.get_color(), label=f"pitch, {lab}")
-        a2.plot(r.t, r["v"], lw=1.2, color=line.get_color(), label=lab)
-        a3.plot(r["vx"], r["vz"], lw=1.2, color=line.get_color(), label=lab)
+        lw = 1.2 + 1.6 * (len(runs) - 1 - k)  # earlier runs wider, underneath: runs that coincide all show
+        line, = a1.plot(r.t, np.degrees(r["gamma"]), lw=lw, label=f"glide angle, {lab}", zorder=2 + k)
+        a1.plot(r.t, np.degrees(r["pitch"]), "--", lw=max(1.0, lw - 0.2), color=line.get_color(),
+                label=f"pitch, {lab}", zorder=2 + k)
+        a2.plot(r.t, r["v"], lw=lw, color=line.get_color(), label=lab, zorder=2 + k)
+        a3.plot(r["vx"], r["vz"], lw=lw, color=line.get_color(), label=lab, zorder=2 + k)
         a3.plot(r["vx"][0], r["vz"][0], "o", ms=4, color=line.get_color())
     for key in ("gamma_deg", "final_gamma_deg", "end_gamma_deg"):
         if isinstance(outcome.expected.get(key), float):
