@@ -105,3 +105,7 @@ html_theme_options = {
     "footer_end": ["theme-version"],
 }
 html_sidebars = {"index": [], "paper-notes": [], "benchmarks": []}
+# the theme's colour mode to start in: without it every page logs "Got invalid theme mode: . Resetting to
+# auto." in the browser's console (the theme's script reads an empty data-mode); light is what the
+# accessibility tests check (the theme's switcher still offers dark and auto)
+html_context = {"default_mode": "light"}

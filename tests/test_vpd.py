@@ -238,6 +238,10 @@ def test_the_caption_names_exactly_what_the_figure_draws(diagrams, sid, deg):
     assert [label for label, _ in caption_items(d)] == sorted(labels, key=[lab for lab, _ in caption_items(d)].index)
     assert set(labels) == {label for label, _ in caption_items(d)}
     assert ("saddle manifolds" in vpd_caption(d)) == bool(d.saddles)  # no saddle, no word of its manifolds
+    if d.saddles:  # with figure 5(bii)'s inset: its key in the legend and in the caption
+        ax = draw_vpd(Figure().add_subplot(1, 1, 1), d, nullclines=("vz", "vx"), inset=True)
+        assert set(ax.get_legend_handles_labels()[1]) == {lab for lab, _ in caption_items(d, ("vz", "vx"), True)}
+        assert ax.child_axes and ax.child_axes[0].get_legend() is None and "3rd-order" in vpd_caption(d, True)
 
 
 def test_a_diagram_without_a_saddle_has_no_saddle_in_its_caption(diagrams):

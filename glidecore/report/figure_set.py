@@ -97,6 +97,21 @@ def panel_figure(p) -> Figure:
     return f
 
 
+def _same_box(ax, first) -> None:
+    """In a composed figure every panel drawn with equal scales (a VPD) gets the square box of the paper's
+    panels: a grown box (the flying fish at -25 deg, vx to 2) would otherwise be a short, wide strip beside
+    the others. Its scales then differ, and the panel says so."""
+    if ax.get_aspect() != 1.0:
+        return
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    if abs((x1 - x0) - abs(y1 - y0)) <= 1e-9 * max(1.0, abs(x1 - x0)):
+        return
+    ax.set_aspect("auto")
+    ax.set_box_aspect(1.0)
+    ax.text(0.99, 0.01, "vx and vz scales differ", transform=ax.transAxes, ha="right", va="bottom", fontsize=7,
+            color="0.3")
+
+
 def composed_figure(fig, panels=None, title: bool = True) -> Figure:
     """The panels of ``fig`` (all, or ``panels``) on one page in the figure's layout, lettered."""
     panels = fig.panels if panels is None else panels
@@ -107,6 +122,7 @@ def composed_figure(fig, panels=None, title: bool = True) -> Figure:
     axes = f.subplots(rows, cols, squeeze=False).ravel()
     for ax, p in zip(axes, panels):
         p.draw(ax)
+        _same_box(ax, axes[0])
         if p.panel:
             ax.text(-0.12, 1.04, f"({p.panel})", transform=ax.transAxes, fontsize=11, fontweight="bold",
                     va="bottom")

@@ -380,7 +380,7 @@ def species_page(species, files_dir, data_dir=None, scenario_hosts=None, digitis
                 "folds": _with_verdicts(_rows(diag.folds), "fold", rob),
                 "hopf": _with_verdicts(_rows(diag.hopf), "hopf", rob), "edges": _rows(diag.edges),
                 "robustness_warnings": [] if rob is None else rob.warnings,
-                "thumbnail": _thumbnail(sp.id, model, diag, pitches)}
+                **_thumbnail(sp.id, model, diag, pitches)}
 
     bifurcation = stage("bifurcation", bifurcation_part)
     quality = stage("fit", fit_quality, model)
@@ -509,7 +509,7 @@ def _slider(model, diag, pitches) -> dict:
     return sl
 
 
-def _thumbnail(sp_id, model, diag, pitches) -> str:
+def _thumbnail(sp_id, model, diag, pitches) -> dict:
     """A small PNG of the bifurcation diagram for the index card (data URI)."""
     import base64
     import io
@@ -528,4 +528,33 @@ def _thumbnail(sp_id, model, diag, pitches) -> str:
     fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=150)
-    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+    return {"thumbnail": "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii"),
+            "thumbnail_key": thumbnail_key(ax)}
+
+
+#: the key's symbol of a matplotlib marker (the thumbnails' folds and Hopf points)
+_SYMBOLS = {"D": "\u25c6", "*": "\u2605", "o": "\u25cf", "s": "\u25a0", "^": "\u25b2", "v": "\u25bc"}
+
+
+def thumbnail_key(ax) -> list[dict]:
+    """The key of a thumbnail from what its axes hold: one ``{'label', 'colour', 'kind'}`` per legend entry
+    (kind 'line', 'area' or a marker's symbol), then the dashed pitch lines and their arrows if drawn. The
+    index shows the key once above the cards, the union of the thumbnails' keys."""
+    from matplotlib.colors import to_hex
+
+    handles, labels = ax.get_legend_handles_labels()
+    out = []
+    for h, label in zip(handles, labels):
+        if hasattr(h, "get_marker") and h.get_marker() not in (None, "None", "", " "):
+            out.append({"label": label, "colour": to_hex(h.get_color()), "kind": _SYMBOLS.get(h.get_marker(), "\u25cf")})
+        elif hasattr(h, "get_facecolor") and not hasattr(h, "get_xydata"):
+            fc = h.get_facecolor()
+            out.append({"label": label, "colour": to_hex(fc[0] if np.ndim(fc) == 2 else fc), "kind": "area"})
+        else:
+            out.append({"label": label, "colour": to_hex(h.get_color()), "kind": "line"})
+    if any(ln.get_linestyle() == "--" and ln.get_label().startswith("_") for ln in ax.get_lines()):
+        out.append({"label": "pitches of the page's velocity polar diagrams", "colour": "#595959", "kind": "dashed"})
+    if any(ln.get_marker() in ("^", "v") for ln in ax.get_lines()):
+        out.append({"label": "passive direction of the glide angle there", "colour": "#333333",
+                    "kind": "\u25b2\u25bc"})
+    return out

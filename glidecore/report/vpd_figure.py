@@ -37,6 +37,8 @@ from ..errors import OutputError
 EQ_STYLE = {"stable node": ("o", "#1f4e9c"), "stable focus": ("D", "#17becf"),
             "saddle": ("s", "#d62728"), "unstable node": ("o", "#ff7f0e"), "unstable focus": ("D", "#e377c2")}
 PURPLE = "#7b3fa0"
+#: the legend entries of the inset of :func:`draw_vpd` (``inset=True``): the approximations of the manifold
+INSET_LABELS = ("2nd-order approximation (inset)", "3rd-order approximation (inset)")
 MANIFOLD_RED = "#d62728"
 FORMATS = ("svg", "pdf", "png")
 
@@ -145,13 +147,10 @@ def display_name(species: str) -> str:
 def vpd_caption(d, inset: bool = False, nullclines=("vz",)) -> str:
     """The key of the diagram ``d`` as :func:`draw_vpd` draws it, in words (plain text): only what the figure
     holds (no saddle manifolds where there is no saddle, no nullcline where none crosses the box, ...)."""
-    items = [text for _, text in caption_items(d, nullclines)]
-    if inset and d.saddles:
-        items.append("inset: the 2nd- and 3rd-order approximations of the unstable manifold near the saddle")
-    return "; ".join(items) + "."
+    return "; ".join(text for _, text in caption_items(d, nullclines, inset)) + "."
 
 
-def caption_items(d, nullclines=("vz",)) -> list[tuple[str, str]]:
+def caption_items(d, nullclines=("vz",), inset: bool = False) -> list[tuple[str, str]]:
     """(legend label, caption text) of each kind of mark :func:`draw_vpd` puts on the diagram ``d`` (with
     its argument ``nullclines``), in the legend's order; the labels are exactly the legend's (a test holds
     the two together)."""
@@ -180,6 +179,10 @@ def caption_items(d, nullclines=("vz",)) -> list[tuple[str, str]]:
             seen.append(e.type)
     items.extend((kind, f"{dict(o='circle', D='diamond', s='square').get(EQ_STYLE.get(kind, ('o',))[0], 'marker')}: "
                   f"{kind}") for kind in seen)
+    if inset and d.saddles:
+        items.append((INSET_LABELS[0], "inset: the unstable manifold near the saddle (red) with its 2nd-order "
+                                       "(green dashed)"))
+        items.append((INSET_LABELS[1], "and 3rd-order (black dotted) approximations"))
     return items
 
 
@@ -201,7 +204,10 @@ def _approximation_inset(ax, d):
     ins.set_ylim(allz.min(), allz.max())
     ins.set_title("near the saddle", fontsize=7)
     ins.tick_params(labelsize=6)
-    ins.legend(fontsize=6, loc="lower left")
+    # the inset's key goes into the diagram's legend below the axes: inside the small inset every place
+    # would cover its curves
+    ax.plot([], [], "--", color="tab:green", lw=1.1, label=INSET_LABELS[0])
+    ax.plot([], [], ":", color="black", lw=1.3, label=INSET_LABELS[1])
 
 
 def figure_size(box, width: float = 6.2, height: float = 6.0, widest: float = 1.6) -> tuple[float, float]:
