@@ -2,6 +2,7 @@
 
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -297,3 +298,16 @@ def test_each_page_records_the_time_of_its_sections(built_reports):
                                                                                           abs=0.01 * len(sec))
         assert summaries[sid]["seconds"] == sec
         assert "computing time" in (built_reports / f"{sid}.html").read_text()
+
+
+def test_no_caption_runs_two_sentences_together_and_each_vpd_caption_fits_its_diagram(built_reports):
+    """A caption's sentences are apart ("Valid from -10.00 to 60.00 deg.Shaded: ..." was one word), and a VPD's
+    key names saddle manifolds only where the diagram has a saddle."""
+    for sid in REPORT_SPECIES:
+        html = (built_reports / f"{sid}.html").read_text(encoding="utf-8")
+        for cap in re.findall(r"<figcaption>(.*?)</figcaption>", html, re.S):
+            text = re.sub(r"<[^>]+>", "", cap)
+            assert not re.search(r"[a-z)]\.[A-Z]", text), (sid, text[:300])
+        for fig in re.findall(r'<figure id="vpd-\d+">(.*?)</figure>', html, re.S):
+            cap = re.search(r"<figcaption>(.*?)</figcaption>", fig, re.S).group(1)
+            assert ("saddle manifolds" in cap) == ("saddle at glide angle" in cap), (sid, cap[:300])

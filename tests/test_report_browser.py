@@ -16,9 +16,9 @@ from conftest import ARTIFACTS, REPORT_SPECIES
 pytestmark = pytest.mark.slow
 
 
-def open_page(browser, path: Path):
-    """Open ``path``; returns (page, console errors, requests that left file://)."""
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
+def open_page(browser, path: Path, width: int = 1280):
+    """Open ``path`` in a window ``width`` px wide; returns (page, console errors, requests that left file://)."""
+    page = browser.new_page(viewport={"width": width, "height": 900})
     errors, outside = [], []
     page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
     page.on("pageerror", lambda e: errors.append(str(e)))
@@ -128,3 +128,44 @@ def test_screenshot_of_a_report_is_saved(browser, built_reports):
         assert shot.stat().st_size > 10_000
     finally:
         page.close()
+
+
+#: the viewport widths the pages must fit without a horizontal scroll bar (a laptop's window, a desktop's)
+WIDTHS = (1000, 1400)
+
+
+def overflow(page) -> dict:
+    """How far the page is wider than its window (px; 0 when it fits), and the widest elements beyond it."""
+    return page.evaluate("""() => {
+        const w = document.documentElement.clientWidth, over = document.documentElement.scrollWidth - w;
+        const wide = [...document.querySelectorAll('body *')].filter(e => e.getBoundingClientRect().right > w + 1)
+            .slice(0, 5).map(e => e.tagName.toLowerCase() + (e.id ? '#' + e.id : '') + ' ' + Math.round(e.getBoundingClientRect().right));
+        return {over: over, wide: wide};
+    }""")
+
+
+@pytest.mark.parametrize("width", WIDTHS)
+@pytest.mark.parametrize("sid", REPORT_SPECIES + ("index",))
+def test_no_page_is_wider_than_the_window(browser, built_reports, sid, width):
+    page, errors, _ = open_page(browser, built_reports / f"{sid}.html", width)
+    try:
+        for d in page.query_selector_all("details"):  # the pitch histories' figures too
+            d.evaluate("e => e.open = true")
+        o = overflow(page)
+        assert o["over"] <= 0, (sid, width, o)
+        assert errors == []
+    finally:
+        page.close()
+
+
+def test_the_index_explains_its_thumbnails(browser, built_reports):
+    page, _, _ = open_page(browser, built_reports / "index.html")
+    try:
+        key = page.inner_text("#thumbnail-key")
+        n_thumbs = page.eval_on_selector_all(".card img", "els => els.length")
+    finally:
+        page.close()
+    assert n_thumbs >= len(REPORT_SPECIES) - 1  # the trials sit under the kinematic squirrel's card
+    # the key names the colours, markers and shading the thumbnails draw (the squirrel's branch has them all)
+    for label in ("stable node", "stable focus", "saddle", "fold", "no data at these angles of attack"):
+        assert label in key, (label, key)

@@ -54,7 +54,7 @@ def embed(fig: Figure, name: str, max_svg: int = MAX_SVG) -> dict:
     if len(svg) <= max_svg:
         svg = _prefix_ids(svg[svg.index("<svg"):], re.sub(r"[^A-Za-z0-9_-]", "-", name))
         w = re.search(r'width="([\d.]+)pt"', svg)
-        style = f' style="max-width:{float(w.group(1)) * 4 / 3:.0f}px"' if w else ""
+        style = f' style="max-width:min(100%, {float(w.group(1)) * 4 / 3:.0f}px)"' if w else ""
         svg = svg.replace("<svg", f'<svg role="img" aria-label="{name}" class="fig"{style}', 1)
         svg = re.sub(r'(<svg[^>]*?) width="[\d.]+pt" height="[\d.]+pt"', r"\1", svg, count=1)
         return {"kind": "svg", "html": svg, "bytes": len(svg)}
@@ -63,7 +63,7 @@ def embed(fig: Figure, name: str, max_svg: int = MAX_SVG) -> dict:
     data = png.getvalue()
     w = int(fig.get_figwidth() * 100)
     uri = "data:image/png;base64," + base64.b64encode(data).decode("ascii")
-    return {"kind": "png", "html": f'<img class="fig" src="{uri}" alt="{name}" style="max-width:{w}px">',
+    return {"kind": "png", "html": f'<img class="fig" src="{uri}" alt="{name}" style="max-width:min(100%, {w}px)">',
             "bytes": len(uri)}
 
 
@@ -91,7 +91,7 @@ def link(fig: Figure, files_dir, page_id: str, name: str, alt: str) -> dict:
     rel = f"{page_id}/{name}.svg"
     w = int(fig.get_figwidth() * 100)
     return {"kind": "file", "file": rel, "bytes": len(svg),
-            "html": f'<img class="fig" src="{_escape(rel)}" alt="{_escape(alt)}" style="max-width:{w}px">'}
+            "html": f'<img class="fig" src="{_escape(rel)}" alt="{_escape(alt)}" style="max-width:min(100%, {w}px)">'}
 
 
 def _prefix_ids(svg: str, prefix: str) -> str:
