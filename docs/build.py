@@ -65,14 +65,19 @@ def stop_gallery_workers() -> None:
     skips joblib's own shutdown, and the idle workers would outlive the build for minutes.
 
     The workers are asked to stop and exit on their own (``kill_workers=False``), so that each releases
-    what it holds (the semaphores of the process pools the gallery's scripts used, joblib's memory-mapping
-    folder): killed, they left the resource trackers to warn of "leaked" objects at the end of the build."""
+    what it holds (the semaphores of the process pools the gallery's scripts used), and joblib's
+    memory-mapping folder of this process is deleted (``terminate``; its own atexit hook would not run after
+    ``os._exit``): otherwise the resource trackers warn of "leaked" objects at the end of the build."""
     try:
         from joblib.externals.loky import reusable_executor
     except ImportError:
         return
     executor = getattr(reusable_executor, "_executor", None)  # the running one, if the gallery started it
-    if executor is not None:
+    if executor is None:
+        return
+    if hasattr(executor, "terminate"):  # joblib's MemmappingExecutor: also deletes its memory-mapping folder
+        executor.terminate(kill_workers=False)
+    else:
         executor.shutdown(wait=True, kill_workers=False)
 
 

@@ -52,7 +52,9 @@ def test_an_api_page_title_is_not_cut_off_by_the_sidebar(browser, width):
             const hr = h.getBoundingClientRect(), range = document.createRange();
             range.selectNodeContents(h);
             const text = range.getBoundingClientRect();
-            const visible = s && getComputedStyle(s).display !== 'none' && s.getBoundingClientRect().width > 0;
+            // below 1200 px the theme makes the sidebar a hidden drawer (visibility: hidden)
+            const visible = s && getComputedStyle(s).display !== 'none' && getComputedStyle(s).visibility !== 'hidden'
+                && s.getBoundingClientRect().width > 0;
             return {text_right: text.right, h_right: hr.right, clipped: h.scrollWidth > h.clientWidth + 1,
                     sidebar_left: visible ? s.getBoundingClientRect().left : null};
         }""")

@@ -68,7 +68,9 @@ def figure_scraper(block, block_vars, gallery_conf, **kwargs):
         titles.append(sup.get_text() if sup is not None and sup.get_text() else "")
     if not paths:
         return ""
-    return figure_rst(paths, gallery_conf["src_dir"], ", ".join(t for t in titles if t))
+    # one image each, at the page's width (sphinx-gallery puts several of one block side by side, at half
+    # the width, where a figure of glide's is too small to read)
+    return "".join(figure_rst([p], gallery_conf["src_dir"], t) for p, t in zip(paths, titles))
 
 
 # --- cross-references to private module paths ---------------------------------------------------------------

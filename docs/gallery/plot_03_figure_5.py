@@ -15,7 +15,7 @@ from glidecore.report.paper_figures import BUILDERS
 
 fig5 = BUILDERS["5"]()
 for panel in fig5.panels:  # each caption wrapped, so that it reads without scrolling
-    print(textwrap.fill(f"({panel.panel}) {panel.caption}", width=88, subsequent_indent="    "))
+    print(textwrap.fill(f"({panel.panel}) {panel.caption}", width=70, subsequent_indent="    "))
 
 # %%
 # One figure per glider, its two pitches side by side (the whole 3 x 4 composite, ``glide figures --only 5``,
