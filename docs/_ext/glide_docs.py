@@ -61,7 +61,7 @@ def figure_scraper(block, block_vars, gallery_conf, **kwargs):
 
     for fig, path in zip(new, block_vars["image_path_iterator"]):
         settle_legends(fig)  # no legend over the data, as in every figure glide writes
-        fig.savefig(path, dpi=kwargs.get("dpi", 80))
+        fig.savefig(path, dpi=kwargs.get("dpi", 80), bbox_inches="tight")  # legends below the axes kept
         _SCRAPED.add(fig)
         paths.append(path)
         sup = getattr(fig, "_suptitle", None)
