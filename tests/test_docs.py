@@ -444,3 +444,26 @@ def test_load_species_file_docstring_states_the_fit_it_makes(tmp_path):
     doc = re.sub(r"\s+", " ", load_species_file.__doc__)
     assert f"degree {sp.recipe.degree}" in doc and f"smoothing ``{sp.recipe.smoothing!r}``" in doc
     assert "1e-4" not in doc
+
+
+def test_the_docs_build_ends_its_gallery_workers_without_leaving_a_memmapping_folder():
+    """docs/build.py's stop_gallery_workers: the workers stop on their own and joblib's memory-mapping folder is
+    deleted, so no resource tracker warns of a "leaked" folder or semaphore after the build's os._exit."""
+    joblib = pytest.importorskip("joblib", reason="the docs extra is not installed (pip install '.[docs]')")
+    sys.path.insert(0, str(DOCS))
+    try:
+        import build as docs_build
+    finally:
+        sys.path.remove(str(DOCS))
+    from joblib.externals.loky import reusable_executor
+
+    big = np.ones(300_000)  # over joblib's 1 MB: sent through a memory-mapped file in a temporary folder
+    sums = joblib.Parallel(n_jobs=2, backend="loky")(joblib.delayed(np.sum)(big) for _ in range(3))
+    assert sums == [300_000.0] * 3
+    ex = reusable_executor._executor
+    folders = list(ex._temp_folder_manager._cached_temp_folders.values())
+    assert folders and all(Path(f).is_dir() for f in folders)
+    processes = list(ex._processes.values())
+    docs_build.stop_gallery_workers()
+    assert not any(Path(f).exists() for f in folders)  # deleted, not left to the tracker
+    assert all(p.exitcode == 0 for p in processes)  # each worker exited on its own (not killed: -15)
