@@ -143,3 +143,40 @@ def test_the_bifurcation_insets_hide_no_part_of_the_main_branch(sid):
         under = (pts[:, 0] >= b.x0) & (pts[:, 0] <= b.x1) & (pts[:, 1] >= b.y0) & (pts[:, 1] <= b.y1)
         assert not under.any(), (ins.get_title(), int(under.sum()))
         assert not b.overlaps(ax.get_legend().get_window_extent(r)), ins.get_title()
+
+
+def test_a_scenario_plot_shows_coinciding_runs_and_its_legends_hide_no_curve(monkeypatch):
+    """The kinematic squirrel's unstable_orbit scenario: two runs that nearly coincide (the later one had hidden
+    the earlier) and legends that sat on the curves."""
+    from types import SimpleNamespace
+
+    import glidecore.io.output as output
+    from glidecore.scenarios.checks import Outcome
+    from glidecore.scenarios.hosts import Run
+    from glidecore.scenarios.run import _plot_png
+
+    t = np.linspace(0, 30, 600)
+    runs = []
+    for k, label in enumerate(("inside the orbit", "outside the orbit")):
+        g = np.radians(20 + 5 * np.sin(t) * np.exp(0.01 * t) + 1e-3 * k)
+        data = {"gamma": g, "pitch": np.zeros_like(t), "v": 0.8 + 0.1 * np.cos(t), "vx": 0.8 * np.cos(g),
+                "vz": -0.8 * np.sin(g)}
+        runs.append(Run("fmpy", t, data, "stop time", label=label))
+    scenario = SimpleNamespace(units="rescaled", name="unstable_orbit")
+    outcome = Outcome(True, {"gamma_deg": 20.0}, {"gamma_deg": 20.1}, {"gamma_deg": 0.5})
+    seen = []
+    real = output.figure_png
+
+    def capture(fig, *a, **kw):
+        data = real(fig, *a, **kw)  # the legends are settled inside, as for every figure glide writes
+        seen.append(fig)
+        return data
+
+    monkeypatch.setattr(output, "figure_png", capture)
+    assert _plot_png(scenario, runs, outcome)[:8] == b"\x89PNG\r\n\x1a\n"
+    (fig,) = seen
+    assert legends_clear(fig) == []
+    for ax in fig.get_axes():  # the first run is drawn wider, beneath the second: both show where they coincide
+        widths = [ln.get_linewidth() for ln in ax.get_lines() if ln.get_label() in ("inside the orbit", "outside the orbit")]
+        if widths:
+            assert widths[0] > widths[1]
