@@ -311,3 +311,12 @@ def test_no_caption_runs_two_sentences_together_and_each_vpd_caption_fits_its_di
         for fig in re.findall(r'<figure id="vpd-\d+">(.*?)</figure>', html, re.S):
             cap = re.search(r"<figcaption>(.*?)</figcaption>", fig, re.S).group(1)
             assert ("saddle manifolds" in cap) == ("saddle at glide angle" in cap), (sid, cap[:300])
+
+
+def test_the_bifurcation_caption_names_only_the_marks_the_diagram_has(built_reports):
+    for sid in REPORT_SPECIES:
+        p = page_data(built_reports, sid)
+        html = (built_reports / f"{sid}.html").read_text(encoding="utf-8")
+        cap = re.search(r'<h2 id="bifurcation">.*?<figcaption>(.*?)</figcaption>', html, re.S).group(1)
+        assert ("diamonds: folds" in cap) == bool(p["bifurcation"]["folds"]), sid
+        assert ("stars: Hopf points" in cap) == bool(p["bifurcation"]["hopf"]), sid
