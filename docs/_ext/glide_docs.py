@@ -57,15 +57,20 @@ def figure_scraper(block, block_vars, gallery_conf, **kwargs):
             if fig not in _SCRAPED and fig not in new:
                 new.append(fig)
     paths, titles = [], []
+    from glidecore.report.legends import settle_legends
+
     for fig, path in zip(new, block_vars["image_path_iterator"]):
-        fig.savefig(path, dpi=kwargs.get("dpi", 80))
+        settle_legends(fig)  # no legend over the data, as in every figure glide writes
+        fig.savefig(path, dpi=kwargs.get("dpi", 80), bbox_inches="tight")  # legends below the axes kept
         _SCRAPED.add(fig)
         paths.append(path)
         sup = getattr(fig, "_suptitle", None)
         titles.append(sup.get_text() if sup is not None and sup.get_text() else "")
     if not paths:
         return ""
-    return figure_rst(paths, gallery_conf["src_dir"], ", ".join(t for t in titles if t))
+    # one image each, at the page's width (sphinx-gallery puts several of one block side by side, at half
+    # the width, where a figure of glide's is too small to read)
+    return "".join(figure_rst([p], gallery_conf["src_dir"], t) for p, t in zip(paths, titles))
 
 
 # --- cross-references to private module paths ---------------------------------------------------------------

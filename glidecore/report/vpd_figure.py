@@ -37,6 +37,8 @@ from ..errors import OutputError
 EQ_STYLE = {"stable node": ("o", "#1f4e9c"), "stable focus": ("D", "#17becf"),
             "saddle": ("s", "#d62728"), "unstable node": ("o", "#ff7f0e"), "unstable focus": ("D", "#e377c2")}
 PURPLE = "#7b3fa0"
+#: the legend entries of the inset of :func:`draw_vpd` (``inset=True``): the approximations of the manifold
+INSET_LABELS = ("2nd-order approximation (inset)", "3rd-order approximation (inset)")
 MANIFOLD_RED = "#d62728"
 FORMATS = ("svg", "pdf", "png")
 
@@ -123,12 +125,65 @@ def draw_vpd(ax, d, nullclines=("vz",), legend: bool = True, title: str | None =
     ax.set_aspect("equal")
     ax.set_xlabel("horizontal velocity $\\hat v_x$ (rescaled)")
     ax.set_ylabel("vertical velocity $\\hat v_z$ (rescaled)")
-    ax.set_title(title if title is not None else f"{d.species}, pitch {np.degrees(d.pitch):g} deg", fontsize=10)
+    ax.set_title(title if title is not None else f"{display_name(d.species)}, pitch {np.degrees(d.pitch):g} deg",
+                 fontsize=10)
     if inset and d.saddles:
         _approximation_inset(ax, d)
     if legend:
-        ax.legend(fontsize=7, loc="upper right" if inset else "lower left", framealpha=0.85)
+        # below the axes: a diagram's trajectories fill its box, so no place inside is free of data
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3, frameon=False)
     return ax
+
+
+def display_name(species: str) -> str:
+    """The species' display name ("Flying snake (airfoil)") for a registered id ("snake"); anything else
+    (a name already, a user's file) as it is."""
+    from ..species.registry import REGISTRY
+
+    sp = REGISTRY.get(species) if isinstance(species, str) else None
+    return sp.name if sp is not None and sp.name else str(species)
+
+
+def vpd_caption(d, inset: bool = False, nullclines=("vz",)) -> str:
+    """The key of the diagram ``d`` as :func:`draw_vpd` draws it, in words (plain text): only what the figure
+    holds (no saddle manifolds where there is no saddle, no nullcline where none crosses the box, ...)."""
+    return "; ".join(text for _, text in caption_items(d, nullclines, inset)) + "."
+
+
+def caption_items(d, nullclines=("vz",), inset: bool = False) -> list[tuple[str, str]]:
+    """(legend label, caption text) of each kind of mark :func:`draw_vpd` puts on the diagram ``d`` (with
+    its argument ``nullclines``), in the legend's order; the labels are exactly the legend's (a test holds
+    the two together)."""
+    items = []
+    if _poly_patch(d.low_acceleration) is not None:
+        items.append((f"|a| < {d.threshold:g} g", f"purple shading: |a| < {d.threshold:g} g"))
+    if _poly_patch(d.out_of_data) is not None:
+        items.append(("outside the data range", "hatched: outside the data range"))
+    if len(d.paths):
+        items.append(("trajectories", "grey: trajectories to t = 30"))
+    if "vz" in nullclines and d.nullclines.get("vz"):
+        items.append(("vz nullcline (vz' = 0)", "purple line: the vz nullcline"))
+    if "vx" in nullclines and d.nullclines.get("vx"):
+        items.append(("vx nullcline (vx' = 0)", "purple dashed: the vx nullcline"))
+    if any(sm.stable or sm.unstable for sm in d.saddles):
+        items.append(("saddle manifolds", "red: saddle manifolds"))
+    for o, _, _ in d.orbits:
+        kind = "stable" if o.stable else "unstable"
+        items.append((f"{kind} periodic orbit (T = {o.period:.2f})", f"black: the {kind} periodic orbit"))
+    if d.trial is not None:
+        items.append((f"trial {d.trial.number} (measured)", f"blue: trial {d.trial.number} as filmed"))
+        items.append((f"every {0.08:g} s", "blue dots every 0.08 s"))
+    seen = []
+    for e in d.equilibria:
+        if d.contains(e.vx, e.vz) and e.type not in seen:
+            seen.append(e.type)
+    items.extend((kind, f"{dict(o='circle', D='diamond', s='square').get(EQ_STYLE.get(kind, ('o',))[0], 'marker')}: "
+                  f"{kind}") for kind in seen)
+    if inset and d.saddles:
+        items.append((INSET_LABELS[0], "inset: the unstable manifold near the saddle (red) with its 2nd-order "
+                                       "(green dashed)"))
+        items.append((INSET_LABELS[1], "and 3rd-order (black dotted) approximations"))
+    return items
 
 
 def _approximation_inset(ax, d):
@@ -149,7 +204,10 @@ def _approximation_inset(ax, d):
     ins.set_ylim(allz.min(), allz.max())
     ins.set_title("near the saddle", fontsize=7)
     ins.tick_params(labelsize=6)
-    ins.legend(fontsize=6, loc="lower left")
+    # the inset's key goes into the diagram's legend below the axes: inside the small inset every place
+    # would cover its curves
+    ax.plot([], [], "--", color="tab:green", lw=1.1, label=INSET_LABELS[0])
+    ax.plot([], [], ":", color="black", lw=1.3, label=INSET_LABELS[1])
 
 
 def figure_size(box, width: float = 6.2, height: float = 6.0, widest: float = 1.6) -> tuple[float, float]:
@@ -182,6 +240,9 @@ def save_figure(fig: Figure, path) -> Path:
     rc = {"svg.fonttype": "none", "pdf.fonttype": 42}
     from matplotlib import rc_context
 
+    from .legends import settle_legends
+
+    settle_legends(fig)  # no legend over the data
     with rc_context(rc):
         fig.savefig(buf, format=fmt, dpi=150 if fmt == "png" else None, bbox_inches="tight")
     return write_atomic(path, buf.getvalue())
