@@ -46,8 +46,9 @@ class Recipe:
 
     Attributes
     ----------
-    kind : {'xy', 'table', 'mat'}
+    kind : {'xy', 'table', 'mat', 'polar'}
         'xy': two header-less CSVs ``files = (lift, drag)`` of alpha_deg, value.
+        'polar': a solver's polar (XFOIL, XFLR5, a solver CSV: :mod:`glidecore.io.polars`).
         'table': one CSV with a header; columns found by name (alpha_deg/aoa,
         cl/ca*, cd/cw*: German cw is drag, ca is lift).
         'mat': a MATLAB file with ``alpha`` (radians), ``C_lift``, ``C_drag``.
@@ -68,6 +69,12 @@ class Recipe:
         degree-1 interpolating spline, as in the paper's scripts: where a grid
         angle lies a fraction of a degree past the digitised points, the end
         segment is extended linearly; see :func:`resample_linear`).
+    wing : (float, float) or None
+        (aspect ratio, Oswald factor e): the points are a section's and the curves fitted are the finite
+        wing's, by lifting-line theory (:mod:`glidecore.aero.wing`), before the cuts and the resampling
+        (whose angles are the wing's).
+    reynolds : float or None
+        For a 'polar' file holding several Reynolds numbers (a solver CSV): the one to read.
     """
 
     kind: str
@@ -77,10 +84,16 @@ class Recipe:
     range_deg: tuple | None = None
     keep_deg: tuple | None = None
     resample_deg: tuple | None = None
+    wing: tuple | None = None
+    reynolds: float | None = None
 
     def __post_init__(self):
-        if self.kind not in ("xy", "table", "mat"):
-            raise ParameterError(f"recipe kind must be 'xy', 'table' or 'mat', got {self.kind!r}")
+        if self.kind not in ("xy", "table", "mat", "polar"):
+            raise ParameterError(f"recipe kind must be 'xy', 'table', 'mat' or 'polar', got {self.kind!r}")
+        if self.wing is not None:
+            from .wing import FiniteWing
+
+            FiniteWing(*self.wing)
         if not (isinstance(self.degree, (int, np.integer)) and 1 <= self.degree <= 5):
             raise ParameterError(f"spline degree must be an integer from 1 to 5, got {self.degree!r}")
         if isinstance(self.smoothing, str):
@@ -99,8 +112,8 @@ class Recipe:
                 raise ParameterError(f"resample_deg must be increasing finite angles, got {self.resample_deg!r}")
 
     def describe(self) -> dict:
-        """Plain-data description of the recipe (for JSON and reports)."""
-        return {
+        """Plain-data description of the recipe (for JSON and reports); ``wing`` and ``reynolds`` only when set."""
+        out = {
             "kind": self.kind,
             "files": list(self.files),
             "degree": int(self.degree),
@@ -109,6 +122,13 @@ class Recipe:
             "keep_deg": list(self.keep_deg) if self.keep_deg else None,
             "resample_deg": list(self.resample_deg) if self.resample_deg else None,
         }
+        if self.wing is not None:
+            from .wing import FiniteWing
+
+            out["wing"] = FiniteWing(*self.wing).describe()
+        if self.reynolds is not None:
+            out["reynolds"] = float(self.reynolds)
+        return out
 
 
 @dataclass
@@ -139,10 +159,27 @@ def read_raw(recipe: Recipe, data_dir: Path | None) -> RawCurves:
     if recipe.kind == "table":
         t = read_table_csv(paths[0], {"alpha_deg": ALPHA_NAMES, "cl": LIFT_NAMES, "cd": DRAG_NAMES})
         return RawCurves(t["alpha_deg"], t["cl"], t["alpha_deg"], t["cd"], paths)
+    if recipe.kind == "polar":
+        from ..io.polars import polar_member
+
+        pol = polar_member(paths[0], recipe.reynolds)
+        return RawCurves(pol.alpha_deg, pol.cl, pol.alpha_deg, pol.cd, paths)
     m = read_mat(paths[0], ("alpha", "C_lift", "C_drag"))
     a = np.rad2deg(m["alpha"])
     check_angles(paths[0], a)
     return RawCurves(a, m["C_lift"], a, m["C_drag"], paths)
+
+
+def wing_curves(recipe: Recipe, raw: RawCurves) -> tuple[RawCurves, dict]:
+    """The finite wing's points from a section's (``recipe.wing``; :meth:`glidecore.aero.wing.FiniteWing.transform`)
+    and what is valid; lift and drag must be given at the same angles."""
+    from .wing import FiniteWing
+
+    if raw.lift_alpha_deg.shape != raw.drag_alpha_deg.shape or np.any(raw.lift_alpha_deg != raw.drag_alpha_deg):
+        raise DataFileError(raw.paths[-1], "[wing] needs the lift and the drag at the same angles (a table, .mat or "
+                                           "polar file): the induced drag of each point needs its lift")
+    a, cl, cd, info = FiniteWing(*recipe.wing).transform(raw.lift_alpha_deg, raw.lift, raw.drag, raw.paths[0])
+    return RawCurves(a, cl, a, cd, raw.paths), info
 
 
 def resample_linear(grid, alpha, values) -> np.ndarray:
@@ -255,6 +292,8 @@ def model_from_raw(recipe: Recipe, raw: RawCurves, name: str = "") -> SplineCoef
     """Cut, resample and fit measured points (e.g. perturbed ones, :mod:`glidecore.analysis.uncertainty`)."""
     lp = raw.paths[0]
     dp = raw.paths[-1]
+    if recipe.wing is not None:
+        raw = wing_curves(recipe, raw)[0]
     la, ly = prepare_points(recipe, raw.lift_alpha_deg, raw.lift, lp)
     da, dy = prepare_points(recipe, raw.drag_alpha_deg, raw.drag, dp)
     lift = fit_spline(la, ly, recipe.degree, recipe.smoothing, lp)

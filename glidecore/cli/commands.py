@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ParameterError
-from .common import data_argument, dump, force_argument, model_of, pitch_rad, write_csv
+from .common import curve_notes, data_argument, dump, force_argument, model_of, pitch_rad, write_csv
 
 
 def cmd_species(args) -> int:
@@ -55,6 +55,9 @@ def cmd_coefficients(args) -> int:
     if args.json:
         out = {"species": sp.id, "alpha_range_deg": summary["alpha_range_deg"], "fit": table,
                "fit_quality": None if quality is None else quality.as_dict()}
+        for key in ("metadata", "polar", "curves"):  # a solver polar, a finite wing: which curves, what conditions
+            if key in summary:
+                out[key] = summary[key]
         if summary["kind"] == "spline":
             out["recipe"] = summary["recipe"]
             out["data"] = {
@@ -70,6 +73,8 @@ def cmd_coefficients(args) -> int:
             if isinstance(r["smoothing"], str) else f"{r['smoothing']:g}"
         print(f"spline degree {r['degree']}, s = {rule}, valid alpha "
               "{:.4g} .. {:.4g} deg".format(*summary["alpha_range_deg"]))
+    for line in curve_notes(sp, args.data)[1]:
+        print(line)
     if quality is not None:
         for line in quality.lines():
             print(line)

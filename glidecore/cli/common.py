@@ -97,6 +97,38 @@ def whole(value: int, flag: str, least: int = 1) -> int:
     return value
 
 
+def curve_notes(sp, data_dir=None) -> tuple[dict | None, list[str]]:
+    """(the species' :meth:`~glidecore.species.Species.curves` or None, the lines that say which curves are
+    analysed and where a solver left gaps) for a solver polar or a finite wing; (None, []) otherwise."""
+    summary_needed = sp.recipe is not None and (sp.recipe.kind == "polar" or sp.recipe.wing)
+    if not summary_needed:
+        return None, []
+    curves = sp.curves(data_dir)
+    lines = []
+    pol = sp.solver_polar(data_dir)
+    if pol is not None:
+        m = pol.metadata()
+        cond = ", ".join(f"{k} {v:g}" for k, v in (("Re", m["reynolds"]), ("Mach", m["mach"]), ("Ncrit", m["ncrit"]))
+                         if v is not None)
+        what = f"{m['tool']}{' ' + m['version'] if m['version'] else ''}"
+        lines.append(f"curves: {curves['analysed']} from {m['file']} ({what} polar of {m['airfoil']}"
+                     f"{', ' + cond if cond else ''}; data kind computed)"
+                     + ("" if m["polar_type"] in (None, 1) else f"; the header's Re is {m['reynolds_meaning']}"))
+    else:
+        lines.append(f"curves: {curves['analysed']}")
+    lines += [f"note: {n}" for n in curves["notes"]]
+    return curves, lines
+
+
+def gap_at(curves, alpha_deg: float):
+    """The [lo, hi] (degrees of the curves analysed) of the solver gap ``alpha_deg`` lies in, or None."""
+    for g in (curves or {}).get("gaps", []):
+        lo, hi = g["model_deg"]
+        if lo < alpha_deg < hi:
+            return [lo, hi]
+    return None
+
+
 def model_of(args):
     """(Species, coefficient model) of ``args.species`` in ``args.data``."""
     from ..species import get_species

@@ -8,7 +8,7 @@ as [re, im] pairs in 1/(rescaled time). The JSON is each result's own
 
 from __future__ import annotations
 
-from .common import UNITS, data_argument, dump, force_argument, model_of, pitch_rad, whole
+from .common import UNITS, curve_notes, data_argument, dump, force_argument, gap_at, model_of, pitch_rad, whole
 
 
 def _eigen_text(ev) -> str:
@@ -20,6 +20,10 @@ def cmd_equilibria(args) -> int:
 
     sp, c = model_of(args)
     eqs = [e.as_dict() for e in equilibria(c, pitch_rad(args.pitch))]
+    curves, notes = curve_notes(sp, args.data)
+    if curves is not None and curves["gaps"]:  # a solver polar with non-converged angles: say which glide is there
+        for e in eqs:
+            e["solver_gap_deg"] = gap_at(curves, e["alpha_deg"])
     scales = sp.physical_defaults(args.data).scales() if args.physical else None
     if scales is not None:  # speeds in m/s, eigenvalues in 1/s (time scale of SI section 2)
         for e in eqs:
@@ -35,7 +39,11 @@ def cmd_equilibria(args) -> int:
     print(f"{'gamma_deg':>10} {'alpha_deg':>10} {'v':>9} {'tau':>9} {'Delta':>9}  {'type':<14} eigenvalues")
     for e in eqs:
         print(f"{e['gamma_deg']:10.4f} {e['alpha_deg']:10.4f} {e[speed]:9.5g} {e['tau']:9.4f} {e['delta']:9.4f}  "
-              f"{e['type']:<14} {_eigen_text(e[ev])}")
+              f"{e['type']:<14} {_eigen_text(e[ev])}"
+              + ("  [in a solver gap: {:.2f}-{:.2f} deg]".format(*e["solver_gap_deg"]) if e.get("solver_gap_deg")
+                 else ""))
+    for line in notes:
+        print(line)
     print(f"v in {unit}; eigenvalues in {evu}. tau = CL'/CD + 3 and Delta = (CL/CD)' + (CL/CD)^2 + 1 are the "
           "paper's normalised trace and determinant (eq 2.11-2.12): lambda = CD / (2 (CL^2+CD^2)^(1/4)) "
           "(-tau +- sqrt(tau^2 - 8 Delta)) (eq 2.10).")

@@ -14,6 +14,8 @@ or the top level of a user's ``.toml`` file) has these keys::
     lift = "cl.csv"             #   two header-less CSVs alpha_deg,value: lift = ... and drag = ...
     drag = "cd.csv"
     mat = "coeffs.mat"          #   MATLAB file with alpha (rad), C_lift, C_drag
+    polar = "naca0012.pol"      #   a solver's polar (XFOIL, XFLR5, a solver CSV), or a folder of polars
+    reynolds = 2e5              #     with polar: the member of a family (a folder, a CSV of several Re)
     constant = [0.54, 0.29]     #   constant CL, CD
     [fit]                       # optional (spline recipe; defaults degree 3, smoothing "auto", the data's span)
     degree = 3
@@ -21,6 +23,9 @@ or the top level of a user's ``.toml`` file) has these keys::
     range_deg = [-10, 60]
     keep_deg = [-12, 61]
     resample_deg = [-10, 0, 10, 20, 30, 40, 50, 60]
+    [wing]                      # optional: the curves are a section's; analyse the finite wing's
+    aspect_ratio = 6.0          #   (lifting-line theory, glidecore.aero.wing; pre-stall, held past stall)
+    oswald = 0.9                #   span efficiency e in (0, 1], default 1
     [uncertainty]               # optional: the digitisation error of the points (glide uncertainty, reports)
     digitisation_error = 0.02   #   a fraction of each point's magnitude, or
                                 #   digitisation_error_absolute = [0.01, 0.002] (CL, CD)
@@ -53,9 +58,10 @@ from ..scaling import RHO_AIR, Scales
 from .species import DATA_KINDS, PhysicalDefaults, Species, TableRow
 
 _TOP_KEYS = {"id", "name", "latin", "source", "kind", "note", "data", "fit", "physical", "trial_species",
-             "uncertainty"}
+             "uncertainty", "wing"}
+_WING_KEYS = {"aspect_ratio", "oswald"}
 _UNCERTAINTY_KEYS = {"digitisation_error", "digitisation_error_absolute"}
-_DATA_KEYS = {"table", "lift", "drag", "mat", "constant", "kinematics"}
+_DATA_KEYS = {"table", "lift", "drag", "mat", "constant", "kinematics", "polar", "reynolds"}
 _FIT_KEYS = {"degree", "smoothing", "range_deg", "keep_deg", "resample_deg"}
 _PHYSICAL_KEYS = {"chord_cm", "epsilon", "mass_g", "area_cm2", "wing_loading", "rho", "epsilon_table"}
 
@@ -104,8 +110,26 @@ def _smoothing(where, value):
     return _number(where, "[fit] smoothing", value)
 
 
-def _recipe(where, data: dict, fit: dict, default_smoothing="auto") -> Recipe:
-    if "table" in data:
+def _wing(where, t) -> tuple | None:
+    if t is None:
+        return None
+    w = _check_keys(where, "[wing]", t, _WING_KEYS)
+    if "aspect_ratio" not in w:
+        raise DataFileError(where, "[wing] needs aspect_ratio (span^2 / area), and optionally oswald (e, default 1)")
+    ar = _number(where, "[wing] aspect_ratio", w["aspect_ratio"], positive=True)
+    e = _number(where, "[wing] oswald", w.get("oswald", 1.0), positive=True)
+    if e > 1:
+        raise DataFileError(where, f"[wing] oswald is the span efficiency e, in (0, 1]; got {e!r}")
+    return (ar, e)
+
+
+def _recipe(where, data: dict, fit: dict, default_smoothing="auto", wing=None) -> Recipe:
+    reynolds = None
+    if "polar" in data:
+        kind, files = "polar", (_text(where, "[data] polar", data["polar"]),)
+        if "reynolds" in data:
+            reynolds = _number(where, "[data] reynolds", data["reynolds"], positive=True)
+    elif "table" in data:
         kind, files = "table", (_text(where, "[data] table", data["table"]),)
     elif "mat" in data:
         kind, files = "mat", (_text(where, "[data] mat", data["mat"]),)
@@ -119,7 +143,7 @@ def _recipe(where, data: dict, fit: dict, default_smoothing="auto") -> Recipe:
                       range_deg=_angles(where, "[fit] range_deg", fit["range_deg"]) if "range_deg" in fit else None,
                       keep_deg=_angles(where, "[fit] keep_deg", fit["keep_deg"]) if "keep_deg" in fit else None,
                       resample_deg=(_angles(where, "[fit] resample_deg", fit["resample_deg"])
-                                    if "resample_deg" in fit else None))
+                                    if "resample_deg" in fit else None), wing=wing, reynolds=reynolds)
     except ParameterError as exc:
         raise DataFileError(where, f"[fit]: {exc}") from None
 
@@ -166,14 +190,18 @@ def species_from_table(t: dict, where, base_dir: Path | None, default_id: str | 
     """
     _check_keys(where, "the species table", t, _TOP_KEYS)
     data = _check_keys(where, "[data]", t.get("data", {}), _DATA_KEYS)
-    given = [k for k in ("table", "mat", "constant", "kinematics") if k in data]
+    given = [k for k in ("table", "mat", "constant", "kinematics", "polar") if k in data]
+    if "reynolds" in data and "polar" not in data:
+        raise DataFileError(where, "[data] reynolds chooses a member of a polar family: it goes with 'polar = FILE "
+                                   "or FOLDER'")
     if ("lift" in data) != ("drag" in data):
         raise DataFileError(where, "[data] needs both 'lift = FILE' and 'drag = FILE'")
     if "lift" in data:
         given.append("lift/drag")
     if len(given) != 1:
         raise DataFileError(where, "[data] needs exactly one of 'table = FILE', 'lift = FILE' with 'drag = FILE', "
-                                   f"'mat = FILE', 'constant = [CL, CD]' or 'kinematics = FILE'; found {given or 'none'}")
+                                   f"'mat = FILE', 'polar = FILE', 'constant = [CL, CD]' or 'kinematics = FILE'; found "
+                                   f"{given or 'none'}")
     fit = _check_keys(where, "[fit]", t.get("fit", {}), _FIT_KEYS)
     if "id" in t:
         sid = check_identifier(t["id"], where, "id")
@@ -199,7 +227,9 @@ def species_from_table(t: dict, where, base_dir: Path | None, default_id: str | 
     elif "kinematics" in data:
         fields["kinematics"] = _text(where, "[data] kinematics", data["kinematics"])
     else:
-        fields["recipe"] = _recipe(where, data, fit, 1e-4 if base_dir is None else "auto")
+        fields["recipe"] = _recipe(where, data, fit, 1e-4 if base_dir is None else "auto", _wing(where, t.get("wing")))
+    if "wing" in t and "recipe" not in fields:
+        raise DataFileError(where, "[wing] applies only to a section's data files (table, lift/drag, mat or polar)")
     if fit and "recipe" not in fields:
         raise DataFileError(where, "[fit] applies only to data files (table, lift/drag or mat)")
     if "uncertainty" in t:
@@ -226,16 +256,33 @@ def load_species_file(path) -> Species:
     ``*.toml``
         A species table (see :mod:`glidecore.species.files`); relative file
         names are relative to the TOML file.
+    a solver's polar, whatever its suffix (``.pol``, ``.txt``, ``.dat``, ``.csv``)
+        XFOIL or XFLR5 output, or a solver CSV (:mod:`glidecore.io.polars`), recognised by its content:
+        the section's curves, smoothing "auto", data kind "computed".
 
-    The coefficients are fitted at once, so that a bad file fails here, with the file named.
+    The coefficients are fitted at once, so that a bad file fails here, with the file named. A folder of
+    polars (a Reynolds family) is refused with the Reynolds numbers it holds and how to choose one.
     """
-    p = regular_input_file(Path(path).expanduser(), "species file")
+    from ..io.polars import read_polar_family, sniff_polar
+
+    given = Path(path).expanduser()
+    if given.is_dir():
+        family = read_polar_family(given)
+        raise DataFileError(given, f"is a folder of {len(family)} polars (a Reynolds family: Re "
+                                   + ", ".join(f"{m.reynolds:g}" for m in family) + "); glide analyses one curve "
+                                   "per species: give one file, or a species .toml with [data] polar = FOLDER and "
+                                   "reynolds = RE")
+    p = regular_input_file(given, "species file")
     try:
         p = p.resolve()
     except (OSError, RuntimeError) as exc:  # a symbolic link loop
         raise DataFileError(path, f"species file cannot be opened ({exc})") from None
     sid = safe_identifier(p.stem, "species")  # a name made from the file's stem (an explicit id is checked)
-    if p.suffix == ".csv":
+    polar = None if p.suffix == ".toml" else sniff_polar(p)
+    if polar is not None:
+        sp = Species(sid, p.stem, "", p.name, kind="airfoil", base_dir=p.parent,
+                     recipe=Recipe("polar", (p.name,), smoothing="auto"))
+    elif p.suffix == ".csv":
         sp = Species(sid, p.stem, "", p.name, recipe=Recipe("table", (p.name,), smoothing="auto"), base_dir=p.parent)
     elif p.suffix == ".toml":
         t = read_toml(p, "species file")
@@ -244,8 +291,32 @@ def load_species_file(path) -> Species:
         if "trial_species" in t:
             raise DataFileError(p, "trial_species is for the built-in kinematic species only")
         sp = species_from_table(t, p, p.parent, default_id=sid)
+        if sp.recipe is not None and sp.recipe.kind == "polar":
+            sp = _polar_member_file(sp, p)
+            if "kind" not in t:
+                sp.kind = "airfoil"
     else:
-        raise DataFileError(p, "a species file must be a .csv (alpha_deg,cl,cd) or a .toml file")
+        raise DataFileError(p, "a species file must be a .csv (alpha_deg,cl,cd), a .toml file or a solver's polar "
+                               "(XFOIL or XFLR5 output, recognised by its header)")
+    if sp.recipe is not None and sp.recipe.kind == "polar":
+        sp.metadata["data_kind"] = "computed"
     sp.file = p
     sp.coefficients()
     return sp
+
+
+def _polar_member_file(sp: Species, where: Path) -> Species:
+    """A species whose ``[data] polar`` is a folder: the recipe names the member file at ``reynolds``."""
+    from dataclasses import replace
+
+    from ..io.polars import polar_member
+
+    target = sp.data_files()[0]
+    if not target.is_dir():
+        return sp
+    if sp.recipe.reynolds is None:
+        raise DataFileError(where, "[data] polar names a folder (a Reynolds family): choose its member with "
+                                   "[data] reynolds = RE")
+    member = polar_member(target, sp.recipe.reynolds)
+    name = str(Path(sp.recipe.files[0]) / member.path.name)
+    return replace(sp, recipe=replace(sp.recipe, files=(name,)), _models={})

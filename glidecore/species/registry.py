@@ -56,11 +56,11 @@ def species_ids() -> list[str]:
 
 
 def _looks_like_path(name: str) -> bool:
-    return name.endswith((".csv", ".toml")) or os.sep in name or os.path.lexists(name)
+    return name.endswith((".csv", ".toml", ".pol", ".txt", ".dat")) or os.sep in name or os.path.lexists(name)
 
 
 def get_species(name) -> Species:
-    """Look up a species by id, or load it from a ``.csv`` / ``.toml`` path.
+    """Look up a species by id, or load it from a ``.csv`` / ``.toml`` path or a solver's polar (XFOIL, XFLR5).
 
     Raises
     ------
@@ -80,7 +80,7 @@ def get_species(name) -> Species:
     hint = f"; did you mean {close[0]!r}?" if close else ""
     raise UnknownSpeciesError(
         f"unknown species {name!r}: valid ids are {', '.join(REGISTRY)}{hint} "
-        "(or give a path to a .csv with columns alpha_deg,cl,cd or a species .toml file)"
+        "(or give a path to a .csv with columns alpha_deg,cl,cd, a species .toml file or an XFOIL/XFLR5 polar)"
     )
 
 

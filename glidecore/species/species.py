@@ -111,6 +111,10 @@ class Species:
     digitisation : tuple or None
         The digitisation error of its points for the digitisation check, ``('relative', fraction)`` or
         ``('absolute', (cl_error, cd_error))`` (None: the check's default, 2 % of each point's magnitude).
+    metadata : dict
+        Plain data on where the points come from; a solver's polar has ``data_kind = "computed"`` (issue
+        29's vocabulary). The solver's conditions (Reynolds number, Mach, Ncrit) and its gaps are read
+        from the polar itself (:meth:`solver_polar`, :meth:`curves`).
     """
 
     id: str
@@ -128,6 +132,7 @@ class Species:
     note: str = ""
     file: Path | None = None
     digitisation: tuple | None = None
+    metadata: dict = field(default_factory=dict, compare=False)
     _models: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self):
@@ -181,6 +186,50 @@ class Species:
             return kinematic_squirrel_model(path=path)
         return trial_model(self.trial, path=path)
 
+    def solver_polar(self, data_dir=None):
+        """The :class:`~glidecore.io.polars.SolverPolar` the species is fitted to (None unless its recipe
+        reads a solver's polar)."""
+        if self.recipe is None or self.recipe.kind != "polar":
+            return None
+        from ..io.polars import polar_member
+
+        return polar_member(self.data_files(data_dir)[0], self.recipe.reynolds)
+
+    def curves(self, data_dir=None) -> dict:
+        """Which curves are analysed, as plain data: ``analysed`` ('finite wing', 'section polar' or 'as given'),
+        ``wing`` (aspect ratio, Oswald factor, stall angles, the lifting-line range and its validity sentence),
+        ``gaps`` (a solver polar's non-converged stretches: the file's angles and, ``model_deg``, the angles of
+        the curves analysed, across which the spline interpolates) and ``notes`` (sentences saying so)."""
+        pol = self.solver_polar(data_dir)
+        wing = None if self.recipe is None else self.recipe.wing
+        out = {"analysed": "finite wing" if wing else "section polar" if pol is not None else "as given",
+               "wing": None, "gaps": [], "notes": []}
+        info = None
+        if wing:
+            from ..aero.fitting import read_raw, wing_curves
+            from ..aero.wing import FiniteWing
+
+            w = FiniteWing(*wing)
+            raw = read_raw(self.recipe, self._base(data_dir))
+            _, info = wing_curves(self.recipe, raw)
+            out["wing"] = dict(w.describe(), **info, validity=w.validity(info),
+                               equations="alpha = alpha_2d + CL/(pi e AR); CD = cd + CL^2/(pi e AR)")
+            out["notes"].append(f"The curves analysed are a finite wing's, made from the section polar's: "
+                                f"{w.validity(info)}.")
+        if pol is not None:
+            shift = None
+            if wing:
+                w = FiniteWing(*wing)
+                aw = w.transform(pol.alpha_deg, pol.cl, pol.cd, pol.path)[0]
+                shift = dict(zip(pol.alpha_deg.tolist(), aw.tolist()))
+            for g in pol.gaps:
+                lo, hi = (g.lo_deg, g.hi_deg) if shift is None else (shift[g.lo_deg], shift[g.hi_deg])
+                out["gaps"].append(dict(g.as_dict(), model_deg=[lo, hi]))
+                where = "" if shift is None else f" (the wing's {lo:.2f} to {hi:.2f} deg)"
+                out["notes"].append(f"{pol.path.name}: {g.text()}{where}, not converged in {pol.tool}; the spline "
+                                    "interpolates across it: results there are not backed by solver points.")
+        return out
+
     def physical_defaults(self, data_dir=None) -> PhysicalDefaults:
         """Physical sizes of this species, or ParameterError saying what to supply."""
         if self.physical is not None:
@@ -232,6 +281,13 @@ class Species:
                        n_points=[int(model.lift.alpha.size), int(model.drag.alpha.size)])
             if out["recipe"] is not None:
                 out["recipe"]["files"] = list(out["files"])
+        if self.metadata:
+            out["metadata"] = dict(self.metadata)
+        pol = self.solver_polar(data_dir)
+        if pol is not None:
+            out["polar"] = pol.metadata()
+        if pol is not None or (self.recipe is not None and self.recipe.wing):
+            out["curves"] = self.curves(data_dir)
         try:
             out["physical"] = self.physical_defaults(data_dir).as_dict()
         except (ParameterError, DataDirectoryError) as exc:
