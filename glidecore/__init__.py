@@ -2,8 +2,10 @@
 
 The public API of every layer, from the bottom up:
 
-* io and errors: :func:`resolve_data_dir`, the exception classes;
-* aero: :class:`CoefficientModel`, :class:`SplineCoefficients`, :class:`ConstantCoefficients`, :class:`Recipe`;
+* io and errors: :func:`resolve_data_dir`, the exception classes; :func:`read_polar`, :func:`read_polar_family`,
+  :class:`SolverPolar` (solvers' polars: XFOIL, XFLR5, NeuralFoil);
+* aero: :class:`CoefficientModel`, :class:`SplineCoefficients`, :class:`ConstantCoefficients`, :class:`Recipe`,
+  :class:`FiniteWing`;
 * species: :func:`get_species`, :func:`species_ids`, :func:`load_species_file`, :func:`coefficients_of`,
   :func:`system_of`,
   :class:`Species`, :class:`Scales`;
@@ -27,9 +29,11 @@ _EXPORTS = {
     "resolve_data_dir": "io.datadir", "DataDirectoryError": "errors", "DataFileError": "errors",
     "GlideError": "errors", "OutOfRangeError": "errors", "OutputError": "errors", "ParameterError": "errors",
     "UnknownSpeciesError": "errors",
+    "read_polar": "io.polars", "read_polar_family": "io.polars", "SolverPolar": "io.polars",
     # aero, species
     "CoefficientModel": "aero.coefficients", "ConstantCoefficients": "aero.coefficients",
-    "SplineCoefficients": "aero.coefficients", "Recipe": "aero.fitting", "PhysicalDefaults": "species",
+    "SplineCoefficients": "aero.coefficients", "Recipe": "aero.fitting", "FiniteWing": "aero.wing",
+    "PhysicalDefaults": "species",
     "Species": "species", "Scales": "scaling", "coefficients_of": "species", "system_of": "species",
     "get_species": "species",
     "load_species_file": "species", "species_ids": "species",

@@ -258,3 +258,20 @@ def test_cli_coefficients_json_carries_the_header(cli):
     assert d["polar"]["tool"] == "XFLR5" and d["polar"]["reynolds"] == 1e5 and d["polar"]["ncrit"] == 9.0
     assert d["metadata"] == {"data_kind": "computed"} and d["curves"]["analysed"] == "section polar"
     assert d["polar"]["gaps"] == [{"lo_deg": 6.0, "hi_deg": 7.0, "missing": 1}]
+
+
+def test_cli_bifurcation_marks_a_fold_that_lies_in_a_solver_gap(cli, tmp_path):
+    """The section's max-pitch fold (alpha near 12.8 deg) and its Hopf point (near 12.4 deg): with 12.5 and 13 deg
+    left out (not converged) they lie in the gap 12-13.5 deg, and the diagram says so; the min-pitch fold (alpha
+    near 14.9 deg) is outside and unmarked."""
+    lines = [ln for ln in XFOIL.read_text().splitlines() if not ln.startswith(("  12.500", "  13.000"))]
+    f = tmp_path / "gappy.pol"
+    f.write_text("\n".join(lines) + "\n")
+    d = json.loads(cli("bifurcation", f, "--json").stdout)
+    rows = d["folds"] + d["hopf"]
+    inside = [r for r in rows if 12.0 < r["pitch_deg"] + r["gamma_deg"] < 13.5]
+    assert [r.get("kind", "hopf") for r in inside] == ["max pitch", "hopf"]
+    assert all(r["solver_gap_deg"] == [12.0, 13.5] for r in inside)
+    assert [r["solver_gap_deg"] for r in d["folds"] if r["kind"] == "min pitch"] == [None]
+    text = cli("bifurcation", f).stdout
+    assert "in a solver gap: 12.00-13.50 deg]" in text and "no converged point between 12 and 13.5 deg" in text

@@ -75,6 +75,11 @@ def cmd_bifurcation(args) -> int:
             v = None if rob is None else rob.for_feature(kind, f["pitch_deg"])
             f["robustness"] = None if v is None else v.as_dict()
     d["robustness_warnings"] = [] if rob is None else rob.warnings
+    curves, notes = curve_notes(sp, args.data)
+    if curves is not None and curves["gaps"]:  # a fold or Hopf point where the solver gave no point: say so
+        for key in ("folds", "hopf"):
+            for f in d[key]:
+                f["solver_gap_deg"] = gap_at(curves, f["pitch_deg"] + f["gamma_deg"])
     if args.json:
         print(dump(d))
         return 0
@@ -83,15 +88,23 @@ def cmd_bifurcation(args) -> int:
     for f in d["folds"]:
         v = None if rob is None else rob.for_feature("fold", f["pitch_deg"])
         print(f"  fold ({f['kind']}): pitch {f['pitch_deg']:.4f} deg, glide angle {f['gamma_deg']:.4f} deg"
-              + _verdict_text(v))
+              + _verdict_text(v) + _gap_text(f))
     for h in d["hopf"]:
         v = None if rob is None else rob.for_feature("hopf", h["pitch_deg"])
         print(f"  Hopf ({h['criticality']}, {h['direction']}): pitch {h['pitch_deg']:.4f} deg, glide angle "
               f"{h['gamma_deg']:.4f} deg, omega {h['omega']:.4f}, first Lyapunov coefficient {h['lyapunov']:.4g}"
-              + _verdict_text(v))
+              + _verdict_text(v) + _gap_text(h))
     for e in d["edges"]:
         print(f"  edge ({e['reason']}): pitch {e['pitch_deg']:.4f} deg, glide angle {e['gamma_deg']:.4f} deg")
+    for line in notes:
+        print(line)
     return 0
+
+
+def _gap_text(row) -> str:
+    gap = row.get("solver_gap_deg")
+    return "" if not gap else "  [at alpha {:.2f} deg, in a solver gap: {:.2f}-{:.2f} deg]".format(
+        row["pitch_deg"] + row["gamma_deg"], *gap)
 
 
 def cmd_linearize(args) -> int:
