@@ -275,3 +275,34 @@ def test_cli_bifurcation_marks_a_fold_that_lies_in_a_solver_gap(cli, tmp_path):
     assert [r["solver_gap_deg"] for r in d["folds"] if r["kind"] == "min pitch"] == [None]
     text = cli("bifurcation", f).stdout
     assert "in a solver gap: 12.00-13.50 deg]" in text and "no converged point between 12 and 13.5 deg" in text
+
+
+# --- untrusted polars -----------------------------------------------------------------------------------------
+def test_a_hostile_airfoil_name_is_cleaned_and_bounded(tmp_path):
+    lines = XFOIL.read_text().splitlines()
+    lines[3] = " Calculated polar for: <b>x</b>\x1b[31m" + "A" * 500 + "\x07"
+    f = tmp_path / "h.pol"
+    f.write_text("\n".join(lines) + "\n")
+    name = read_polar(f).airfoil
+    assert name.startswith("<b>x</b>[31mAAA") and len(name) == 120 and all(c.isprintable() for c in name)
+
+
+def test_non_text_a_folder_of_too_many_files_and_a_fifo_are_refused(tmp_path):
+    import os
+
+    from glidecore.io import polars
+
+    f = tmp_path / "bin.pol"
+    f.write_bytes(XFOIL.read_bytes()[:200] + b"\x00\x01" * 50)
+    with pytest.raises(DataFileError, match="not a solver polar"):
+        read_polar(f)
+    many = tmp_path / "many"
+    many.mkdir()
+    for i in range(polars.MAX_FAMILY_FILES + 1):
+        (many / f"p{i}.txt").write_text("x\n")
+    with pytest.raises(DataFileError, match=f"more than the {polars.MAX_FAMILY_FILES}"):
+        read_polar_family(many)
+    fifo = tmp_path / "fifo.pol"
+    os.mkfifo(fifo)
+    with pytest.raises(DataFileError, match="not a regular file"):
+        read_polar(fifo)
