@@ -25,6 +25,7 @@ against finite differences of the whole right-hand side and against python-contr
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,6 +33,8 @@ from scipy.optimize import brentq
 
 from ..errors import ParameterError
 from ..scaling import RHO_AIR
+
+log = logging.getLogger(__name__)
 
 #: dynamic viscosity of air at 20 C, Pa s
 MU_AIR = 1.81e-5
@@ -114,8 +117,8 @@ def equilibrium_speed(family, alpha: float, re_star: float, n: int = 64) -> list
 def reynolds_equilibria(family, pitch: float, re_star: float, n_grid: int = 801) -> list[ReynoldsEquilibrium]:
     """Every equilibrium at pitch ``pitch`` (rad) of the glider with curves ``family`` and Re* ``re_star``.
 
-    Along a grid of angles of attack the equilibrium speed is found (:func:`equilibrium_speed`; it must be
-    unique at each angle, else ParameterError), the pitch of the branch theta(alpha) = alpha - gamma(alpha)
+    Along a grid of angles of attack the equilibrium speed is found (:func:`equilibrium_speed`); at angles
+    where it is not unique no equilibrium is computed and a warning names them (a limitation), the pitch of the branch theta(alpha) = alpha - gamma(alpha)
     is bracketed where it crosses ``pitch``, and each crossing is refined by brentq and polished by Newton
     steps on the full right-hand side. Angles whose speed flies outside the family's Reynolds range have no
     equilibrium (no data there).
@@ -126,10 +129,7 @@ def reynolds_equilibria(family, pitch: float, re_star: float, n_grid: int = 801)
 
     def speed(a):
         vs = equilibrium_speed(family, a, re_star)
-        if len(vs) > 1:
-            raise ParameterError(f"the equilibrium speed is not unique at alpha {np.rad2deg(a):.4g} deg "
-                                 f"({len(vs)} speeds): not supported")
-        return vs[0] if vs else None
+        return vs[0] if len(vs) == 1 else None
 
     def theta(a):
         v = speed(a)
@@ -144,9 +144,11 @@ def reynolds_equilibria(family, pitch: float, re_star: float, n_grid: int = 801)
     cl, cd = family.clcd(A, re_star * V)
     G = V - (cl * cl + cd * cd) ** -0.25
     roots = np.sum(G[:, :-1] * G[:, 1:] < 0, axis=1) + np.sum(G == 0, axis=1)
-    if np.any(roots > 1):
-        a = alphas[np.argmax(roots > 1)]
-        raise ParameterError(f"the equilibrium speed is not unique at alpha {np.rad2deg(a):.4g} deg: not supported")
+    if np.any(roots > 1):  # several equilibrium speeds at one angle: not followed (said, not hidden)
+        many = np.rad2deg(alphas[roots > 1])
+        log.warning("%s: the equilibrium speed is not unique at %d angles of attack between %.4g and %.4g deg; "
+                    "equilibria there are not computed (Re* %.4g)", family.name or "Reynolds family",
+                    many.size, many.min(), many.max(), re_star)
     h = np.full(alphas.size, np.nan)
     ok = roots == 1
     if np.any(ok):  # the speed at each grid angle by bisection of the bracket, all angles at once
