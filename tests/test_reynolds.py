@@ -132,3 +132,18 @@ def test_coefficients_are_smooth_in_log_re_and_exact_at_members(tmp_path):
     assert np.allclose(np.sum(fam.weights(np.geomspace(3e4, 2.4e5, 50)), axis=0), 1.0, atol=1e-14)
     with pytest.raises(OutOfRangeError, match="outside the family"):
         fam.clcd(0.1, 1e4)
+
+
+def test_angles_with_several_equilibrium_speeds_are_skipped_with_a_warning(caplog):
+    """SD7003 at Re* 34666 (an 80 g animal of chord 5 cm): near alpha -1.37 deg the second condition has two
+    speed roots; those angles are named in a warning and no equilibrium is claimed there."""
+    from glidecore.analysis.reynolds import equilibrium_speed
+
+    fam = family_of(HERE / "family")
+    re_star = 34666.38
+    a = np.deg2rad(-1.37)
+    assert len(equilibrium_speed(fam, a, re_star)) == 2
+    with caplog.at_level("WARNING"):
+        eqs = reynolds_equilibria(fam, np.deg2rad(-2.0), re_star)
+    assert "not unique at" in caplog.text and "equilibria there are not computed" in caplog.text
+    assert all(len(equilibrium_speed(fam, np.deg2rad(e.alpha_deg), re_star)) == 1 for e in eqs)
