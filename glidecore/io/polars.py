@@ -423,6 +423,23 @@ def _norm(name: str) -> str:
     return re.sub(r"[\s_\-]", "", name.lower())
 
 
+def polar_files(folder) -> list[Path]:
+    """The files of ``folder`` that are solver polars (:func:`sniff_polar`), sorted by name (empty or unreadable
+    files are none); DataFileError if the folder holds more than :data:`MAX_FAMILY_FILES` files."""
+    p = Path(folder)
+    files = sorted(f for f in p.iterdir() if f.is_file() and not f.name.startswith("."))
+    if len(files) > MAX_FAMILY_FILES:
+        raise DataFileError(p, f"holds {len(files)} files, more than the {MAX_FAMILY_FILES} a polar family may have")
+    out = []
+    for f in files:
+        try:
+            if sniff_polar(f) is not None:
+                out.append(f)
+        except DataFileError:  # an empty or unreadable file is no polar of the family
+            continue
+    return out
+
+
 def read_polar_family(source) -> tuple[SolverPolar, ...]:
     """The polars of one airfoil at several Reynolds numbers, sorted by Re.
 
@@ -441,11 +458,7 @@ def read_polar_family(source) -> tuple[SolverPolar, ...]:
     if isinstance(source, (str, os.PathLike)):
         p = Path(source)
         if p.is_dir():
-            files = sorted(f for f in p.iterdir() if f.is_file() and not f.name.startswith("."))
-            if len(files) > MAX_FAMILY_FILES:
-                raise DataFileError(p, f"holds {len(files)} files, more than the {MAX_FAMILY_FILES} a polar family "
-                                       "may have")
-            files = [f for f in files if sniff_polar(f) is not None]
+            files = polar_files(p)
             if not files:
                 raise DataFileError(p, "holds no solver polar (XFOIL, XFLR5 or a solver CSV)")
             where = p

@@ -263,10 +263,10 @@ def load_species_file(path) -> Species:
     The coefficients are fitted at once, so that a bad file fails here, with the file named. A folder of
     polars (a Reynolds family) is refused with the Reynolds numbers it holds and how to choose one.
     """
-    from ..io.polars import read_polar_family, sniff_polar
+    from ..io.polars import polar_files, read_polar_family, sniff_polar
 
     given = Path(path).expanduser()
-    if given.is_dir():
+    if given.is_dir() and polar_files(given):
         family = read_polar_family(given)
         raise DataFileError(given, f"is a folder of {len(family)} polars (a Reynolds family: Re "
                                    + ", ".join(f"{m.reynolds:g}" for m in family) + "); glide analyses one curve "
