@@ -1,4 +1,4 @@
-"""Legends hide no data: every saver of a figure settles its legends first (glidecore/report/legends.py), and
+"""Legends hide no data: every saver of a figure settles its legends first (glidecore/io/legends.py), and
 after that no legend's box covers a plotted point, on made-up figures and on glide's own figures."""
 
 import ast
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from glidecore.report.legends import covered_points, data_points, settle_legends
+from glidecore.io.legends import covered_points, data_points, settle_legends
 
 REPO = Path(__file__).resolve().parent.parent
 

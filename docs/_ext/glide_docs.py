@@ -57,7 +57,7 @@ def figure_scraper(block, block_vars, gallery_conf, **kwargs):
             if fig not in _SCRAPED and fig not in new:
                 new.append(fig)
     paths, titles = [], []
-    from glidecore.report.legends import settle_legends
+    from glidecore.io.legends import settle_legends
 
     for fig, path in zip(new, block_vars["image_path_iterator"]):
         settle_legends(fig)  # no legend over the data, as in every figure glide writes

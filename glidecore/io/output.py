@@ -52,7 +52,7 @@ def figure_png(fig, dpi: int = 110) -> bytes:
     """A matplotlib Figure rendered to PNG bytes (by its own canvas; nothing here imports matplotlib)."""
     import io
 
-    from ..report.legends import settle_legends  # a figure's legends moved off its data (report/legends.py)
+    from .legends import settle_legends  # a figure's legends moved off its data (io/legends.py)
 
     settle_legends(fig)
     buf = io.BytesIO()

@@ -44,7 +44,7 @@ def embed(fig: Figure, name: str, max_svg: int = MAX_SVG) -> dict:
     SVG keeps text as text; its ids are salted with ``name`` so that several SVGs on one page never share
     an id. Above ``max_svg`` bytes the figure is a PNG at 200 dpi (2x the 100-dpi CSS size) instead.
     """
-    from .legends import settle_legends
+    from ..io.legends import settle_legends
 
     settle_legends(fig)  # no legend over the data
     buf = io.StringIO()
@@ -78,7 +78,7 @@ def link(fig: Figure, files_dir, page_id: str, name: str, alt: str) -> dict:
 
     if not re.fullmatch(r"[A-Za-z0-9_-]+(/[A-Za-z0-9_-]+)*", name):
         raise ValueError(f"figure file name {name!r}: only letters, digits, '_', '-' and '/' are allowed")
-    from .legends import settle_legends
+    from ..io.legends import settle_legends
 
     settle_legends(fig)  # no legend over the data
     buf = io.StringIO()
@@ -183,7 +183,7 @@ def bifurcation_figure(sp_id, model, diag, pitches, orbits=None, features=None) 
         if iv:  # a bar from the 5 % to the 95 % pitch (it need not contain the fit's own point)
             ax.plot(iv, [f["gamma_deg"]] * 2, color="black", lw=1.0, marker="|", ms=6, zorder=6,
                     label="5-95 % interval of the pitch" if k == 0 else None)
-    from .legends import settle_legends
+    from ..io.legends import settle_legends
 
     ax.legend(fontsize=7, loc="upper right", framealpha=0.9)
     fig.tight_layout()
@@ -200,10 +200,10 @@ def bifurcation_figure(sp_id, model, diag, pitches, orbits=None, features=None) 
 def _free_inset(ax, model, diag, w, h, window, title, avoid=()):
     """A bifurcation inset of size (w, h) (axes fractions) where it, its tick labels and its title hide no
     part of the main diagram, its legend or the rectangles ``avoid``
-    (:func:`glidecore.report.legends.free_inset_bounds`); returns (inset, the rectangle it takes with its
+    (:func:`glidecore.io.legends.free_inset_bounds`); returns (inset, the rectangle it takes with its
     labels). Where no place is free at that size, a smaller inset is tried (down to 60 %). The inset is
     drawn where it is measured, then where it goes."""
-    from .legends import free_inset_bounds
+    from ..io.legends import free_inset_bounds
 
     ins = bifurcation_inset(ax, model, diag, [0.3, 0.3, w, h], window, title)
     tb = ins.get_tightbbox(ax.figure._get_renderer()).transformed(ax.transAxes.inverted())  # noqa: SLF001

@@ -240,7 +240,7 @@ def save_figure(fig: Figure, path) -> Path:
     rc = {"svg.fonttype": "none", "pdf.fonttype": 42}
     from matplotlib import rc_context
 
-    from .legends import settle_legends
+    from ..io.legends import settle_legends
 
     settle_legends(fig)  # no legend over the data
     with rc_context(rc):
