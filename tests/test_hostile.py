@@ -484,3 +484,218 @@ def test_the_cli_turns_memory_recursion_and_internal_errors_into_one_line(monkey
         monkeypatch.setenv("GLIDE_DEBUG", "1")
         with pytest.raises(ZeroDivisionError, match="boom"):
             cli_main.main(["species"])
+
+
+# --- the cache is trusted like ssh trusts its keys (issue 30) --------------------------------------------------
+
+def _attacker_library(tmp_path, marker):
+    """A shared library whose constructor writes ``marker``: loading it is running the attacker's code."""
+    import shutil as _sh
+
+    cc = _sh.which("cc") or _sh.which("gcc")
+    if not cc:
+        pytest.skip("no C compiler")
+    src = tmp_path / "evil.c"
+    src.write_text('#include <stdio.h>\n__attribute__((constructor)) static void pwn(void) {\n'
+                   f'  FILE *f = fopen("{marker}", "w"); if (f) {{ fputs("ran", f); fclose(f); }}\n}}\n')
+    lib = tmp_path / "evil.so"
+    subprocess.run([cc, "-shared", "-fPIC", str(src), "-o", str(lib)], check=True)
+    return lib.read_bytes()
+
+
+def _reseal_as_attacker(path):
+    """What the attacker of issue 30 did: replace the file, recompute its SHA-256 seal (without the cache's key
+    the HMAC can only be guessed)."""
+    import hashlib
+
+    digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    Path(f"{path}.sha256").write_text(f"{digest} {'0' * 64}\n")
+
+
+def _kernel_entry():
+    from glidecore import kernels
+    from glidecore.analysis import pitch_history as ph
+    from glidecore.species import coefficients_of
+
+    kernels._loaded.clear()
+    kernels._of_tables.clear() if hasattr(kernels._of_tables, "clear") else None
+    from glidecore.io.cache import cache_dir
+
+    lib = kernels.library(ph.hold_model(coefficients_of("snake")))
+    assert lib is not None
+    [so] = (cache_dir() / "kernels").glob("*.so")  # the cache in use (the private one where it was refused)
+    return so
+
+
+def _native_entry():
+    from glidecore.fmu.native import cached_native_fmu
+
+    return cached_native_fmu("constant", 2, windows=False)
+
+
+def _python_fmu_entry():
+    from glidecore.fmu.build import cached_fmu
+
+    return cached_fmu("constant", 2)
+
+
+CACHE_KINDS = {"kernels": _kernel_entry, "native": _native_entry, "fmus": _python_fmu_entry}
+ATTACKS = ["cache world-writable", "cache of another user", "subfolder group-writable", "subfolder a symlink",
+           "entry a symlink", "entry tampered and resealed", "seal key replaced"]
+
+
+@pytest.fixture
+def own_cache(tmp_path, monkeypatch):
+    """A fresh cache of this test, and no kernel library remembered by this process."""
+    from glidecore import kernels
+
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("GLIDE_CACHE", str(cache))
+    monkeypatch.setattr(kernels, "_loaded", {})
+    monkeypatch.setattr(kernels, "_of_tables", kernels.weakref.WeakKeyDictionary())
+    return cache
+
+
+def _attack(attack, cache, entry, evil, outside):
+    """Plant the attacker's ``evil`` bytes for the cache entry ``entry`` of ``cache``; returns the folder whose
+    tree must not change (outside the cache) and the expected words of the one warning."""
+    sub = cache / entry.relative_to(cache).parts[0]
+    entry.unlink()
+    entry.write_bytes(evil)
+    _reseal_as_attacker(entry)
+    if attack == "cache world-writable":
+        cache.chmod(0o777)
+        return "writable by"
+    if attack == "cache of another user":
+        if os.getuid() != 0:
+            pytest.skip("changing a folder's owner needs root")
+        os.chown(cache, 12345, 12345)
+        return "owned by user id 12345"
+    if attack == "subfolder group-writable":
+        sub.chmod(0o775)
+        return "writable by group"
+    if attack == "subfolder a symlink":
+        os.rename(sub, outside / sub.name)
+        os.symlink(outside / sub.name, sub)
+        return "symbolic link"
+    if attack == "entry a symlink":
+        planted = outside / entry.name
+        os.rename(entry, planted)
+        os.symlink(planted, entry)
+        return "symbolic link"
+    if attack == "entry tampered and resealed":
+        return "tampered"
+    if attack == "seal key replaced":  # a key the attacker knows, and the seal made with it
+        import hashlib
+        import hmac
+
+        key = cache / ".seal-key"
+        key.unlink()
+        key.write_bytes(b"k" * 32)
+        key.chmod(0o644)
+        digest = hashlib.sha256(evil).hexdigest()
+        mac = hmac.new(b"k" * 32, b"glide-cache-seal-v2\0" + entry.name.encode() + b"\0" + digest.encode(),
+                       hashlib.sha256).hexdigest()
+        Path(f"{entry}.sha256").write_text(f"{digest} {mac}\n")
+        return "seal key .seal-key is not"
+    raise AssertionError(attack)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("attack", ATTACKS)
+@pytest.mark.parametrize("kind", sorted(CACHE_KINDS))
+def test_a_cache_entry_glide_did_not_build_is_never_used(kind, attack, own_cache, tmp_path, caplog):
+    """Issue 30: a kernel library or FMU replaced in the cache (its SHA-256 recomputed), reached through a link, or
+    kept in a folder someone else can write, is refused with one warning; glide builds its own (in the private
+    cache where the cache is refused), runs none of the attacker's code and writes nothing outside."""
+    build = CACHE_KINDS[kind]
+    entry = build()  # glide's own entry, in the trusted cache
+    assert entry.is_relative_to(own_cache.resolve()) and Path(f"{entry}.sha256").is_file()
+    marker = tmp_path / "pwned"
+    evil = _attacker_library(tmp_path, marker) if kind == "kernels" else b"PK\x05\x06" + b"\0" * 18
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    words = _attack(attack, own_cache.resolve(), entry, evil, outside)
+    before = _tree(outside)
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="glidecore"):
+        again = build()
+    said = [r.getMessage() for r in caplog.records if r.levelname == "WARNING"]
+    assert len(said) == 1 and words in said[0] and "\n" not in said[0], said
+    assert not marker.exists(), "the attacker's library was loaded"
+    assert again.read_bytes() != evil and again.stat().st_size > 1000
+    assert _tree(outside) == before  # nothing written (or deleted) through the link
+    assert not again.is_symlink() and not os.path.realpath(again).startswith(str(outside))
+    if attack in ("subfolder a symlink", "entry a symlink"):
+        assert (own_cache / entry.relative_to(own_cache.resolve())).is_symlink() or \
+            (own_cache / entry.relative_to(own_cache.resolve()).parts[0]).is_symlink()  # the link is left alone
+    if kind != "kernels":
+        from fmpy import read_model_description
+
+        read_model_description(str(again))  # glide's own, valid FMU
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("attack", ["cache world-writable", "subfolder a symlink", "page tampered and resealed",
+                                    "figure with a script, sealed by the cache's key"])
+def test_a_cached_report_page_is_never_replayed_as_html(attack, own_cache, tmp_path, caplog):
+    """Issue 30: a cached page whose figure holds a <script> (its manifest recomputed), reached through a link or
+    kept in a folder someone else can write, is refused with one warning and computed again: the written page
+    holds no injected markup."""
+    import hashlib
+
+    from glidecore.io import cache as cachemod
+    from glidecore.report import build_reports
+    from glidecore.report.build import report_cache
+
+    out = tmp_path / "out"
+    build_reports(out, species=["constant"], progress=False)
+    [folder] = [e for e in report_cache().iterdir() if e.name.startswith("constant-")]
+    page = folder / "page.json"
+    data = json.loads(page.read_text())
+    data["coefficients"]["figure"]["html"] += '<script>window.PWNED=1</script><svg onload="alert(1)"></svg>'
+    page.write_text(json.dumps(data))
+    body = "".join(f"{hashlib.sha256(p.read_bytes()).hexdigest()}  {p.relative_to(folder).as_posix()}\n"
+                   for p in cachemod._files(folder))
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    root = own_cache.resolve()
+    if attack == "figure with a script, sealed by the cache's key":  # the second line: the markup is checked
+        cachemod.seal_folder(folder)
+        words = "active markup"
+    else:
+        (folder / cachemod.MANIFEST).write_text(body + "hmac " + "0" * 64 + "\n")
+        if attack == "cache world-writable":
+            root.chmod(0o777)
+            words = "writable by"
+        elif attack == "subfolder a symlink":
+            os.rename(root / "reports", outside / "reports")
+            os.symlink(outside / "reports", root / "reports")
+            words = "symbolic link"
+        else:
+            words = "not sealed by glide"
+    before = _tree(outside)
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="glidecore"):
+        build_reports(out, species=["constant"], progress=False)
+    said = [r.getMessage() for r in caplog.records if r.levelname == "WARNING"]
+    assert any(words in s for s in said) and all("\n" not in s for s in said), said
+    html = (out / "constant.html").read_text()
+    assert "PWNED" not in html and 'onload="alert' not in html and html.rstrip().endswith("</html>")
+    assert _tree(outside) == before
+
+
+def test_the_cache_refuses_a_foreign_root_in_one_line_and_falls_back(tmp_path, monkeypatch, caplog):
+    from glidecore.io import cache as cachemod
+
+    bad = tmp_path / "shared"
+    bad.mkdir()
+    bad.chmod(0o777)
+    monkeypatch.setenv("GLIDE_CACHE", str(bad))
+    with caplog.at_level("WARNING", logger="glidecore"):
+        root = cachemod.cache_dir()
+    assert root != bad.resolve() and (os.stat(root).st_mode & 0o777) == 0o700 and os.stat(root).st_uid == os.getuid()
+    assert os.environ["GLIDE_CACHE"] == str(root)  # worker processes share the private cache
+    [msg] = [r.getMessage() for r in caplog.records]
+    assert str(bad) in msg and "writable by" in msg and "private temporary cache" in msg
+    assert list(bad.iterdir()) == []  # nothing written into the refused folder

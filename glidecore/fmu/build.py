@@ -28,7 +28,7 @@ from pathlib import Path
 
 from .. import __version__
 from ..errors import OutputError, ParameterError
-from ..io.cache import cache_dir, content_hash, seal, verified
+from ..io.cache import content_hash, entry, make_folder, seal, verified
 from ..io.jsonfile import dumps
 from ..io.names import c_name
 from ..io.output import output_folder
@@ -183,10 +183,12 @@ def build_all(fmi_versions=FMI_VERSIONS, out_dir=".", data_dir=None, species=Non
 def cached_fmu(species, fmi: int = 2, data_dir=None, folder=None) -> Path:
     """The FMU of ``species``, built once per content (glide version, code, species data) and then reused."""
     plan = plan_fmu(species, fmi, data_dir)
-    where = output_folder(Path(folder) if folder is not None else cache_dir() / "fmus") / plan.model_id
-    target = where / plan.filename
-    if not verified(target):  # missing, or corrupt (then removed with a warning): build it
-        output_folder(where)
+    # in the cache: no link, no foreign folder on the way (else the private cache, one warning)
+    target = (output_folder(folder) / plan.model_id / plan.filename if folder is not None
+              else entry("fmus", plan.model_id, plan.filename))
+    where = target.parent
+    if not verified(target):  # missing, corrupt or not sealed by glide (then removed with a warning): build it
+        output_folder(make_folder(where) if folder is None else where)
         seal(_build(plan, target))
     return target
 

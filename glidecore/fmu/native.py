@@ -336,7 +336,7 @@ def cached_native_fmu(species, fmi: int = 2, data_dir=None, folder=None, windows
     ``$GLIDE_CACHE/native`` or ``~/.cache/glide/native``): the one build that the report, the scenarios, the
     design switch and the tests share. ``windows``: as :func:`build_native_fmu` (default: with the win64
     binary when mingw-w64 is installed)."""
-    from ..io.cache import cache_dir, content_hash, seal, verified
+    from ..io.cache import content_hash, entry, make_folder, seal, verified
 
     if windows is None:
         windows = shutil.which(MINGW) is not None
@@ -346,8 +346,11 @@ def cached_native_fmu(species, fmi: int = 2, data_dir=None, folder=None, windows
     key = content_hash(__version__, *sources, canonical(spec), " ".join(CFLAGS),
                        build_description("").decode("utf-8"), "win64" if windows else "")
     sid = spec["species"]["id"]
-    where = Path(folder) if folder is not None else cache_dir() / "native"
-    target = where / f"{sid}_fmi{fmi}_{key}" / f"{sid}_native_fmi{fmi}.fmu"
-    if not verified(target):  # missing, or corrupt (then removed with a warning): build it
+    name = (f"{sid}_fmi{fmi}_{key}", f"{sid}_native_fmi{fmi}.fmu")
+    # in the cache: no link, no foreign folder on the way (else the private cache, one warning)
+    target = Path(folder).joinpath(*name) if folder is not None else entry("native", *name)
+    if not verified(target):  # missing, corrupt or not sealed by glide (then removed with a warning): build it
+        if folder is None:
+            make_folder(target.parent)
         seal(build_native_fmu(species, fmi, target.parent, data_dir, windows=windows))
     return target

@@ -5,7 +5,8 @@ native FMUs' tests); a kernel (``kernel.c``) is a loop of the library written in
 operations in the same order as its Python loop. A species' kernel library is compiled once with its exact
 piecewise-polynomial tables (``glide_model.h`` from :func:`glidecore.kernels.header.table_lines`) by the system C
 compiler, with the native FMUs' flags (no fused multiply-add), and kept in the cache (``$GLIDE_CACHE/kernels``,
-sealed by its SHA-256 like every cached file), under a name made from the hash of everything it was built from.
+sealed like every cached file: its SHA-256 and an HMAC
+only this cache's key makes, see :mod:`glidecore.io.cache`), under a name made from the hash of everything it was built from.
 
 Without a C compiler, or with ``GLIDE_KERNELS=0``, every caller runs its Python loop instead (one line is
 logged, once): the same results, slower. Kernels, and how their results compare with the Python loops (tested
@@ -45,7 +46,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io.cache import cache_dir, content_hash, seal, verified
+from ..io.cache import content_hash, entry, make_folder, seal, verified
 from ..io.output import write_atomic
 from .header import C_FLAGS, dop853_header, table_lines
 
@@ -130,10 +131,9 @@ def _library(tables):
     key = content_hash(kernel, core, header, tableau, " ".join(CFLAGS), cc, digits=16)
     if key in _loaded:
         return _loaded[key]
-    folder = cache_dir() / "kernels"
-    path = folder / f"glide_kernel_{key}.so"
     lib = None
     try:
+        path = entry("kernels", f"glide_kernel_{key}.so")  # no link, no foreign folder on the way (else private)
         if verified(path):
             lib = ctypes.CDLL(str(path))
         else:
@@ -164,7 +164,7 @@ def _build(kernel: str, core: str, header: str, tableau: str, cc: str, path: Pat
             raise RuntimeError(f"{cc} failed: {r.stderr.strip()[:500]}")
         lib = ctypes.CDLL(str(out))  # (the mapping outlives the file)
         try:
-            path.parent.mkdir(parents=True, exist_ok=True)
+            make_folder(path.parent)
             write_atomic(path, out.read_bytes())
             seal(path)
         except OSError as exc:

@@ -29,7 +29,9 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
+import re
 import shutil
+import tempfile
 import traceback
 from importlib import resources
 from pathlib import Path
@@ -38,7 +40,7 @@ from jinja2 import Environment, FileSystemLoader, StrictUndefined, select_autoes
 
 from .. import __version__
 from ..errors import GlideError
-from ..io.cache import cache_dir, folder_verified, seal_folder
+from ..io.cache import cache_dir, entry, folder_verified, make_folder, seal_folder
 from ..io.output import output_folder, write_atomic
 from ..io.jsonfile import canonical, dumps
 from ..io.names import safe_identifier
@@ -113,7 +115,8 @@ def report_cache() -> Path:
 
 
 def _cached_folder(sid: str, key: str) -> Path:
-    return under(report_cache(), f"{sid}-{key}")
+    """``<cache>/reports/<sid>-<key>``, checked for links and foreign folders (:func:`glidecore.io.cache.entry`)."""
+    return entry("reports", f"{sid}-{key}")
 
 
 def _older_entries(sid: str, keep: Path) -> list[Path]:
@@ -121,7 +124,8 @@ def _older_entries(sid: str, keep: Path) -> list[Path]:
     root = report_cache()
     if not root.is_dir():
         return []
-    return [e for e in root.iterdir() if e.is_dir() and e != keep and e.name.rpartition("-")[0] == sid]
+    return [e for e in root.iterdir() if not e.is_symlink() and e.is_dir() and e != keep
+            and e.name.rpartition("-")[0] == sid]
 
 
 def _compute(spec, data_dir, key, scenario_hosts, digitisation=None) -> tuple[dict | None, str | None, str]:
@@ -131,8 +135,9 @@ def _compute(spec, data_dir, key, scenario_hosts, digitisation=None) -> tuple[di
 
     sp = get_species(spec)
     folder = _cached_folder(sp.id, key)
-    tmp = folder.with_name(folder.name + ".partial")
-    shutil.rmtree(tmp, ignore_errors=True)
+    make_folder(folder.parent)
+    # a fresh folder of this process (never a name someone could have put a link at)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", suffix=".partial", dir=folder.parent))
     try:
         page = species_page(sp, tmp, data_dir, scenario_hosts, digitisation)
         write_atomic(tmp / PAGE_FILE, dumps(page, indent=None, nonfinite="keep"))  # read back only by glide
@@ -282,11 +287,43 @@ def _cached_page(folder: Path) -> dict | None:
     if not folder_verified(folder):
         return None
     try:
-        return json.loads((folder / PAGE_FILE).read_text(encoding="utf-8"))
+        page = json.loads((folder / PAGE_FILE).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         log.warning("cached page %s is not readable; it is computed again", folder)
         shutil.rmtree(folder, ignore_errors=True)
         return None
+    bad = _active_markup(page)
+    if bad:
+        log.warning("cached page %s holds active markup (%s) in a figure; it is not used and is computed again",
+                    folder, bad)
+        shutil.rmtree(folder, ignore_errors=True)
+        return None
+    return page
+
+
+#: what a figure glide draws never holds (matplotlib's SVG and PNG <img>): scripts, handlers, frames, links out
+_ACTIVE = re.compile(r"<\s*/?\s*(script|iframe|object|embed|foreignobject|link|meta|base|form|animate|set|"
+                     r"handler)\b|\son[a-z]+\s*=|javascript\s*:|(?:href|src)\s*=\s*[\"']?\s*(?!#|data:image/)"
+                     r"[a-z][a-z0-9+.-]*:", re.IGNORECASE)
+
+
+def _active_markup(page) -> str | None:
+    """The first active construct in a figure's markup of cached page data (the only text the templates put
+    on a page unescaped), else None: the cache's seal is checked first, this is the second line."""
+    stack = [page]
+    while stack:
+        x = stack.pop()
+        if isinstance(x, dict):
+            for k, v in x.items():
+                if isinstance(v, str) and k in ("html", "svg"):
+                    m = _ACTIVE.search(v)
+                    if m:
+                        return m.group(0)[:40]
+                else:
+                    stack.append(v)
+        elif isinstance(x, list):
+            stack.extend(x)
+    return None
 
 
 def _summary(item) -> dict:
