@@ -699,3 +699,49 @@ def test_the_cache_refuses_a_foreign_root_in_one_line_and_falls_back(tmp_path, m
     [msg] = [r.getMessage() for r in caplog.records]
     assert str(bad) in msg and "writable by" in msg and "private temporary cache" in msg
     assert list(bad.iterdir()) == []  # nothing written into the refused folder
+
+
+# --- staging folders cannot be redirected (issue 30) ------------------------------------------------------------
+
+INFEASIBLE_DESIGN = """name = "too_flat"
+[base]
+species = "squirrel"
+[limits]
+cl_change = 0.2
+cd_change_relative = 0.3
+max_ld = 3.0
+[[target]]
+name = "flat"
+kind = "equilibrium"
+pitch_deg = 0.0
+gamma_deg = 12.0
+type = "stable node"
+[solve]
+starts = 1
+max_iterations = 100
+"""
+
+
+@pytest.mark.parametrize("inside", [False, True], ids=["target outside", "target inside --out"])
+@pytest.mark.parametrize("link", [".too_flat.staging", "too_flat"])
+def test_a_link_at_the_designs_staging_or_final_name_is_never_followed(link, inside, sandbox, cli):
+    """`glide design --out D` with a link D/.NAME.staging -> precious deleted precious/ and exited 0."""
+    root, work = sandbox
+    (work / "d.toml").write_text(INFEASIBLE_DESIGN)
+    out = work / "out"
+    out.mkdir()
+    precious = (out if inside else root) / "precious"
+    precious.mkdir()
+    (precious / "thesis.tex").write_text("years of work")
+    os.symlink(precious, out / link)
+    before = _tree(root)
+    r = cli("design", work / "d.toml", "--out", out, "--serial", "--skip", "robustness")
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    assert (precious / "thesis.tex").read_text() == "years of work" and sorted(os.listdir(precious)) == ["thesis.tex"]
+    assert (out / link).is_symlink()  # the link is left alone
+    if link == "too_flat":
+        assert r.returncode == 2 and "is a symbolic link" in r.stderr
+    else:
+        assert r.returncode == 1 and (out / "too_flat" / "too_flat_FAILED.json").is_file()
+    after = _tree(root)
+    assert {k for k in after if k not in before and not k.startswith("work/out")} == set()

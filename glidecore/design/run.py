@@ -13,7 +13,8 @@
    design's own page (curves before and after, the bifurcation diagram and the VPDs with the targets wanted
    and achieved, the tables) -- with an output folder.
 
-Everything is written under a staging folder ``OUT/.NAME.staging`` and moved to ``OUT/NAME`` at the end,
+Everything is written under a staging folder ``OUT/.NAME.XXXXXXXX.staging`` (made by ``mkdtemp``: a link
+planted at a staging name is never followed or deleted) and moved to ``OUT/NAME`` at the end,
 which then holds the last run's outcome: the species, its provenance and the results when every target is
 met; only ``NAME_FAILED.json`` when the design is infeasible or its verification or switch fails (nothing
 that looks like a success). Without an output folder nothing is kept (the FMU cache apart).
@@ -106,14 +107,15 @@ def run_design(design, out=None, executor: str = "serial", workers=None, schedul
     out_dir = final = None
     if out is not None:
         out_dir = output_folder(out)
+        if (Path(out_dir) / spec.name).is_symlink():
+            raise OutputError(f"{str(Path(out_dir) / spec.name)!r} is a symbolic link: glide design never writes "
+                              "through or deletes a link; give another --out or remove the link")
         final = under(out_dir, spec.name)
         if final.exists() and not _own_folder(final, spec.name):
             raise OutputError(f"{str(final)!r} exists and was not made by glide design for {spec.name!r}: give "
                               "another --out or remove it")
-        staging = under(out_dir, f".{spec.name}.staging")
-        if staging.exists():
-            shutil.rmtree(staging)
-        staging.mkdir()
+        # a fresh folder of this run (mkdtemp: a name nobody could have put a link at; a link found is left alone)
+        staging = Path(tempfile.mkdtemp(prefix=f".{spec.name}.", suffix=".staging", dir=out_dir))
         tmp = None
     else:
         tmp = tempfile.TemporaryDirectory(prefix="glide_design_")
