@@ -42,6 +42,9 @@ RTOL, ATOL = TOLERANCES["glide"]
 T_MAX_RESCALED = 30.0
 #: default bound on the integrator's steps: a glide to t = 30 takes a few hundred; 50000 take about 10 s here
 MAX_STEPS = 50_000
+#: memory and time of one integrator step (RK45 keeps each step's state and dense output; about 10 s for 50000)
+BYTES_PER_STEP = 400.0
+SECONDS_PER_STEP = 2e-4
 @dataclass
 class GlideResult:
     """A simulated glide.
@@ -115,6 +118,7 @@ def simulate(
     atol: float = ATOL,
     max_steps: int = MAX_STEPS,
     progress: bool = False,
+    force: bool = False,
 ) -> GlideResult:
     """Integrate one glide.
 
@@ -173,9 +177,16 @@ def simulate(
     positive("atol", atol)
     if not (isinstance(max_steps, (int, np.integer)) and max_steps >= 1):
         raise ParameterError(f"max_steps must be a whole number >= 1, got {max_steps!r}")
+    from .io.limits import MAX_POINTS, check_size
+
+    # the job counted before it starts: the steps it may take (each kept with its dense output) and the grid
+    check_size(f"integrator steps (--max-steps {max_steps})", max_steps, MAX_POINTS, bytes_each=BYTES_PER_STEP,
+               seconds_each=SECONDS_PER_STEP, force=force)
     z0 = 0.0 if height is None else positive("height", height)
     if dt is not None:
         positive("dt", dt)
+        check_size(f"output times (--t-max {t_max:g} / --dt {dt:g})", t_max / dt, MAX_POINTS, bytes_each=7 * 8.0,
+                   force=force)
 
     theta = system.pitch_at
     alpha0 = float(glide_angle(v0[0], v0[1]) + theta(0.0))

@@ -77,7 +77,9 @@ PITCH_LIMITS = (-math.pi / 4, math.pi / 4)
 
 #: bounds on an .ssp that glide reads
 MAX_MEMBERS = 1000
-MAX_UNPACKED_BYTES = 1024 * 2**20
+MAX_UNPACKED_BYTES = 256 * 2**20
+#: the largest compression ratio of a member over 1 MiB (an FMU's binaries and XML pack 2-10x; a bomb 1000x)
+MAX_RATIO = 100
 MAX_XML_BYTES = 16 * 2**20
 
 FMI3_REFUSED = ("--fmi 3: glide writes SSP 1.0, the version libcosim reads, and SSP 1.0 predates FMI 3.0 "
@@ -153,14 +155,9 @@ def _parse_xml(data: bytes, where, member: str) -> ET.Element:
     if len(data) > MAX_XML_BYTES:
         raise DataFileError(where, f"{member} is {_mib(len(data))}, more than the {_mib(MAX_XML_BYTES)} glide "
                                    "reads of an XML file")
-    if b"<!DOCTYPE" in data or b"<!ENTITY" in data:
-        raise DataFileError(where, f"{member} has a DOCTYPE or ENTITY declaration, which SSP and FMI files do "
-                                   "not use; glide does not read it")
-    try:
-        return ET.fromstring(data)
-    except ET.ParseError as exc:
-        line, col = getattr(exc, "position", (0, 0))
-        raise DataFileError(where, f"{member} is not well-formed XML (line {line}, column {col})") from None
+    from .io.xmlsafe import parse_untrusted
+
+    return parse_untrusted(data, where, member)  # a DOCTYPE refused in any encoding (expat decodes first)
 
 
 def _fmu_model(fmu_bytes: bytes, where, member: str) -> FmuModel:
@@ -573,6 +570,10 @@ def _extract(data: bytes, where, folder: Path) -> dict:
             except OutputError:
                 raise DataFileError(where, f"zip member {shown} resolves outside the package's folder") from None
             total += info.file_size
+            if info.file_size > 2**20 and info.file_size > MAX_RATIO * max(info.compress_size, 1):
+                raise DataFileError(where, f"zip member {shown} unpacks {info.file_size / max(info.compress_size, 1):.0f}"
+                                           f" times its packed size, more than the {MAX_RATIO}x glide unpacks (a zip "
+                                           "bomb?)")
             if total > MAX_UNPACKED_BYTES:
                 raise DataFileError(where, f"unpacks to more than {_mib(MAX_UNPACKED_BYTES)}")
             n = 0

@@ -92,8 +92,11 @@ NOISE_WINDOW = 41
 #: smallest position noise assumed (m): keeps the metric of step 1 finite for noise-free synthetic data
 NOISE_FLOOR = 1e-6
 #: limits of one fit (samples of the trajectory; coefficients of the pitch spline)
-MAX_SAMPLES = 50_000
+MAX_SAMPLES = 10_000
 MAX_COEFFICIENTS = 400
+#: memory and time of a fit per sample (measured here: 3.4 GB for 50,000 samples before the fit; 44 s for 2,000)
+BYTES_PER_SAMPLE = 70_000.0
+SECONDS_PER_SAMPLE = 0.02
 #: confidence level of the pitch band
 BAND_Z = 1.959963984540054
 #: default species: the pooled fit of the filmed glides
@@ -453,11 +456,13 @@ class PitchSpline:
                 coefficients=None):
         """Knots every ``spacing`` s (rounded so that a whole number of intervals spans ``duration``)."""
         positive("knot spacing", spacing, "s")
+        # counted before anything is allocated (--knot-spacing 1e-9 once took 6 GB before the check)
+        check_size(f"coefficients of the pitch spline (duration {duration:.4g} s / knot spacing {spacing:.3g} s)",
+                   max(1.0, round(duration / spacing)) + degree, MAX_COEFFICIENTS, how=None)
         m = max(1, int(round(duration / spacing)))
         inner = np.linspace(0.0, duration, m + 1)
         knots = np.concatenate([[0.0] * degree, inner, [duration] * degree])
         nc = m + degree
-        check_size("coefficients of the pitch spline (duration / knot spacing)", nc, MAX_COEFFICIENTS, how=None)
         return cls(knots, np.zeros(nc) if coefficients is None else coefficients, t0, degree)
 
     @property
@@ -1246,11 +1251,13 @@ def pitch_history(glide, species=DEFAULT_SPECIES, *, knot_spacing: float = KNOT_
     traj = trial_trajectory(glide, data_dir) if isinstance(glide, (int, np.integer)) else glide
     if not isinstance(traj, Trajectory):
         raise ParameterError(f"a glide is a trial number or a Trajectory, got {type(glide).__name__}")
+    spline0 = PitchSpline.uniform(traj.duration, knot_spacing)  # the knots counted before any work
+    check_size(f"{traj.label or 'trajectory'}: samples", traj.n, MAX_SAMPLES, how=None, bytes_each=BYTES_PER_SAMPLE,
+               seconds_each=SECONDS_PER_SAMPLE)
     model = coefficients_of(species, data_dir)
     kin = film_kinematics(traj)
     pw = pointwise_pitch(kin, model)
     prob = _Problem(traj, kin, model, launch)
-    spline0 = PitchSpline.uniform(traj.duration, knot_spacing)
     c0 = _initial_coefficients(spline0, prob.tau, pw, prob)
     best, kappa2, cands, _ = _fit_history(prob, spline0, c0, lambdas, max_nfev)
     fit = best.fit

@@ -45,8 +45,12 @@ LENGTH_UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3}
 SIZES = {"mass": {"kg": 1.0, "g": 1e-3}, "area": {"m2": 1.0, "cm2": 1e-4}, "chord": {"m": 1.0, "cm": 1e-2},
          "rho": {"kg_m3": 1.0}, "g": {"m_s2": 1.0}}
 REQUIRED_SIZES = ("mass", "area", "chord")
-#: the most rows read (a glide filmed at 125 Hz for 400 s)
-MAX_ROWS = 50_000
+#: the most rows read (a glide filmed at 125 Hz for 80 s; the filmed trials have 100-250); the fit's own limit
+MAX_ROWS = 10_000
+#: the largest |t| (s) and |x|, |z| (m) read: a filmed glide spans metres and seconds; 1e300 overflowed later
+MAX_ABS = 1e5
+#: the largest trajectory file read (10,000 rows of 100 characters), refused by its size before it is opened
+MAX_BYTES = 1024 * 1024
 
 _HEADER = re.compile(r"^\s*(t|time|x|z)\s*(?:_\s*([a-z0-9]+)|[\(\[]\s*([a-z0-9]+)\s*[\)\]])?\s*$", re.IGNORECASE)
 _SIZE = re.compile(r"^#\s*([a-z]+)_([a-z0-9_]+)\s*[=:]\s*(\S+)\s*$", re.IGNORECASE)
@@ -97,9 +101,13 @@ def read_trajectory_csv(path, mass: float | None = None, area: float | None = No
 
     path = Path(path)
     regular_input_file(path, "trajectory file")
+    size = path.stat().st_size
+    if size > MAX_BYTES:
+        raise DataFileError(path, f"{size / 2**20:.1f} MiB, more than the {MAX_BYTES // 2**20} MiB of a trajectory "
+                                  f"file ({MAX_ROWS:,} rows): cut or downsample the file")
     try:
         with open(path, newline="", encoding="utf-8-sig") as fh:
-            lines = fh.read().splitlines()
+            lines = fh.read(MAX_BYTES + 1).splitlines()
     except UnicodeDecodeError:
         raise DataFileError(path, "not a CSV text file (not UTF-8 text)") from None
     except OSError as exc:
@@ -126,8 +134,8 @@ def read_trajectory_csv(path, mass: float | None = None, area: float | None = No
             continue
         data.append((no, s))
         if len(data) > MAX_ROWS:
-            raise DataFileError(path, f"more than {MAX_ROWS} data rows: a glide of this package is at most "
-                                      f"{MAX_ROWS} samples (cut or downsample the file)")
+            raise DataFileError(path, f"more than {MAX_ROWS:,} data rows: a glide of this package is at most "
+                                      f"{MAX_ROWS:,} samples (cut or downsample the file)")
     if header is None:
         raise DataFileError(path, "no header row: the first line that is not a comment must name the columns, "
                                   "e.g. t_s,x_m,z_m")
@@ -165,6 +173,10 @@ def read_trajectory_csv(path, mass: float | None = None, area: float | None = No
             if not np.isfinite(v):
                 raise DataFileError(path, f"line {no}, column {k}: not finite (NaN or infinite values are not "
                                           "allowed)")
+            if abs(v * f) > MAX_ABS:
+                raise DataFileError(path, f"line {no}, column {k}: {abs(v * f):.3g} {'s' if k == 't' else 'm'} is "
+                                          f"beyond the {MAX_ABS:.0e} {'s' if k == 't' else 'm'} of a filmed glide "
+                                          "(check the units in the header)")
             cols[k][i] = v * f
     dt = np.diff(cols["t"])
     if np.any(dt <= 0):

@@ -109,7 +109,7 @@ def cmd_simulate(args) -> int:
     res = simulate(sp, tuple(args.v0), pitch_rad(args.pitch), t_max=args.t_max, physical=args.physical,
                    height=args.height, scales=scales, dt=args.dt, data_dir=args.data,
                    max_steps=MAX_STEPS if args.max_steps is None else args.max_steps,
-                   progress=True)
+                   progress=True, force=args.force)
     if res.status == "step_limit":
         print(f"glide: warning: {res.message}", file=sys.stderr)
     if args.csv:
@@ -218,7 +218,9 @@ def add_parsers(sub) -> None:
     s.add_argument("--t-max", type=float, default=None, metavar="T",
                    help="time limit (default rescaled t = 30, as in the paper; seconds with --physical)")
     s.add_argument("--max-steps", type=int, default=None, metavar="N",
-                   help="stop after N integrator steps (default 50000, about 10 s; a glide to t = 30 takes hundreds)")
+                   help="stop after N integrator steps (default 50000, about 10 s; a glide to t = 30 takes hundreds; "
+                        "more than 1,000,000 needs --force)")
+    force_argument(s)
     s.add_argument("--physical", action="store_true",
                    help="SI units: v0 in m/s, --height in m, output in s and m (uses the species' epsilon and "
                         "chord unless --epsilon/--mass/--wing-loading and --chord are given)")

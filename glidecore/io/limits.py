@@ -21,9 +21,12 @@ limit                    value            what it bounds
 
 from __future__ import annotations
 
+import logging
 import os
 
 from ..errors import ParameterError
+
+log = logging.getLogger(__name__)
 
 MAX_POINTS = 1_000_000
 MAX_EQUILIBRIA = 100_000
@@ -31,6 +34,8 @@ MAX_LAUNCHES = 1_000_000
 MAX_SWEEP_TASKS = 100_000
 MAX_SWEEP_VALUES = 100_000
 MAX_BYTES = 4 * 2**30
+#: a job estimated to take longer than this (s, on one core) is announced, with its estimate, before it starts
+SHOW_ESTIMATE_S = 60.0
 
 FORCE_ENV = "GLIDE_FORCE"
 
@@ -47,8 +52,27 @@ def _size(nbytes: float) -> str:
     return f"{nbytes:.0f} B"
 
 
+def _duration(seconds: float) -> str:
+    if seconds >= 86400:
+        return f"{seconds / 86400:.1f} days"
+    if seconds >= 3600:
+        return f"{seconds / 3600:.1f} hours"
+    return f"{seconds / 60:.0f} minutes"
+
+
+def announce(what: str, count: float, seconds_each: float, bytes_each: float = 0.0) -> float:
+    """The estimated time (s, one core) of ``count`` items of ``seconds_each``; logged as one warning line with
+    the count and memory when it is over :data:`SHOW_ESTIMATE_S`."""
+    seconds = float(count) * float(seconds_each)
+    if seconds > SHOW_ESTIMATE_S:
+        memory = f", about {_size(count * bytes_each)} of memory" if bytes_each else ""
+        log.warning("%s: %s%s: estimated about %s on one core before it starts (Ctrl-C stops it)", what,
+                    f"{float(count):,.0f}", memory, _duration(seconds))
+    return seconds
+
+
 def check_size(what: str, count, limit: int, *, bytes_each: float = 0.0, force: bool = False,
-               how: str | None = "--force") -> int:
+               how: str | None = "--force", seconds_each: float = 0.0) -> int:
     """Return ``count`` as an int if the job is within ``limit`` (and :data:`MAX_BYTES`), else raise.
 
     Parameters
@@ -65,6 +89,9 @@ def check_size(what: str, count, limit: int, *, bytes_each: float = 0.0, force: 
         Lift the limit (``--force``); ``GLIDE_FORCE=1`` does the same.
     how : str or None
         How the user lifts the limit, for the message (None: only ``GLIDE_FORCE=1``, e.g. for a file).
+    seconds_each : float
+        Time per item (s, one core, measured on the development machine): a job estimated over
+        :data:`SHOW_ESTIMATE_S` is announced with its estimate (:func:`announce`) when it is accepted.
     """
     try:
         n = float(count)
@@ -82,4 +109,6 @@ def check_size(what: str, count, limit: int, *, bytes_each: float = 0.0, force: 
             + (f" and {_size(MAX_BYTES)}" if bytes_each else "")
             + (f"; reduce it, or pass {how} (or set {FORCE_ENV}=1) to run it anyway" if how else
                f"; reduce it, or set {FORCE_ENV}=1 to run it anyway"))
+    if seconds_each:
+        announce(what, n, seconds_each, bytes_each)
     return int(n)

@@ -40,11 +40,49 @@ def under(root, *parts) -> Path:
     return target
 
 
+#: the bidirectional controls (a name that reads otherwise than it is: CVE-2021-42574)
+BIDI_CONTROLS = frozenset("\u061c\u200e\u200f\u202a\u202b\u202c\u202d\u202e\u2066\u2067\u2068\u2069")
+
+
+def name_problem(path) -> str | None:
+    """Why the name of ``path`` cannot go into what glide writes (species TOML, Modelica, XML, HTML), or None:
+    bytes that are not UTF-8 (a name Python holds with surrogates), control characters (C0, DEL, C1) and
+    bidirectional controls."""
+    text = str(path)
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return "its name is not UTF-8 text"
+    if any(ord(c) < 0x20 or 0x7F <= ord(c) <= 0x9F or c in BIDI_CONTROLS for c in text):
+        return "its name holds a control character (or a bidirectional control)"
+    return None
+
+
+def shown_path(path) -> str:
+    """The name of ``path`` safe to show on one line: non-UTF-8 bytes and control characters as escapes."""
+    text = str(path)
+    if name_problem(text) is None:
+        return text
+    out = []
+    for c in text:
+        if 0xDC80 <= ord(c) <= 0xDCFF:
+            out.append(f"\\x{ord(c) - 0xDC00:02x}")
+        elif ord(c) < 0x20 or 0x7F <= ord(c) <= 0x9F or c in BIDI_CONTROLS or 0xD800 <= ord(c) <= 0xDFFF:
+            out.append(f"\\u{ord(c):04x}" if ord(c) > 0xFF else f"\\x{ord(c):02x}")
+        else:
+            out.append(c)
+    return "".join(out)
+
+
 def regular_input_file(path, what: str = "file") -> Path:
     """``path`` if it is an existing, regular, non-empty file of at most :data:`MAX_INPUT_BYTES`; else
     DataFileError naming the file and what it is instead. Symbolic links are followed (a link loop is
-    refused); nothing of the file's content is read here or shown."""
+    refused); nothing of the file's content is read here or shown. A name that is not UTF-8 or holds a control
+    character is refused (:func:`name_problem`): it would go into the files glide writes."""
     p = Path(path)
+    why = name_problem(p)
+    if why:
+        raise DataFileError(shown_path(p), f"{what}: {why}; rename the file")
     try:
         st = os.stat(p)
     except FileNotFoundError:
