@@ -93,6 +93,10 @@ def launch_grid(vx=DEFAULT_VX, vz=DEFAULT_VZ):
     if int(vx[2]) * int(vz[2]) > MAX_TRAJECTORIES:
         raise ParameterError(f"a launch grid of {int(vx[2])} x {int(vz[2])} velocities exceeds the limit of "
                              f"{MAX_TRAJECTORIES} launches: use fewer points")
+    from ..io.limits import announce
+
+    # about 2 ms per launch here (900 launches of t_max 60 in 2 s): the estimate is shown beyond a minute
+    announce("launches of the basin grid", int(vx[2]) * int(vz[2]), 2e-3, bytes_each=64.0)
     gx, gz = np.meshgrid(np.linspace(*vx[:2], int(vx[2])), np.linspace(*vz[:2], int(vz[2])))
     return gx.ravel(), gz.ravel()
 

@@ -71,6 +71,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..io.names import listed
 from .. import __version__
 from ..errors import DataFileError, GlideError, OutputError, ParameterError
 from ..io.limits import MAX_BYTES, MAX_SWEEP_TASKS, MAX_SWEEP_VALUES, check_size
@@ -146,7 +147,7 @@ class SweepSpec:
             check_size(f"{where}: values of {name}", len(dim), MAX_SWEEP_VALUES, force=force, how=FORCE_HOW)
         e = self.estimate()
         check_size(f"{where}: tasks (species x cl_scale x cd_scale x alpha_shift_deg x user values)", e["tasks"],
-                   MAX_SWEEP_TASKS, force=force, how=FORCE_HOW)
+                   MAX_SWEEP_TASKS, force=force, how=FORCE_HOW, seconds_each=1.0)  # a refit and its rows: ~1 s
         check_size(f"{where}: rows (tasks x pitches x launches)", e["rows"], MAX_ROWS, bytes_each=ROW_BYTES,
                    force=force, how=FORCE_HOW)
         return e
@@ -221,7 +222,7 @@ def _spec_of(t: dict, where, force: bool) -> SweepSpec:
     s = t["sweep"]
     unknown = sorted(set(s) - _KEYS)
     if unknown:
-        raise DataFileError(where, f"unknown key(s) {unknown} in [sweep]")
+        raise DataFileError(where, f"unknown key(s) {listed(unknown)} in [sweep]")
     species = s.get("species")
     if isinstance(species, str):
         species = [species]

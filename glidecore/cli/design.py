@@ -61,6 +61,10 @@ def cmd_design(args) -> int:
             raise ParameterError(f"--show prints a shipped example; the examples are {sorted(examples())}")
         sys.stdout.write(examples()[args.file])
         return 0
+    if args.starts is not None and args.starts < 1:
+        raise ParameterError(f"--starts {args.starts}: give a whole number of solver starts >= 1")
+    if args.robustness is not None and args.robustness < 0:
+        raise ParameterError(f"--robustness {args.robustness}: give a whole number of perturbations >= 0 (0: none)")
     executor = executor_of(args)
     spec = resolve(args.file)
     if not args.json:

@@ -92,7 +92,7 @@ def cmd_linearize(args) -> int:
     from ..io.limits import MAX_EQUILIBRIA, check_size
 
     check_size("equilibria to linearise (--n)", whole(args.n, "--n", 2), MAX_EQUILIBRIA, bytes_each=4096,
-               force=args.force)
+               force=args.force, seconds_each=0.03)  # about 0.03 s an equilibrium here
     sp, c = model_of(args)
     chk = verify_linearization(c, n=args.n, progress=not args.json)
     if args.json:

@@ -127,7 +127,14 @@ def _silence_stdout() -> None:
         pass
 
 
+#: the longest error message printed (characters; the rest is counted, not shown)
+MAX_MESSAGE = 2000
+
+
 def _error(text: str, code: int = EXIT_ERROR) -> int:
+    text = " ".join(str(text).splitlines())  # one line
+    if len(text) > MAX_MESSAGE:
+        text = f"{text[:MAX_MESSAGE]}... ({len(text) - MAX_MESSAGE:,} more characters)"
     print(f"glide: error: {text}", file=sys.stderr)
     return code
 
@@ -138,6 +145,10 @@ def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     _log_to_stderr()
+    if os.environ.get("GLIDE_DEBUG", "") in ("", "0"):  # numpy's overflow notes are not messages for the user:
+        import warnings  # a bad value is refused (or reported) in one line of glide's own
+
+        warnings.simplefilter("ignore", RuntimeWarning)
     from ..io.interrupts import check, install
 
     install()  # a Ctrl-C that Python swallows (in a finalizer) is kept and raised at the next check

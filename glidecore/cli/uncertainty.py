@@ -27,7 +27,8 @@ def cmd_uncertainty(args) -> int:
     from ..io.limits import MAX_SWEEP_TASKS, check_size
 
     check_seed(args.seed, "--seed")
-    check_size("resamples (--resamples)", args.resamples, MAX_SWEEP_TASKS, bytes_each=4096, force=args.force)
+    check_size("resamples (--resamples)", args.resamples, MAX_SWEEP_TASKS, bytes_each=4096, force=args.force,
+               seconds_each=0.1)  # a refit and its analysis: about 0.1 s each here
     sp = get_species(args.species)
     try:
         if sp.id == "kinematic_squirrel":

@@ -469,6 +469,10 @@ def solve(spec, problem: Problem | None = None, executor: str = "serial", worker
     P = problem if problem is not None else prepare(spec, data_dir, force)
     s = spec.solve
     n = int(starts if starts is not None else s["starts"])
+    if n < 1:
+        from ..errors import ParameterError
+
+        raise ParameterError(f"design starts {n}: give a whole number >= 1 (no start cannot find a design)")
     check_size("design starts", n, MAX_STARTS, force=force)
     items = [(k, s["seed"], s["method"], s["max_iterations"]) for k in range(n)]
     failures = []

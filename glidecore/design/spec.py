@@ -75,6 +75,7 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+from ..io.names import listed
 from ..errors import DataFileError, GlideError, ParameterError
 from ..io.names import check_identifier
 from ..io.tomlfile import parse_toml, read_toml
@@ -204,7 +205,7 @@ def _keys(where, section, table, known):
         _err(where, f"{section} must be a table, got a {type(table).__name__}")
     unknown = sorted(set(table) - set(known))
     if unknown:
-        _err(where, f"{section} has unknown key(s) {unknown}; known keys are {sorted(known)}")
+        _err(where, f"{section} has unknown key(s) {listed(unknown)}; known keys are {sorted(known)}")
     return table
 
 

@@ -451,7 +451,8 @@ def robustness(spec, species, samples: int | None = None, size: float | None = N
     size = r["size"] if size is None else size
     seed = check_seed(r["seed"] if seed is None else seed)
     corr = r["correlation_deg"] if correlation_deg is None else correlation_deg
-    check_size("robustness samples", samples, MAX_SWEEP_TASKS, bytes_each=4096, force=force)
+    check_size("robustness samples", samples, MAX_SWEEP_TASKS, bytes_each=4096, force=force,
+               seconds_each=1.0)  # a refit and the verification of every target: about 1 s each
     error = digitisation_error(size)
     raw = read_raw(species.recipe, species._base())
     if not (raw.lift_alpha_deg.size == raw.drag_alpha_deg.size):

@@ -31,6 +31,14 @@ def _shown(value) -> str:
     return text if len(text) <= 40 else text[:37] + "..."
 
 
+def listed(items, n: int = 10) -> str:
+    """``items`` for an error message: the first ``n`` (each shortened), then how many more (a file with 60,000
+    unknown keys once made a 589 kB message)."""
+    items = list(items)
+    shown = ", ".join(_shown(x) for x in items[:n])
+    return f"[{shown}" + (f", ... and {len(items) - n:,} more]" if len(items) > n else "]")
+
+
 def check_identifier(value, where=None, key: str = "id") -> str:
     """Return ``value`` if it is a valid identifier, else raise a clear error.
 

@@ -45,6 +45,7 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
+from ..io.names import listed
 from ..checks import launch_velocity, pitch_deg
 from ..errors import DataFileError, ParameterError
 from ..io.limits import MAX_POINTS, check_size
@@ -158,7 +159,7 @@ def _keys(path, section, table, known):
         _err(path, f"{section} must be a table, got {table!r}")
     unknown = sorted(set(table) - set(known))
     if unknown:
-        _err(path, f"{section} has unknown key(s) {unknown}; known keys are {sorted(known)}")
+        _err(path, f"{section} has unknown key(s) {listed(unknown)}; known keys are {sorted(known)}")
     return table
 
 

@@ -43,6 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..io.names import listed
 from ..aero.digitisation import digitisation_error
 from ..aero.fitting import SMOOTHING_RULES, Recipe
 from ..errors import DataFileError, ParameterError
@@ -65,7 +66,7 @@ def _check_keys(where, section: str, table, known: set) -> dict:
         raise DataFileError(where, f"{section} must be a table, got {table!r}")
     unknown = sorted(set(table) - known)
     if unknown:
-        raise DataFileError(where, f"{section} has unknown key(s) {unknown}; known keys are {sorted(known)}")
+        raise DataFileError(where, f"{section} has unknown key(s) {listed(unknown)}; known keys are {sorted(known)}")
     return table
 
 
