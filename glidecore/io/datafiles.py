@@ -45,11 +45,24 @@ def _is_number(text: str) -> bool:
     return True
 
 
+#: the most rows of a coefficient table read (the published tables have tens, a fine polar hundreds; the spline
+#: fit of 1e6 rows took over 300 s): counted while reading, before anything is fitted (GLIDE_FORCE=1 lifts it)
+MAX_TABLE_ROWS = 20_000
+
+
 def _read_rows(path: Path) -> list[list[str]]:
+    from .limits import forced
+
     regular_input_file(path)
     try:
         with open(path, newline="", encoding="utf-8-sig") as fh:
-            rows = [r for r in csv.reader(fh) if any(c.strip() for c in r)]
+            rows = []
+            for r in csv.reader(fh):
+                if any(c.strip() for c in r):
+                    rows.append(r)
+                    if len(rows) > MAX_TABLE_ROWS + 1 and not forced():
+                        raise DataFileError(path, f"more than {MAX_TABLE_ROWS:,} rows, more than a coefficient table "
+                                                  "has (thin the table, or set GLIDE_FORCE=1 to read it anyway)")
     except UnicodeDecodeError:
         raise DataFileError(path, "not a CSV text file (not UTF-8 text)") from None
     except csv.Error as exc:

@@ -20,6 +20,8 @@ import numpy as np
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
+from .plotting import plain
+
 DEG = 180.0 / math.pi
 CMAP = "viridis"
 
@@ -58,7 +60,7 @@ def history_figure(h) -> Figure:
     ax1.set_ylim(*pitch_limits_deg(h))  # the band may leave the axis where the film hardly constrains the pitch
     ax1.set_xlabel("time since the first sample (s)")
     ax1.set_ylabel("pitch angle $\\theta$ (deg)")
-    ax1.set_title(f"{h.label}: {h.species}", fontsize=9)
+    ax1.set_title(f"{plain(h.label)}: {plain(h.species)}", fontsize=9)
     ax1.grid(alpha=0.3)
     ax1.legend(fontsize=7, frameon=False)
     ax2.plot(t, h.film.vx, color="black", lw=1.4, label="$v_x$ film")
@@ -100,7 +102,7 @@ def bifurcation_path_figure(h, model, diag=None) -> Figure:
     cb = fig.colorbar(lc, ax=ax, pad=0.01)
     cb.set_label("time since the first sample (s)")
     ax.set_ylabel("glide angle $\\gamma$ (deg)")
-    ax.set_title(f"{h.label} on the pitch bifurcation diagram of {h.species} (circle: first sample, square: last)",
+    ax.set_title(f"{plain(h.label)} on the pitch bifurcation diagram of {plain(h.species)} (circle: first sample, square: last)",
                  fontsize=8)
     ax.legend(fontsize=7, loc="upper right", framealpha=0.9)
     fig.tight_layout()
@@ -125,7 +127,7 @@ def vpd_history_figure(h, model, n_edge: int = 10, data_dir=None) -> Figure:
     d.species = h.species
     fig = Figure(figsize=figure_size(d.box, 6.2, 6.0))
     ax = fig.add_subplot(1, 1, 1)
-    draw_vpd(ax, d, legend=False, title=f"{h.label} at its mean pitch {h.mean_pitch * DEG:.2f} deg ({h.species})")
+    draw_vpd(ax, d, legend=False, title=f"{plain(h.label)} at its mean pitch {h.mean_pitch * DEG:.2f} deg ({plain(h.species)})")
     ts = (h.t - h.t0) / sc.time
     lc = _coloured_path(ax, fvx, fvz, h.t - h.t0, lw=2.4, zorder=9, label="film (measured)")
     ax.plot(mvx, mvz, color="black", lw=1.2, ls="--", zorder=10, label="model driven by the pitch history")
@@ -150,7 +152,7 @@ def overview_figure(histories, cols: int = 5) -> Figure:
         ax.plot(t, h.theta * DEG, color="tab:blue", lw=1.3)
         ax.axhline(h.constant_pitch * DEG, color="tab:orange", ls="--", lw=0.9)
         ax.axhline(0.0, color="black", lw=0.6, ls=":")
-        ax.set_title(f"{h.label}: mean {h.effort.mean_deg:.1f} deg", fontsize=7)
+        ax.set_title(f"{plain(h.label)}: mean {h.effort.mean_deg:.1f} deg", fontsize=7)
         ax.tick_params(labelsize=6)
         ax.grid(alpha=0.3)
     for ax in axs[n:]:

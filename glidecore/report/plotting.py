@@ -14,4 +14,12 @@ from ..io.output import figure_png
 TYPE_COLOURS = {"stable node": "tab:blue", "stable focus": "tab:cyan", "unstable node": "tab:red",
                 "unstable focus": "tab:orange", "saddle": "tab:purple"}
 
-__all__ = ["TYPE_COLOURS", "figure_png"]
+
+
+def plain(text) -> str:
+    """User text (a species' name, a trial's label) for a matplotlib label, shown as written: ``$`` escaped, so
+    that mathtext never parses it (a name holding ``$\\frac$`` made a species' report fail with a ValueError)."""
+    return str(text).replace("$", "\\$")
+
+
+__all__ = ["TYPE_COLOURS", "figure_png", "plain"]

@@ -26,6 +26,7 @@ from matplotlib.figure import Figure
 from .bifurcation_figure import ZOOMS, bifurcation_inset, draw_bifurcation, feature_window
 from .paper_figures import SIX
 from .vpd_figure import draw_vpd, figure_size
+from .plotting import plain
 
 DEG = 180.0 / math.pi
 #: SVG larger than this (bytes) is embedded as a 2x PNG instead
@@ -290,7 +291,7 @@ def epsilon_figure(epsilon: float | None, name: str, data_dir=None) -> Figure:
     ax = fig.subplots()
     p.draw(ax)
     if epsilon:
-        ax.axhline(epsilon, color="black", lw=1.2, ls="--", label=f"{name}: $\\epsilon$ = {epsilon:.4g}")
+        ax.axhline(epsilon, color="black", lw=1.2, ls="--", label=f"{plain(name)}: $\\epsilon$ = {epsilon:.4g}")
         ax.legend(fontsize=7, frameon=False)
     fig.tight_layout()
     return fig

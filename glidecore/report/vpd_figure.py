@@ -32,6 +32,7 @@ from matplotlib.patches import PathPatch
 from matplotlib.path import Path as MplPath
 
 from ..errors import OutputError
+from .plotting import plain
 
 #: marker colours of the equilibrium types: attracting cool (node and focus clearly apart), repelling warm
 EQ_STYLE = {"stable node": ("o", "#1f4e9c"), "stable focus": ("D", "#17becf"),
@@ -123,7 +124,7 @@ def draw_vpd(ax, d, nullclines=("vz",), legend: bool = True, title: str | None =
     ax.set_aspect("equal")
     ax.set_xlabel("horizontal velocity $\\hat v_x$ (rescaled)")
     ax.set_ylabel("vertical velocity $\\hat v_z$ (rescaled)")
-    ax.set_title(title if title is not None else f"{d.species}, pitch {np.degrees(d.pitch):g} deg", fontsize=10)
+    ax.set_title(title if title is not None else f"{plain(d.species)}, pitch {np.degrees(d.pitch):g} deg", fontsize=10)
     if inset and d.saddles:
         _approximation_inset(ax, d)
     if legend:
