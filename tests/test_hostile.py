@@ -376,8 +376,6 @@ def test_a_corrupt_cached_page_is_computed_again(tmp_path, caplog):
     fmu = next(folder.rglob("*.fmu"))
     with caplog.at_level("WARNING", logger="glidecore"):
         build_reports(out, species=["constant"], progress=False)
-    import logging as _l
-    print("DBG", [r.getMessage() for r in caplog.records], _l.getLogger("glidecore").propagate, _l.getLogger("glidecore").handlers, os.environ["GLIDE_CACHE"], folder)
     assert any("does not match its manifest" in r.getMessage() for r in caplog.records)
     again = json.loads(page.read_text())  # computed again: the same numbers (figures carry dates, not compared)
     assert {k: again[k] for k in ("summary", "headline")} == {k: first[k] for k in ("summary", "headline")}

@@ -59,10 +59,15 @@ def xml_text(text: str) -> str:
     return _XML_INVALID.sub("\ufffd", str(text))
 
 
+#: bidirectional controls and the C1 controls: a string that displays otherwise than it reads (CVE-2021-42574)
+_INVISIBLE = re.compile("[\u0080-\u009f\u061c\u200e\u200f\u202a-\u202e\u2066-\u2069]")
+
+
 def modelica_string(text: str) -> str:
     """A Modelica string literal (with its quotes) showing ``text``: ``"`` and ``\\`` escaped, control
-    characters as escapes or dropped, non-ASCII letters kept (Modelica files are UTF-8)."""
+    characters as escapes or dropped, bidirectional and C1 controls replaced by U+FFFD, non-ASCII letters kept
+    (Modelica files are UTF-8)."""
     table = {'"': '\\"', "\\": "\\\\", "\n": "\\n", "\r": "\\r", "\t": "\\t", "\a": "\\a", "\b": "\\b",
              "\f": "\\f", "\v": "\\v", "?": "\\?"}
     return '"' + "".join(table.get(ch, "" if ord(ch) < 0x20 or ord(ch) == 0x7F else ch)
-                         for ch in xml_text(text)) + '"'
+                         for ch in _INVISIBLE.sub("\ufffd", xml_text(text))) + '"'

@@ -46,8 +46,30 @@ def write_modelica(species, out_dir, data_dir=None) -> Path:
     from ..io.output import output_folder, write_atomic
     from ..io.paths import under
 
+    from ..errors import OutputError
+    from .generate import ID_LINE
+
     name, text = modelica_package(species, data_dir)
     out = output_folder(out_dir)
     folder = under(out, name)
     folder.mkdir(exist_ok=True)
-    return write_atomic(under(out, name, "package.mo"), text)
+    target = under(out, name, "package.mo")
+    mine = next(ln for ln in text.splitlines() if ln.startswith(ID_LINE))[len(ID_LINE):]
+    other = _written_for(target, ID_LINE)
+    if other is not None and other != mine:
+        raise OutputError(f"{str(target)!r} is the package of species {other!r}, and species {mine!r} maps to the "
+                          f"same Modelica name {name}: give one of them another id, or use another --out")
+    return write_atomic(target, text)
+
+
+def _written_for(path: Path, marker: str) -> str | None:
+    """The species id an existing package.mo was written for (its first lines), or None."""
+    try:
+        with open(path, encoding="utf-8", errors="replace") as fh:
+            for _ in range(5):
+                line = fh.readline()
+                if line.startswith(marker):
+                    return line[len(marker):].strip()
+    except OSError:
+        pass
+    return None
