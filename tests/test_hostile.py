@@ -120,6 +120,92 @@ CASES = [
 ]
 
 
+def _ssp(members: dict, compression=None) -> bytes:
+    import io
+    import zipfile
+
+    b = io.BytesIO()
+    with zipfile.ZipFile(b, "w", compression or zipfile.ZIP_STORED) as z:
+        for name, data in members.items():
+            z.writestr(name, data)
+    return b.getvalue()
+
+
+def _trajectory(n: int, scale: float = 1.0) -> str:
+    t = np.arange(n) * 0.008
+    rows = "".join(f"{a:.4f},{(3 + 8 * a) * scale:.6g},{-1.5 - 2 * a - 0.1 * a * a:.5f}\n" for a in t)
+    return "# mass_kg = 0.0927\n# area_m2 = 0.0154\n# chord_m = 0.169\nt_s,x_m,z_m\n" + rows
+
+
+SSD_UTF16 = ('<?xml version="1.0" encoding="UTF-16"?>\n<!DOCTYPE x [<!ENTITY a "aaaa">]>\n'
+             '<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
+             'version="1.0" name="&a;"><ssd:System name="s"/></ssd:SystemStructureDescription>\n')
+SPECIES = '[data]\nconstant = [0.5, 0.3]\n'
+DESIGN = """name = "g1"
+[base]
+species = "squirrel"
+[[target]]
+kind = "equilibrium"
+pitch_deg = 0.0
+gamma_deg = 22.0
+type = "stable node"
+"""
+
+#: issue 30, the second round: (name, files, command, exit status, regex of the error line)
+CASES += [
+    ("ssp UTF-16 DOCTYPE", {"u16.ssp": _ssp({"SystemStructure.ssd": SSD_UTF16.encode("utf-16")})},
+     "ssp check {w}/u16.ssp", 2, r"SystemStructure\.ssd has a DOCTYPE or ENTITY declaration"),
+    ("ssp UTF-16-BE DOCTYPE no BOM", {"u16.ssp": _ssp({"SystemStructure.ssd": SSD_UTF16.encode("utf-16-be")})},
+     "ssp check {w}/u16.ssp", 2, r"DOCTYPE or ENTITY declaration|not well-formed XML"),
+    ("ssp external entity UTF-16", {"x.ssp": _ssp({"SystemStructure.ssd": SSD_UTF16.replace(
+        '[<!ENTITY a "aaaa">]', '[<!ENTITY a SYSTEM "file:///etc/passwd">]').encode("utf-16")})},
+     "ssp check {w}/x.ssp", 2, r"DOCTYPE or ENTITY declaration"),
+    ("ssp unpacks 1 GB", {"bomb.ssp": _ssp({"SystemStructure.ssd": "<x/>", "resources/zeros.bin": b"\0" * (64 * 2**20)},
+                                           __import__("zipfile").ZIP_DEFLATED)},
+     "ssp check {w}/bomb.ssp", 2, r"unpacks \d+ times its packed size, more than the 100x"),
+    ("pitch-history knot spacing 1e-9", {"t.csv": _trajectory(300)},
+     "pitch-history {w}/t.csv --knot-spacing 1e-9", 2,
+     r"coefficients of the pitch spline .* more than the limit of 400"),
+    ("pitch-history 50,000 rows", {"t.csv": _trajectory(50_000)}, "pitch-history {w}/t.csv", 2,
+     r"more than the 1 MiB of a trajectory file|more than 10,000 data rows"),
+    ("pitch-history 20,000 short rows", {"t.csv": "# mass_kg = 0.09\n# area_m2 = 0.015\n# chord_m = 0.17\nt_s,x_m,z_m\n"
+                                         + "".join(f"{i},0,0\n" for i in range(20_000))},
+     "pitch-history {w}/t.csv", 2, r"more than 10,000 data rows"),
+    ("pitch-history 1e7-row file (sparse)", {}, "pitch-history {w}/sparse.csv", 2,
+     r"more than the 64 MiB a glide data file may have"),
+    ("pitch-history huge values", {"t.csv": _trajectory(300, 1e300)}, "pitch-history {w}/t.csv", 2,
+     r"line 5, column x: 3e\+300 m is beyond the 1e\+05 m"),
+    ("simulate t-max 1e9 max-steps 1e9", {}, "simulate snake --pitch 0 --v0 1 0 --t-max 1e9 --max-steps 1000000000",
+     2, r"integrator steps \(--max-steps 1000000000\): .* more than the limit of 1,000,000 .* --force"),
+    ("simulate dt grid 1e12", {}, "simulate snake --pitch 0 --v0 1 0 --t-max 1e9 --dt 1e-3", 2,
+     r"output times .* more than the limit of 1,000,000"),
+    ("species CSV 1e6 rows", {"s.toml": '[data]\ntable = "big.csv"\n',
+                              "big.csv": "alpha_deg,cl,cd\n" + "".join(f"{-10 + 5e-5 * i:.5f},0.5,0.3\n"
+                                                                         for i in range(1_000_000))},
+     "coefficients {w}/s.toml", 2, r"big\.csv: more than 20,000 rows"),
+    ("modelica name not UTF-8", {"sp\udcff.toml": SPECIES}, "modelica {w}/sp\udcff.toml --out {w}/out", 2,
+     r"sp\\xff\.toml: species file: its name is not UTF-8 text"),
+    ("ssp build name not UTF-8", {"sp\udcff.toml": SPECIES}, "ssp build {w}/sp\udcff.toml --out {w}/out/x.ssp", 2,
+     r"sp\\xff\.toml: species file: its name is not UTF-8 text"),
+    ("design name not UTF-8", {"d\udcff.toml": DESIGN}, "design {w}/d\udcff.toml --out {w}/out --serial", 2,
+     r"d\\xff\.toml: design file: its name is not UTF-8 text"),
+    ("pitch-history name not UTF-8", {"t\udcff.csv": _trajectory(300)}, "pitch-history {w}/t\udcff.csv", 2,
+     r"t\\xff\.csv: trajectory file: its name is not UTF-8 text"),
+    ("design name with DEL", {"d\x7f.toml": DESIGN}, "design {w}/d\x7f.toml --out {w}/out --serial", 2,
+     r"d\\x7f\.toml: design file: its name holds a control character"),
+    ("species name with a bidi control", {"s\u202egnp.toml": SPECIES}, "modelica {w}/s\u202egnp.toml --out {w}/out",
+     2, r"its name holds a control character \(or a bidirectional control\)"),
+    ("design --starts 0", {"d.toml": DESIGN}, "design {w}/d.toml --starts 0 --serial", 2,
+     r"--starts 0: give a whole number of solver starts >= 1"),
+    ("design --robustness -5", {"d.toml": DESIGN}, "design {w}/d.toml --robustness -5 --serial", 2,
+     r"--robustness -5: give a whole number of perturbations >= 0"),
+    ("60,000 unknown keys", {"s.toml": SPECIES + "".join(f"k{i} = 1\n" for i in range(60_000))},
+     "coefficients {w}/s.toml", 2, r"unknown key\(s\) \['k0', .*, \.\.\. and 59,9\d\d more\]"),
+    ("60,000 unknown scenario keys", {"sc.toml": SCENARIO + "".join(f"k{i} = 1\n" for i in range(60_000))},
+     "scenarios run {w}/sc.toml --out {w}/out", 2, r"unknown key\(s\) .*\.\.\. and 60,000 more|more\]"),
+]
+
+
 def _sigint_default():
     """In the child before exec: SIGINT to its default, so that Python installs its Ctrl-C handler even when the
     tests run where SIGINT is ignored (a background job of a shell without job control ignores it, and so would
@@ -162,6 +248,9 @@ def test_hostile_case(case, sandbox, cli):
             p.write_text(text, encoding="utf-8")
     if name == "table FIFO":
         os.mkfifo(work / "fifo.csv")
+    if name == "pitch-history 1e7-row file (sparse)":  # 200 MB of a 1e7-row file's size, refused before it is read
+        with open(work / "sparse.csv", "wb") as fh:
+            fh.truncate(200 * 2**20)
     if name == "species symlink loop":
         os.symlink(work / "loop2.toml", work / "loop1.toml")
         os.symlink(work / "loop1.toml", work / "loop2.toml")
@@ -171,6 +260,8 @@ def test_hostile_case(case, sandbox, cli):
     assert "Traceback" not in r.stderr
     lines = [ln[ln.index("glide: error:"):] for ln in re.split(r"[\r\n]", r.stderr) if "glide: error:" in ln]
     assert lines and any(re.search(message, ln) for ln in lines), r.stderr[-2000:]
+    assert all(len(ln) <= 2100 for ln in lines), [len(ln) for ln in lines]  # capped (issue 30)
+    assert "RuntimeWarning" not in r.stderr
     # nothing written outside the work folder's out/ (the cache is elsewhere: GLIDE_CACHE of the tests)
     after = _tree(root)
     new = {k for k in after if k not in before and not k.startswith("work/out")}
@@ -745,3 +836,75 @@ def test_a_link_at_the_designs_staging_or_final_name_is_never_followed(link, ins
         assert r.returncode == 1 and (out / "too_flat" / "too_flat_FAILED.json").is_file()
     after = _tree(root)
     assert {k for k in after if k not in before and not k.startswith("work/out")} == set()
+
+
+# --- names that would collide or read otherwise (issue 30) ------------------------------------------------------
+
+def test_ids_mapping_to_one_modelica_package_are_refused(sandbox, cli):
+    root, work = sandbox
+    (work / "a.toml").write_text('id = "a-b"\n' + SPECIES)
+    (work / "b.toml").write_text('id = "a_b"\n' + SPECIES)
+    assert cli("modelica", work / "a.toml", "--out", work / "out").returncode == 0
+    first = (work / "out" / "Glide_a_b" / "package.mo").read_bytes()
+    r = cli("modelica", work / "b.toml", "--out", work / "out")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    [line] = [ln for ln in r.stderr.splitlines() if "glide: error:" in ln]
+    assert "is the package of species 'a-b', and species 'a_b' maps to the same Modelica name Glide_a_b" in line
+    assert (work / "out" / "Glide_a_b" / "package.mo").read_bytes() == first  # not overwritten
+    assert cli("modelica", work / "a.toml", "--out", work / "out").returncode == 0  # its own package: rewritten
+
+
+@pytest.mark.parametrize("control", ["\u202e", "\u2066", "\u200f", "\u061c", "\x85", "\x9b"])
+def test_bidi_and_c1_controls_never_reach_a_modelica_string(control, tmp_path):
+    from glidecore.modelica import write_modelica
+
+    (tmp_path / "s.toml").write_text(f'id = "bd"\nname = "evil{control}gnp.exe"\nsource = "x{control}y"\n' + SPECIES,
+                                     encoding="utf-8")
+    text = write_modelica(tmp_path / "s.toml", tmp_path / "out").read_text(encoding="utf-8")
+    assert control not in text and "evil\ufffdgnp.exe" in text
+    assert escape.modelica_string(f"a{control}b") == '"a\ufffdb"'
+
+
+def test_a_long_job_is_announced_with_its_estimate_and_a_short_one_is_not(caplog):
+    from glidecore.io.limits import SHOW_ESTIMATE_S, check_size
+
+    with caplog.at_level("WARNING", logger="glidecore"):
+        assert check_size("resamples", 100_000, 100_000, bytes_each=4096, seconds_each=0.1) == 100_000
+        check_size("quick", 100, 100_000, seconds_each=SHOW_ESTIMATE_S / 100)  # exactly a minute: not shown
+    [msg] = [r.getMessage() for r in caplog.records]
+    # 100,000 x 0.1 s = 10,000 s = 2.8 hours; 100,000 x 4096 B = 390.6 MiB
+    assert msg == ("resamples: 100,000, about 390.6 MiB of memory: estimated about 2.8 hours on one core before it "
+                   "starts (Ctrl-C stops it)")
+
+
+@pytest.mark.parametrize("args, words", [
+    (["linearize", "snake", "--n", "90000"], "equilibria to linearise (--n): 90,000"),
+    (["simulate", "snake", "--pitch", "0", "--v0", "1", "0", "--max-steps", "900000"],
+     "integrator steps (--max-steps 900000): 900,000"),
+])
+def test_commands_over_a_minute_say_so_before_they_start(args, words, cli, monkeypatch, caplog):
+    """The estimate comes before the work: the work itself is stopped at once here (an interrupt). (In this
+    process the warning goes to pytest's log capture; in a terminal it is one `glide: warning:` line.)"""
+    from glidecore.io import limits
+
+    real = limits.announce
+
+    def announce_then_stop(*a, **k):
+        real(*a, **k)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(limits, "announce", announce_then_stop)
+    with caplog.at_level("WARNING", logger="glidecore"):
+        r = cli(*args)
+    assert r.returncode == 130
+    [line] = [x.getMessage() for x in caplog.records if x.levelname == "WARNING"]
+    assert words in line and "estimated about" in line and "before it starts" in line
+
+
+@pytest.mark.slow
+def test_mathtext_in_a_species_name_is_shown_as_written(tmp_path, cli):
+    (tmp_path / "mt.toml").write_text('id = "mt"\nname = "$\\\\frac{1}$ and $\\\\fo$"\n' + SPECIES)
+    r = cli("report", "--species", tmp_path / "mt.toml", "--out", tmp_path / "out", "--jobs", "1")
+    assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr[-2000:]
+    html = (tmp_path / "out" / "mt.html").read_text()
+    assert "$\\frac{1}$ and $\\fo$" in html  # the name on the page, as written
