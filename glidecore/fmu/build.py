@@ -19,6 +19,7 @@ values and ModelStructure, so that ``fmpy.validate_fmu`` finds nothing.
 
 from __future__ import annotations
 
+import os
 import shutil
 import tempfile
 import zipfile
@@ -163,9 +164,11 @@ def _build(plan: BuildPlan, target: Path) -> Path:
             if not any(n.startswith("binaries/") for n in z.namelist()):
                 raise OutputError(f"the FMU built for {plan.species_id} has no binaries: pythonfmu's builder did "
                                   "not find its own; reinstall pythonfmu / pythonfmu3")
-        tmp_target = target.with_name(f".{target.name}.tmp")
-        shutil.move(str(built), tmp_target)
-        tmp_target.replace(target)
+        # a fresh name of this build (mkstemp), never one a link could have been planted at (issue 30)
+        fd, tmp_target = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+        os.close(fd)
+        shutil.move(str(built), tmp_target)  # onto a regular file of ours: replaced, nothing followed
+        os.replace(tmp_target, target)
     return target
 
 

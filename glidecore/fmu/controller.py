@@ -18,6 +18,7 @@ closed-loop equilibrium.
 from __future__ import annotations
 
 import math
+import os
 import shutil
 import tempfile
 from dataclasses import asdict, dataclass
@@ -188,7 +189,9 @@ def build_controller(design: PIDesign | None = None, out_dir=".", *, kp=None, ki
                                  canGetAndSetFMUstate=True, canSerializeFMUstate=True,
                                  canHandleVariableCommunicationStepSize=True)
         complete_model_description(built, spec, 2)
-        tmp_target = target.with_name(f".{target.name}.tmp")
-        shutil.move(str(built), tmp_target)
-        tmp_target.replace(target)
+        # a fresh name of this build (mkstemp), never one a link could have been planted at (issue 30)
+        fd, tmp_target = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+        os.close(fd)
+        shutil.move(str(built), tmp_target)  # onto a regular file of ours: replaced, nothing followed
+        os.replace(tmp_target, target)
     return target

@@ -278,7 +278,8 @@ def verified(path) -> bool:
         log.warning("cache entry %s is not a regular file (a link or a folder); it is not used", path)
         return False
     try:
-        digest, mac = (stamp.read_text(encoding="ascii").split() + ["", ""])[:2]
+        with os.fdopen(_open_nofollow(stamp), "rb") as fh:  # a seal that is a link is no seal
+            digest, mac = (fh.read(4096).decode("ascii").split() + ["", ""])[:2]
         sealed = bool(digest)
     except (OSError, UnicodeDecodeError):
         sealed, digest, mac = False, "", ""
@@ -292,7 +293,8 @@ def verified(path) -> bool:
         elif digest != _safe_sha(path):
             why = "does not match its hash (corrupt)"
         else:
-            why = "does not match its hash: its seal was not made by glide with this cache's key (tampered)"
+            why = ("does not match its hash: its seal was not made by glide with this cache's key (tampered, or "
+                   "sealed by an older glide)")
         _discard([path, stamp], why)
     return ok
 

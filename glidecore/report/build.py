@@ -236,6 +236,10 @@ def build_reports(out_dir="reports", data_dir=None, species=None, progress: bool
             results[sp.id] = (page, None, str(folder))
         else:
             todo.append((str(spec) if not isinstance(spec, str) else spec, sp.id, key))
+    from ..io.limits import announce
+
+    # a cold page takes 5-60 s (30 species: 8.8 minutes on two cores): announced when over a minute
+    announce("species pages to compute", len(todo), 20.0 / min(jobs, max(len(todo), 1)))
     bar = tqdm(total=len(chosen), initial=len(results), desc="reports", unit="species", disable=not progress)
     try:
         if jobs == 1 or len(todo) <= 1:
