@@ -571,9 +571,9 @@ def _extract(data: bytes, where, folder: Path) -> dict:
                 raise DataFileError(where, f"zip member {shown} resolves outside the package's folder") from None
             total += info.file_size
             if info.file_size > 2**20 and info.file_size > MAX_RATIO * max(info.compress_size, 1):
-                raise DataFileError(where, f"zip member {shown} unpacks {info.file_size / max(info.compress_size, 1):.0f}"
-                                           f" times its packed size, more than the {MAX_RATIO}x glide unpacks (a zip "
-                                           "bomb?)")
+                ratio = info.file_size / max(info.compress_size, 1)
+                raise DataFileError(where, f"zip member {shown} unpacks {ratio:.0f} times its packed size, more than "
+                                           f"the {MAX_RATIO}x glide unpacks (a zip bomb?)")
             if total > MAX_UNPACKED_BYTES:
                 raise DataFileError(where, f"unpacks to more than {_mib(MAX_UNPACKED_BYTES)}")
             n = 0

@@ -727,7 +727,8 @@ def test_a_cache_entry_glide_did_not_build_is_never_used(kind, attack, own_cache
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("attack", ["cache world-writable", "subfolder a symlink", "page tampered and resealed",
+@pytest.mark.parametrize("attack", ["cache world-writable", "cache of another user", "subfolder a symlink",
+                                    "page folder a symlink", "page tampered and resealed",
                                     "figure with a script, sealed by the cache's key"])
 def test_a_cached_report_page_is_never_replayed_as_html(attack, own_cache, tmp_path, caplog):
     """Issue 30: a cached page whose figure holds a <script> (its manifest recomputed), reached through a link or
@@ -759,6 +760,15 @@ def test_a_cached_report_page_is_never_replayed_as_html(attack, own_cache, tmp_p
         if attack == "cache world-writable":
             root.chmod(0o777)
             words = "writable by"
+        elif attack == "cache of another user":
+            if os.getuid() != 0:
+                pytest.skip("changing a folder's owner needs root")
+            os.chown(root, 12345, 12345)
+            words = "owned by user id 12345"
+        elif attack == "page folder a symlink":
+            os.rename(folder, outside / folder.name)
+            os.symlink(outside / folder.name, folder)
+            words = "symbolic link"
         elif attack == "subfolder a symlink":
             os.rename(root / "reports", outside / "reports")
             os.symlink(outside / "reports", root / "reports")

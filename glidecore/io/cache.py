@@ -67,7 +67,8 @@ def _folder_problem(st: os.stat_result) -> str | None:
     if st.st_uid != os.getuid():
         return f"it is owned by user id {st.st_uid}, not by you ({os.getuid()})"
     if st.st_mode & 0o022:
-        return f"it is writable by {'group and others' if st.st_mode & 0o002 and st.st_mode & 0o020 else ('others' if st.st_mode & 0o002 else 'group')} (mode {stat.S_IMODE(st.st_mode):o}; fix: chmod go-w)"
+        who = {0o022: "group and others", 0o002: "others", 0o020: "group"}[st.st_mode & 0o022]
+        return f"it is writable by {who} (mode {stat.S_IMODE(st.st_mode):o}; fix: chmod go-w)"
     return None
 
 
