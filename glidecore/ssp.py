@@ -555,6 +555,10 @@ def _extract(data: bytes, where, folder: Path) -> dict:
         infos = z.infolist()
         if len(infos) > MAX_MEMBERS:
             raise DataFileError(where, f"has {len(infos)} zip members, more than the {MAX_MEMBERS} glide reads")
+        declared = sum(i.file_size for i in infos)
+        if declared > MAX_UNPACKED_BYTES:  # counted before anything is unpacked
+            raise DataFileError(where, f"unpacks to {_mib(declared)}, more than the {_mib(MAX_UNPACKED_BYTES)} glide "
+                                       "unpacks")
         for info in infos:
             name = info.filename
             shown = _shown(name)

@@ -163,6 +163,9 @@ CASES += [
     ("ssp unpacks 1 GB", {"bomb.ssp": _ssp({"SystemStructure.ssd": "<x/>", "resources/zeros.bin": b"\0" * (64 * 2**20)},
                                            __import__("zipfile").ZIP_DEFLATED)},
      "ssp check {w}/bomb.ssp", 2, r"unpacks \d+ times its packed size, more than the 100x"),
+    ("ssp of 300 members of 1 MiB", {"many.ssp": _ssp({"SystemStructure.ssd": "<x/>", **{
+        f"resources/z{i}.bin": b"\0" * 2**20 for i in range(300)}}, __import__("zipfile").ZIP_DEFLATED)},
+     "ssp check {w}/many.ssp", 2, r"unpacks to 300 MiB, more than the 256 MiB glide unpacks"),
     ("pitch-history knot spacing 1e-9", {"t.csv": _trajectory(300)},
      "pitch-history {w}/t.csv --knot-spacing 1e-9", 2,
      r"coefficients of the pitch spline .* more than the limit of 400"),
