@@ -190,6 +190,8 @@ CASES += [
      r"sp\\xff\.toml: species file: its name is not UTF-8 text"),
     ("ssp build name not UTF-8", {"sp\udcff.toml": SPECIES}, "ssp build {w}/sp\udcff.toml --out {w}/out/x.ssp", 2,
      r"sp\\xff\.toml: species file: its name is not UTF-8 text"),
+    ("ssp build output not UTF-8", {}, "ssp build snake --out {w}/out/s\udcff.ssp", 2,
+     r"s\\xff\.ssp: the SSP package to write: its name is not UTF-8 text"),
     ("design name not UTF-8", {"d\udcff.toml": DESIGN}, "design {w}/d\udcff.toml --out {w}/out --serial", 2,
      r"d\\xff\.toml: design file: its name is not UTF-8 text"),
     ("pitch-history name not UTF-8", {"t\udcff.csv": _trajectory(300)}, "pitch-history {w}/t\udcff.csv", 2,

@@ -23,6 +23,13 @@ def cmd_ssp_build(args) -> int:
     from ..ssp import build_ssp, read_ssp
     from .common import pitch_rad
 
+    if args.out is not None:  # refused before the build: the package is read back by its name
+        from ..errors import OutputError
+        from ..io.paths import name_problem, shown_path
+
+        why = name_problem(args.out)
+        if why:
+            raise OutputError(f"{shown_path(args.out)}: the SSP package to write: {why}; give another --out")
     path = build_ssp(args.species, args.out, controller=args.controller, native=args.native, fmi=args.fmi,
                      data_dir=getattr(args, "data", None), pitch=pitch_rad(args.pitch), launch=args.launch,
                      height=args.height, equilibrium=args.equilibrium, step=args.step)
