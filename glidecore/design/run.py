@@ -22,6 +22,7 @@ that looks like a success). Without an output folder nothing is kept (the FMU ca
 
 from __future__ import annotations
 
+import os
 import shutil
 import tempfile
 import time
@@ -116,6 +117,9 @@ def run_design(design, out=None, executor: str = "serial", workers=None, schedul
                               "another --out or remove it")
         # a fresh folder of this run (mkdtemp: a name nobody could have put a link at; a link found is left alone)
         staging = Path(tempfile.mkdtemp(prefix=f".{spec.name}.", suffix=".staging", dir=out_dir))
+        mask = os.umask(0)
+        os.umask(mask)
+        staging.chmod(0o777 & ~mask)  # mkdtemp makes 0700; the design's folder gets the usual permissions
         tmp = None
     else:
         tmp = tempfile.TemporaryDirectory(prefix="glide_design_")
