@@ -120,6 +120,97 @@ CASES = [
 ]
 
 
+def _ssp(members: dict, compression=None) -> bytes:
+    import io
+    import zipfile
+
+    b = io.BytesIO()
+    with zipfile.ZipFile(b, "w", compression or zipfile.ZIP_STORED) as z:
+        for name, data in members.items():
+            z.writestr(name, data)
+    return b.getvalue()
+
+
+def _trajectory(n: int, scale: float = 1.0) -> str:
+    t = np.arange(n) * 0.008
+    rows = "".join(f"{a:.4f},{(3 + 8 * a) * scale:.6g},{-1.5 - 2 * a - 0.1 * a * a:.5f}\n" for a in t)
+    return "# mass_kg = 0.0927\n# area_m2 = 0.0154\n# chord_m = 0.169\nt_s,x_m,z_m\n" + rows
+
+
+SSD_UTF16 = ('<?xml version="1.0" encoding="UTF-16"?>\n<!DOCTYPE x [<!ENTITY a "aaaa">]>\n'
+             '<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
+             'version="1.0" name="&a;"><ssd:System name="s"/></ssd:SystemStructureDescription>\n')
+SPECIES = '[data]\nconstant = [0.5, 0.3]\n'
+DESIGN = """name = "g1"
+[base]
+species = "squirrel"
+[[target]]
+kind = "equilibrium"
+pitch_deg = 0.0
+gamma_deg = 22.0
+type = "stable node"
+"""
+
+#: issue 30, the second round: (name, files, command, exit status, regex of the error line)
+CASES += [
+    ("ssp UTF-16 DOCTYPE", {"u16.ssp": _ssp({"SystemStructure.ssd": SSD_UTF16.encode("utf-16")})},
+     "ssp check {w}/u16.ssp", 2, r"SystemStructure\.ssd has a DOCTYPE or ENTITY declaration"),
+    ("ssp UTF-16-BE DOCTYPE no BOM", {"u16.ssp": _ssp({"SystemStructure.ssd": SSD_UTF16.encode("utf-16-be")})},
+     "ssp check {w}/u16.ssp", 2, r"DOCTYPE or ENTITY declaration|not well-formed XML"),
+    ("ssp external entity UTF-16", {"x.ssp": _ssp({"SystemStructure.ssd": SSD_UTF16.replace(
+        '[<!ENTITY a "aaaa">]', '[<!ENTITY a SYSTEM "file:///etc/passwd">]').encode("utf-16")})},
+     "ssp check {w}/x.ssp", 2, r"DOCTYPE or ENTITY declaration"),
+    ("ssp unpacks 1 GB", {"bomb.ssp": _ssp({"SystemStructure.ssd": "<x/>", "resources/zeros.bin": b"\0" * (64 * 2**20)},
+                                           __import__("zipfile").ZIP_DEFLATED)},
+     "ssp check {w}/bomb.ssp", 2, r"unpacks \d+ times its packed size, more than the 100x"),
+    ("ssp of 300 members of 1 MiB", {"many.ssp": _ssp({"SystemStructure.ssd": "<x/>", **{
+        f"resources/z{i}.bin": b"\0" * 2**20 for i in range(300)}}, __import__("zipfile").ZIP_DEFLATED)},
+     "ssp check {w}/many.ssp", 2, r"unpacks to 300 MiB, more than the 256 MiB glide unpacks"),
+    ("pitch-history knot spacing 1e-9", {"t.csv": _trajectory(300)},
+     "pitch-history {w}/t.csv --knot-spacing 1e-9", 2,
+     r"coefficients of the pitch spline .* more than the limit of 400"),
+    ("pitch-history 50,000 rows", {"t.csv": _trajectory(50_000)}, "pitch-history {w}/t.csv", 2,
+     r"more than the 1 MiB of a trajectory file|more than 10,000 data rows"),
+    ("pitch-history 20,000 short rows", {"t.csv": "# mass_kg = 0.09\n# area_m2 = 0.015\n# chord_m = 0.17\nt_s,x_m,z_m\n"
+                                         + "".join(f"{i},0,0\n" for i in range(20_000))},
+     "pitch-history {w}/t.csv", 2, r"more than 10,000 data rows"),
+    ("pitch-history 1e7-row file (sparse)", {}, "pitch-history {w}/sparse.csv", 2,
+     r"more than the 64 MiB a glide data file may have"),
+    ("pitch-history huge values", {"t.csv": _trajectory(300, 1e300)}, "pitch-history {w}/t.csv", 2,
+     r"line 5, column x: 3e\+300 m is beyond the 1e\+05 m"),
+    ("simulate t-max 1e9 max-steps 1e9", {}, "simulate snake --pitch 0 --v0 1 0 --t-max 1e9 --max-steps 1000000000",
+     2, r"integrator steps \(--max-steps 1000000000\): .* more than the limit of 1,000,000 .* --force"),
+    ("simulate dt grid 1e12", {}, "simulate snake --pitch 0 --v0 1 0 --t-max 1e9 --dt 1e-3", 2,
+     r"output times .* more than the limit of 1,000,000"),
+    ("species CSV 1e6 rows", {"s.toml": '[data]\ntable = "big.csv"\n',
+                              "big.csv": "alpha_deg,cl,cd\n" + "".join(f"{-10 + 5e-5 * i:.5f},0.5,0.3\n"
+                                                                         for i in range(1_000_000))},
+     "coefficients {w}/s.toml", 2, r"big\.csv: more than 20,000 rows"),
+    ("modelica name not UTF-8", {"sp\udcff.toml": SPECIES}, "modelica {w}/sp\udcff.toml --out {w}/out", 2,
+     r"sp\\xff\.toml: species file: its name is not UTF-8 text"),
+    ("ssp build name not UTF-8", {"sp\udcff.toml": SPECIES}, "ssp build {w}/sp\udcff.toml --out {w}/out/x.ssp", 2,
+     r"sp\\xff\.toml: species file: its name is not UTF-8 text"),
+    ("ssp build output not UTF-8", {}, "ssp build snake --out {w}/out/s\udcff.ssp", 2,
+     r"s\\xff\.ssp: the SSP package to write: its name is not UTF-8 text"),
+    ("design name not UTF-8", {"d\udcff.toml": DESIGN}, "design {w}/d\udcff.toml --out {w}/out --serial", 2,
+     r"d\\xff\.toml: design file: its name is not UTF-8 text"),
+    ("pitch-history name not UTF-8", {"t\udcff.csv": _trajectory(300)}, "pitch-history {w}/t\udcff.csv", 2,
+     r"t\\xff\.csv: trajectory file: its name is not UTF-8 text"),
+    ("design name with DEL", {"d\x7f.toml": DESIGN}, "design {w}/d\x7f.toml --out {w}/out --serial", 2,
+     r"d\\x7f\.toml: design file: its name holds a control character"),
+    ("species name with a bidi control", {"s\u202egnp.toml": SPECIES}, "modelica {w}/s\u202egnp.toml --out {w}/out",
+     2, r"its name holds a control character \(or a bidirectional control\)"),
+    ("design --starts 0", {"d.toml": DESIGN}, "design {w}/d.toml --starts 0 --serial", 2,
+     r"--starts 0: give a whole number of solver starts >= 1"),
+    ("design --robustness -5", {"d.toml": DESIGN}, "design {w}/d.toml --robustness -5 --serial", 2,
+     r"--robustness -5: give a whole number of perturbations >= 0"),
+    ("60,000 unknown keys", {"s.toml": SPECIES + "".join(f"k{i} = 1\n" for i in range(60_000))},
+     "coefficients {w}/s.toml", 2, r"unknown key\(s\) \['k0', .*, \.\.\. and 59,9\d\d more\]"),
+    ("60,000 unknown scenario keys", {"sc.toml": SCENARIO + "".join(f"k{i} = 1\n" for i in range(60_000))},
+     "scenarios run {w}/sc.toml --out {w}/out", 2, r"unknown key\(s\) .*\.\.\. and 60,000 more|more\]"),
+]
+
+
 def _sigint_default():
     """In the child before exec: SIGINT to its default, so that Python installs its Ctrl-C handler even when the
     tests run where SIGINT is ignored (a background job of a shell without job control ignores it, and so would
@@ -162,6 +253,9 @@ def test_hostile_case(case, sandbox, cli):
             p.write_text(text, encoding="utf-8")
     if name == "table FIFO":
         os.mkfifo(work / "fifo.csv")
+    if name == "pitch-history 1e7-row file (sparse)":  # 200 MB of a 1e7-row file's size, refused before it is read
+        with open(work / "sparse.csv", "wb") as fh:
+            fh.truncate(200 * 2**20)
     if name == "species symlink loop":
         os.symlink(work / "loop2.toml", work / "loop1.toml")
         os.symlink(work / "loop1.toml", work / "loop2.toml")
@@ -171,6 +265,8 @@ def test_hostile_case(case, sandbox, cli):
     assert "Traceback" not in r.stderr
     lines = [ln[ln.index("glide: error:"):] for ln in re.split(r"[\r\n]", r.stderr) if "glide: error:" in ln]
     assert lines and any(re.search(message, ln) for ln in lines), r.stderr[-2000:]
+    assert all(len(ln) <= 2100 for ln in lines), [len(ln) for ln in lines]  # capped (issue 30)
+    assert "RuntimeWarning" not in r.stderr
     # nothing written outside the work folder's out/ (the cache is elsewhere: GLIDE_CACHE of the tests)
     after = _tree(root)
     new = {k for k in after if k not in before and not k.startswith("work/out")}
@@ -484,3 +580,346 @@ def test_the_cli_turns_memory_recursion_and_internal_errors_into_one_line(monkey
         monkeypatch.setenv("GLIDE_DEBUG", "1")
         with pytest.raises(ZeroDivisionError, match="boom"):
             cli_main.main(["species"])
+
+
+# --- the cache is trusted like ssh trusts its keys (issue 30) --------------------------------------------------
+
+def _attacker_library(tmp_path, marker):
+    """A shared library whose constructor writes ``marker``: loading it is running the attacker's code."""
+    import shutil as _sh
+
+    cc = _sh.which("cc") or _sh.which("gcc")
+    if not cc:
+        pytest.skip("no C compiler")
+    src = tmp_path / "evil.c"
+    src.write_text('#include <stdio.h>\n__attribute__((constructor)) static void pwn(void) {\n'
+                   f'  FILE *f = fopen("{marker}", "w"); if (f) {{ fputs("ran", f); fclose(f); }}\n}}\n')
+    lib = tmp_path / "evil.so"
+    subprocess.run([cc, "-shared", "-fPIC", str(src), "-o", str(lib)], check=True)
+    return lib.read_bytes()
+
+
+def _reseal_as_attacker(path):
+    """What the attacker of issue 30 did: replace the file, recompute its SHA-256 seal (without the cache's key
+    the HMAC can only be guessed)."""
+    import hashlib
+
+    digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    Path(f"{path}.sha256").write_text(f"{digest} {'0' * 64}\n")
+
+
+def _kernel_entry():
+    from glidecore import kernels
+    from glidecore.analysis import pitch_history as ph
+    from glidecore.species import coefficients_of
+
+    kernels._loaded.clear()
+    kernels._of_tables.clear() if hasattr(kernels._of_tables, "clear") else None
+    from glidecore.io.cache import cache_dir
+
+    lib = kernels.library(ph.hold_model(coefficients_of("snake")))
+    assert lib is not None
+    [so] = (cache_dir() / "kernels").glob("*.so")  # the cache in use (the private one where it was refused)
+    return so
+
+
+def _native_entry():
+    from glidecore.fmu.native import cached_native_fmu
+
+    return cached_native_fmu("constant", 2, windows=False)
+
+
+def _python_fmu_entry():
+    from glidecore.fmu.build import cached_fmu
+
+    return cached_fmu("constant", 2)
+
+
+CACHE_KINDS = {"kernels": _kernel_entry, "native": _native_entry, "fmus": _python_fmu_entry}
+ATTACKS = ["cache world-writable", "cache of another user", "subfolder group-writable", "subfolder a symlink",
+           "entry a symlink", "entry tampered and resealed", "seal key replaced"]
+
+
+@pytest.fixture
+def own_cache(tmp_path, monkeypatch):
+    """A fresh cache of this test, and no kernel library remembered by this process."""
+    from glidecore import kernels
+
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("GLIDE_CACHE", str(cache))
+    monkeypatch.setattr(kernels, "_loaded", {})
+    monkeypatch.setattr(kernels, "_of_tables", kernels.weakref.WeakKeyDictionary())
+    return cache
+
+
+def _attack(attack, cache, entry, evil, outside):
+    """Plant the attacker's ``evil`` bytes for the cache entry ``entry`` of ``cache``; returns the folder whose
+    tree must not change (outside the cache) and the expected words of the one warning."""
+    sub = cache / entry.relative_to(cache).parts[0]
+    entry.unlink()
+    entry.write_bytes(evil)
+    _reseal_as_attacker(entry)
+    if attack == "cache world-writable":
+        cache.chmod(0o777)
+        return "writable by"
+    if attack == "cache of another user":
+        if os.getuid() != 0:
+            pytest.skip("changing a folder's owner needs root")
+        os.chown(cache, 12345, 12345)
+        return "owned by user id 12345"
+    if attack == "subfolder group-writable":
+        sub.chmod(0o775)
+        return "writable by group"
+    if attack == "subfolder a symlink":
+        os.rename(sub, outside / sub.name)
+        os.symlink(outside / sub.name, sub)
+        return "symbolic link"
+    if attack == "entry a symlink":
+        planted = outside / entry.name
+        os.rename(entry, planted)
+        os.symlink(planted, entry)
+        return "symbolic link"
+    if attack == "entry tampered and resealed":
+        return "tampered"
+    if attack == "seal key replaced":  # a key the attacker knows, and the seal made with it
+        import hashlib
+        import hmac
+
+        key = cache / ".seal-key"
+        key.unlink()
+        key.write_bytes(b"k" * 32)
+        key.chmod(0o644)
+        digest = hashlib.sha256(evil).hexdigest()
+        mac = hmac.new(b"k" * 32, b"glide-cache-seal-v2\0" + entry.name.encode() + b"\0" + digest.encode(),
+                       hashlib.sha256).hexdigest()
+        Path(f"{entry}.sha256").write_text(f"{digest} {mac}\n")
+        return "seal key .seal-key is not"
+    raise AssertionError(attack)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("attack", ATTACKS)
+@pytest.mark.parametrize("kind", sorted(CACHE_KINDS))
+def test_a_cache_entry_glide_did_not_build_is_never_used(kind, attack, own_cache, tmp_path, caplog):
+    """Issue 30: a kernel library or FMU replaced in the cache (its SHA-256 recomputed), reached through a link, or
+    kept in a folder someone else can write, is refused with one warning; glide builds its own (in the private
+    cache where the cache is refused), runs none of the attacker's code and writes nothing outside."""
+    build = CACHE_KINDS[kind]
+    entry = build()  # glide's own entry, in the trusted cache
+    assert entry.is_relative_to(own_cache.resolve()) and Path(f"{entry}.sha256").is_file()
+    marker = tmp_path / "pwned"
+    evil = _attacker_library(tmp_path, marker) if kind == "kernels" else b"PK\x05\x06" + b"\0" * 18
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    words = _attack(attack, own_cache.resolve(), entry, evil, outside)
+    before = _tree(outside)
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="glidecore"):
+        again = build()
+    said = [r.getMessage() for r in caplog.records if r.levelname == "WARNING"]
+    assert len(said) == 1 and words in said[0] and "\n" not in said[0], said
+    assert not marker.exists(), "the attacker's library was loaded"
+    assert again.read_bytes() != evil and again.stat().st_size > 1000
+    assert _tree(outside) == before  # nothing written (or deleted) through the link
+    assert not again.is_symlink() and not os.path.realpath(again).startswith(str(outside))
+    if attack in ("subfolder a symlink", "entry a symlink"):
+        assert (own_cache / entry.relative_to(own_cache.resolve())).is_symlink() or \
+            (own_cache / entry.relative_to(own_cache.resolve()).parts[0]).is_symlink()  # the link is left alone
+    if kind != "kernels":
+        from fmpy import read_model_description
+
+        read_model_description(str(again))  # glide's own, valid FMU
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("attack", ["cache world-writable", "cache of another user", "subfolder a symlink",
+                                    "page folder a symlink", "page tampered and resealed",
+                                    "figure with a script, sealed by the cache's key"])
+def test_a_cached_report_page_is_never_replayed_as_html(attack, own_cache, tmp_path, caplog):
+    """Issue 30: a cached page whose figure holds a <script> (its manifest recomputed), reached through a link or
+    kept in a folder someone else can write, is refused with one warning and computed again: the written page
+    holds no injected markup."""
+    import hashlib
+
+    from glidecore.io import cache as cachemod
+    from glidecore.report import build_reports
+    from glidecore.report.build import report_cache
+
+    out = tmp_path / "out"
+    build_reports(out, species=["constant"], progress=False)
+    [folder] = [e for e in report_cache().iterdir() if e.name.startswith("constant-")]
+    page = folder / "page.json"
+    data = json.loads(page.read_text())
+    data["coefficients"]["figure"]["html"] += '<script>window.PWNED=1</script><svg onload="alert(1)"></svg>'
+    page.write_text(json.dumps(data))
+    body = "".join(f"{hashlib.sha256(p.read_bytes()).hexdigest()}  {p.relative_to(folder).as_posix()}\n"
+                   for p in cachemod._files(folder))
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    root = own_cache.resolve()
+    if attack == "figure with a script, sealed by the cache's key":  # the second line: the markup is checked
+        cachemod.seal_folder(folder)
+        words = "active markup"
+    else:
+        (folder / cachemod.MANIFEST).write_text(body + "hmac " + "0" * 64 + "\n")
+        if attack == "cache world-writable":
+            root.chmod(0o777)
+            words = "writable by"
+        elif attack == "cache of another user":
+            if os.getuid() != 0:
+                pytest.skip("changing a folder's owner needs root")
+            os.chown(root, 12345, 12345)
+            words = "owned by user id 12345"
+        elif attack == "page folder a symlink":
+            os.rename(folder, outside / folder.name)
+            os.symlink(outside / folder.name, folder)
+            words = "symbolic link"
+        elif attack == "subfolder a symlink":
+            os.rename(root / "reports", outside / "reports")
+            os.symlink(outside / "reports", root / "reports")
+            words = "symbolic link"
+        else:
+            words = "not sealed by glide"
+    before = _tree(outside)
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="glidecore"):
+        build_reports(out, species=["constant"], progress=False)
+    said = [r.getMessage() for r in caplog.records if r.levelname == "WARNING"]
+    assert any(words in s for s in said) and all("\n" not in s for s in said), said
+    html = (out / "constant.html").read_text()
+    assert "PWNED" not in html and 'onload="alert' not in html and html.rstrip().endswith("</html>")
+    assert _tree(outside) == before
+
+
+def test_the_cache_refuses_a_foreign_root_in_one_line_and_falls_back(tmp_path, monkeypatch, caplog):
+    from glidecore.io import cache as cachemod
+
+    bad = tmp_path / "shared"
+    bad.mkdir()
+    bad.chmod(0o777)
+    monkeypatch.setenv("GLIDE_CACHE", str(bad))
+    with caplog.at_level("WARNING", logger="glidecore"):
+        root = cachemod.cache_dir()
+    assert root != bad.resolve() and (os.stat(root).st_mode & 0o777) == 0o700 and os.stat(root).st_uid == os.getuid()
+    assert os.environ["GLIDE_CACHE"] == str(root)  # worker processes share the private cache
+    [msg] = [r.getMessage() for r in caplog.records]
+    assert str(bad) in msg and "writable by" in msg and "private temporary cache" in msg
+    assert list(bad.iterdir()) == []  # nothing written into the refused folder
+
+
+# --- staging folders cannot be redirected (issue 30) ------------------------------------------------------------
+
+INFEASIBLE_DESIGN = """name = "too_flat"
+[base]
+species = "squirrel"
+[limits]
+cl_change = 0.2
+cd_change_relative = 0.3
+max_ld = 3.0
+[[target]]
+name = "flat"
+kind = "equilibrium"
+pitch_deg = 0.0
+gamma_deg = 12.0
+type = "stable node"
+[solve]
+starts = 1
+max_iterations = 100
+"""
+
+
+@pytest.mark.parametrize("inside", [False, True], ids=["target outside", "target inside --out"])
+@pytest.mark.parametrize("link", [".too_flat.staging", "too_flat"])
+def test_a_link_at_the_designs_staging_or_final_name_is_never_followed(link, inside, sandbox, cli):
+    """`glide design --out D` with a link D/.NAME.staging -> precious deleted precious/ and exited 0."""
+    root, work = sandbox
+    (work / "d.toml").write_text(INFEASIBLE_DESIGN)
+    out = work / "out"
+    out.mkdir()
+    precious = (out if inside else root) / "precious"
+    precious.mkdir()
+    (precious / "thesis.tex").write_text("years of work")
+    os.symlink(precious, out / link)
+    before = _tree(root)
+    r = cli("design", work / "d.toml", "--out", out, "--serial", "--skip", "robustness")
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    assert (precious / "thesis.tex").read_text() == "years of work" and sorted(os.listdir(precious)) == ["thesis.tex"]
+    assert (out / link).is_symlink()  # the link is left alone
+    if link == "too_flat":
+        assert r.returncode == 2 and "is a symbolic link" in r.stderr
+    else:
+        assert r.returncode == 1 and (out / "too_flat" / "too_flat_FAILED.json").is_file()
+    after = _tree(root)
+    assert {k for k in after if k not in before and not k.startswith("work/out")} == set()
+
+
+# --- names that would collide or read otherwise (issue 30) ------------------------------------------------------
+
+def test_ids_mapping_to_one_modelica_package_are_refused(sandbox, cli):
+    root, work = sandbox
+    (work / "a.toml").write_text('id = "a-b"\n' + SPECIES)
+    (work / "b.toml").write_text('id = "a_b"\n' + SPECIES)
+    assert cli("modelica", work / "a.toml", "--out", work / "out").returncode == 0
+    first = (work / "out" / "Glide_a_b" / "package.mo").read_bytes()
+    r = cli("modelica", work / "b.toml", "--out", work / "out")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    [line] = [ln for ln in r.stderr.splitlines() if "glide: error:" in ln]
+    assert "is the package of species 'a-b', and species 'a_b' maps to the same Modelica name Glide_a_b" in line
+    assert (work / "out" / "Glide_a_b" / "package.mo").read_bytes() == first  # not overwritten
+    assert cli("modelica", work / "a.toml", "--out", work / "out").returncode == 0  # its own package: rewritten
+
+
+@pytest.mark.parametrize("control", ["\u202e", "\u2066", "\u200f", "\u061c", "\x85", "\x9b"])
+def test_bidi_and_c1_controls_never_reach_a_modelica_string(control, tmp_path):
+    from glidecore.modelica import write_modelica
+
+    (tmp_path / "s.toml").write_text(f'id = "bd"\nname = "evil{control}gnp.exe"\nsource = "x{control}y"\n' + SPECIES,
+                                     encoding="utf-8")
+    text = write_modelica(tmp_path / "s.toml", tmp_path / "out").read_text(encoding="utf-8")
+    assert control not in text and "evil\ufffdgnp.exe" in text
+    assert escape.modelica_string(f"a{control}b") == '"a\ufffdb"'
+
+
+def test_a_long_job_is_announced_with_its_estimate_and_a_short_one_is_not(caplog):
+    from glidecore.io.limits import SHOW_ESTIMATE_S, check_size
+
+    with caplog.at_level("WARNING", logger="glidecore"):
+        assert check_size("resamples", 100_000, 100_000, bytes_each=4096, seconds_each=0.1) == 100_000
+        check_size("quick", 100, 100_000, seconds_each=SHOW_ESTIMATE_S / 100)  # exactly a minute: not shown
+    [msg] = [r.getMessage() for r in caplog.records]
+    # 100,000 x 0.1 s = 10,000 s = 2.8 hours; 100,000 x 4096 B = 390.6 MiB
+    assert msg == ("resamples: 100,000, about 390.6 MiB of memory: estimated about 2.8 hours on one core before it "
+                   "starts (Ctrl-C stops it)")
+
+
+@pytest.mark.parametrize("args, words", [
+    (["linearize", "snake", "--n", "90000"], "equilibria to linearise (--n): 90,000"),
+    (["simulate", "snake", "--pitch", "0", "--v0", "1", "0", "--max-steps", "900000"],
+     "integrator steps (--max-steps 900000): 900,000"),
+])
+def test_commands_over_a_minute_say_so_before_they_start(args, words, cli, monkeypatch, caplog):
+    """The estimate comes before the work: the work itself is stopped at once here (an interrupt). (In this
+    process the warning goes to pytest's log capture; in a terminal it is one `glide: warning:` line.)"""
+    from glidecore.io import limits
+
+    real = limits.announce
+
+    def announce_then_stop(*a, **k):
+        real(*a, **k)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(limits, "announce", announce_then_stop)
+    with caplog.at_level("WARNING", logger="glidecore"):
+        r = cli(*args)
+    assert r.returncode == 130
+    [line] = [x.getMessage() for x in caplog.records if x.levelname == "WARNING"]
+    assert words in line and "estimated about" in line and "before it starts" in line
+
+
+@pytest.mark.slow
+def test_mathtext_in_a_species_name_is_shown_as_written(tmp_path, cli):
+    (tmp_path / "mt.toml").write_text('id = "mt"\nname = "$\\\\frac{1}$ and $\\\\fo$"\n' + SPECIES)
+    r = cli("report", "--species", tmp_path / "mt.toml", "--out", tmp_path / "out", "--jobs", "1")
+    assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr[-2000:]
+    html = (tmp_path / "out" / "mt.html").read_text()
+    assert "$\\frac{1}$ and $\\fo$" in html  # the name on the page, as written
