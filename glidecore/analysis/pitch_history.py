@@ -70,11 +70,14 @@ from ..species import coefficients_of, species_name
 from .. import kernels
 from ..runtime.system import GlideSystem, glide_angle
 from ..runtime.tables import CoefficientTables
+from .pitch_calibration import (RESAMPLES, BootstrapBand, Discrepancy, FitCheck, bootstrap_band, coefficient_distance,
+                                discrepancy, fit_check, structured_cp)
 
 DEG = 180.0 / math.pi
-#: spacing of the pitch spline's knots (s): 4 knots per second resolve pitch changes of up to ~1 Hz,
-#: about what the 0.64 s moving window of the film's velocities passes
-KNOT_SPACING_S = 0.25
+#: spacing of the pitch spline's knots (s): 8 knots per second resolve pitch oscillations of 2 Hz (issue 29: at
+#: 0.25 s a 2 Hz sine of 3 deg came back with an RMS error of 2 deg); the roughness penalty keeps slower
+#: histories as smooth as the data ask
+KNOT_SPACING_S = 0.125
 #: the spline's degree (cubic: continuous pitch rate and acceleration)
 DEGREE = 3
 #: the moving window of the kinematics (SI section 4): 81 samples, 0.64 s at 125 Hz
@@ -98,6 +101,8 @@ MAX_COEFFICIENTS = 400
 BAND_Z = 1.959963984540054
 #: default species: the pooled fit of the filmed glides
 DEFAULT_SPECIES = "kinematic_squirrel"
+#: quantile of the film noise's own residual sum of squares below which pitch 0 "fits within the noise"
+ZERO_FITS_QUANTILE = 0.99
 
 
 # --- trajectories ---------------------------------------------------------------------------------------------
@@ -534,11 +539,13 @@ class _Drive:
     sampling and 2 substeps the discrete glide is within ~1e-9 of the adaptive integration (rtol 1e-10).
     """
 
-    def __init__(self, system: GlideSystem, tau, launch, fit_launch: bool, substeps: int = 2):
+    def __init__(self, system: GlideSystem, tau, launch, fit_launch: bool, substeps: int = 2, free=None):
         self.system = system
         self.tau = np.asarray(tau, float)
         self.launch = np.asarray(launch, float)  # x0, z0, vx0, vz0
         self.fit_launch = fit_launch
+        # which launch components (of x0, z0, vx0, vz0) are parameters after the pitch's
+        self.free = tuple(free) if free is not None else ((2, 3) if fit_launch else ())
         m = int(substeps)
         frac = np.arange(m) / m
         grid = (self.tau[:-1, None] + np.diff(self.tau)[:, None] * frac[None, :]).ravel()
@@ -550,9 +557,10 @@ class _Drive:
     def run(self, pitch: _Pitch, c, p_launch, sens: bool = True):
         """States (n, 4) at the sample times and, with ``sens``, their derivatives (n, 4, P)."""
         th = [pitch.values(c, ts) for ts in self.t_stage]
-        x, z, vx, vz = (float(v) for v in self.launch)
-        if self.fit_launch:
-            vx, vz = float(p_launch[0]), float(p_launch[1])
+        y0 = [float(v) for v in self.launch]
+        for i, v in zip(self.free, p_launch):
+            y0[i] = float(v)
+        x, z, vx, vz = y0
         compiled = None
         if isinstance(self.system.coefficients, CoefficientTables):  # the same loop in C (glidecore.kernels)
             compiled = kernels.drive_rk4(self.system.coefficients, self.system.units == "rescaled", self.system.k,
@@ -597,7 +605,7 @@ class _Drive:
         if not (np.all(np.isfinite(Y))):
             raise ParameterError("the glide could not be integrated (the state is no longer finite)")
         states = Y[self.samples]
-        nl = 2 if self.fit_launch else 0
+        nl = len(self.free)
         P = pitch.n + nl
         if not sens or P == 0:
             return states, None
@@ -631,8 +639,8 @@ class _Drive:
             G4 = hk * (A[3] @ G3) + b[3][:, :, None] * Bs[3][:, None, :]
             Gam[:, :, :n_p] = hk / 6.0 * (G1 + 2 * G2 + 2 * G3 + G4)
         S = np.zeros((4, P))
-        if self.fit_launch:
-            S[2, n_p] = S[3, n_p + 1] = 1.0
+        for j, i in enumerate(self.free):
+            S[i, n_p + j] = 1.0
         out = np.empty((K + 1, 4, P))
         out[0] = S
         for k in range(K):
@@ -651,6 +659,8 @@ LAUNCH_SAMPLES, LAUNCH_DEGREE = WINDOW, 3
 #: velocity at the first sample differ by 0.2-0.7 m/s with the window; the launch velocity is therefore a nuisance
 #: parameter of every fit (history, pitch 0 and constant pitch alike), started from the film's estimate
 LAUNCH_TOLERANCE = 1.0
+#: ... and the launch position from the film's (m, each component), when the positions are fitted
+LAUNCH_POSITION_TOLERANCE = 0.05
 
 
 def film_launch(traj: Trajectory) -> np.ndarray:
@@ -684,9 +694,12 @@ class _Problem:
     """The least-squares problem of step 2 for one trajectory."""
 
     def __init__(self, traj: Trajectory, kin: FilmKinematics, model: CoefficientModel, launch: str,
-                 margin: float = ALPHA_MARGIN, weight: float = RANGE_WEIGHT):
+                 margin: float = ALPHA_MARGIN, weight: float = RANGE_WEIGHT, data: str = "position"):
         if launch not in ("fit", "film"):
             raise ParameterError(f"launch must be 'fit' (refine the film's launch velocity) or 'film', got {launch!r}")
+        if data not in ("position", "velocity"):
+            raise ParameterError(f"data must be 'position' or 'velocity', got {data!r}")
+        self.data = data
         self.traj, self.kin = traj, kin
         self.tau = traj.t - traj.t[0]
         self.W = kin.W
@@ -694,13 +707,18 @@ class _Problem:
         self.lo, self.hi = (float(a) for a in model.alpha_range)
         self.launch0 = film_launch(traj)
         self.fit_launch = launch == "fit"
-        self.drive = _Drive(self.system, self.tau, self.launch0, self.fit_launch)
+        # the launch's free components: the velocity; with position residuals the position too (the film's
+        # first positions are as noisy as the others)
+        self.free = (() if not self.fit_launch else (0, 1, 2, 3) if data == "position" else (2, 3))
+        self.drive = _Drive(self.system, self.tau, self.launch0, self.fit_launch, free=self.free)
         # weights of the velocity residuals: 1 / their standard deviation from the film's noise (W sigma W^T)
         Wsq = self.W.multiply(self.W)
-        self.sd = np.concatenate([np.sqrt(Wsq @ kin.sigma_x ** 2), np.sqrt(Wsq @ kin.sigma_z ** 2)])
+        sd_v = np.concatenate([np.sqrt(Wsq @ kin.sigma_x ** 2), np.sqrt(Wsq @ kin.sigma_z ** 2)])
+        # the residuals fitted: positions (white noise, sigma per sample) or the moving window's velocities
+        self.sd = np.concatenate([kin.sigma_x, kin.sigma_z]) if data == "position" else sd_v
         self.w = 1.0 / self.sd
         self.margin = margin
-        self.weight = weight / float(np.median(self.sd))  # the range penalty in the same (whitened) units
+        self.weight = weight / float(np.median(sd_v))  # the range penalty in the same (whitened) units
         self._rough = {}
 
     def roughness_rows(self, spline: PitchSpline) -> np.ndarray:
@@ -726,8 +744,25 @@ class _Problem:
 
     def _split(self, pitch: _Pitch, p):
         c = np.asarray(p[:pitch.n], float)
-        lv = np.asarray(p[pitch.n:], float) if self.fit_launch else self.launch0[2:]
+        lv = np.asarray(p[pitch.n:], float)
         return c, lv
+
+    def launch_parameters(self, launch) -> np.ndarray:
+        """The free components of a launch state (x0, z0, vx0, vz0): the parameters after the pitch's."""
+        return np.asarray(launch, float)[list(self.free)]
+
+    def residual_rows(self, states) -> np.ndarray:
+        """Model minus film, unweighted: positions (m) or the moving window's velocities (m/s), x then z."""
+        if self.data == "position":
+            return np.concatenate([states[:, 0] - self.traj.x, states[:, 1] - self.traj.z])
+        W = self.W
+        return np.concatenate([W @ states[:, 0] - self.kin.vx, W @ states[:, 1] - self.kin.vz])
+
+    def noise_rows(self, ex, ez) -> np.ndarray:
+        """Position noise (columns of ``ex``, ``ez``, m) as it enters the residual rows, unweighted."""
+        if self.data == "position":
+            return np.vstack([ex, ez])
+        return np.vstack([self.W @ ex, self.W @ ez])
 
     def evaluate(self, pitch: _Pitch, p, penalty: bool, lam: float = 0.0, sens: bool = True):
         """The fit's residual vector and Jacobian at parameters ``p`` (pitch parameters, launch velocity): the
@@ -736,16 +771,25 @@ class _Problem:
         c, lv = self._split(pitch, p)
         states, S = self.drive.run(pitch, c, lv, sens=sens)
         W = self.W
-        r_v = np.concatenate([W @ states[:, 0] - self.kin.vx, W @ states[:, 1] - self.kin.vz])
+        r_v = self.residual_rows(states)
         launch = self.launch0.copy()
-        launch[2:] = lv
+        launch[list(self.free)] = lv
         rows = [self.w * r_v]
-        if not sens:
-            return _FitResult(pitch, c, launch, states, None, None, None, r_v), rows[0]
-        P = pitch.n + (2 if self.fit_launch else 0)
+        if not sens:  # the residual vector alone (what least_squares asks for at its trial steps)
+            if penalty:
+                alpha = glide_angle(states[:, 2], states[:, 3]) + pitch.values(c, self.tau)
+                rows.append(self.weight * (np.maximum((self.lo + self.margin) - alpha, 0.0)
+                                           + np.maximum(alpha - (self.hi - self.margin), 0.0)))
+            if lam > 0 and pitch.kind == "spline":
+                rows.append(self.roughness_rows(pitch.spline) * math.sqrt(lam) @ c)
+            return _FitResult(pitch, c, launch, states, None, None, None, r_v), np.concatenate(rows)
+        P = pitch.n + len(self.free)
         if S is None:
             S = np.zeros((self.tau.size, 4, 0))
-        J_v = np.vstack([W @ S[:, 0, :], W @ S[:, 1, :]]) * self.w[:, None]
+        if self.data == "position":
+            J_v = np.vstack([S[:, 0, :], S[:, 1, :]]) * self.w[:, None]
+        else:
+            J_v = np.vstack([W @ S[:, 0, :], W @ S[:, 1, :]]) * self.w[:, None]
         jac = [J_v]
         if penalty:
             th = pitch.values(c, self.tau)
@@ -770,6 +814,8 @@ class _Problem:
         """(tr Sigma_w, J_w^T Sigma_w J_w): the whitened velocity residuals' noise covariance Sigma_w =
         D^-1 W Sigma_pos W^T D^-1 (x and z blocks), traced and projected on the Jacobian's columns."""
         n = self.tau.size
+        if self.data == "position":  # white noise of the weights' sigma: Sigma_w = I
+            return float(J_v.shape[0]), J_v.T @ J_v
         M = np.zeros((J_v.shape[1], J_v.shape[1]))
         for blk, sig in ((slice(0, n), self.kin.sigma_x), (slice(n, 2 * n), self.kin.sigma_z)):
             G = self.W.T @ (self.w[blk, None] * J_v[blk])
@@ -780,11 +826,11 @@ class _Problem:
         from scipy.optimize import least_squares
 
         if p0 is None:
-            p0 = np.concatenate([np.asarray(c0, float), self.launch0[2:] if self.fit_launch else []])
+            p0 = np.concatenate([np.asarray(c0, float), self.launch_parameters(self.launch0)])
         P = p0.size
         if P == 0:
             return self.evaluate(pitch, p0, penalty, lam)[0]
-        cache = {}
+        cache, rcache = {}, {}
 
         def both(p):
             key = p.tobytes()
@@ -793,14 +839,24 @@ class _Problem:
                 cache[key] = self.evaluate(pitch, p, penalty, lam)
             return cache[key]
 
+        def rows(p):  # the residuals without the sensitivities (the trial steps that are rejected need no more)
+            key = p.tobytes()
+            if key in cache:
+                return cache[key][1]
+            if key not in rcache:
+                rcache.clear()
+                rcache[key] = self.evaluate(pitch, p, penalty, lam, sens=False)[1]
+            return rcache[key]
+
         lo = np.full(P, -np.inf)
         hi = np.full(P, np.inf)
         lo[:pitch.n], hi[:pitch.n] = -PITCH_BOUND, PITCH_BOUND
-        if self.fit_launch:
-            lo[pitch.n:] = self.launch0[2:] - LAUNCH_TOLERANCE
-            hi[pitch.n:] = self.launch0[2:] + LAUNCH_TOLERANCE
+        tol = np.array([LAUNCH_POSITION_TOLERANCE, LAUNCH_POSITION_TOLERANCE, LAUNCH_TOLERANCE, LAUNCH_TOLERANCE])
+        idx = list(self.free)
+        lo[pitch.n:] = self.launch0[idx] - tol[idx]
+        hi[pitch.n:] = self.launch0[idx] + tol[idx]
         p0 = np.clip(p0, lo + 1e-12, hi - 1e-12)
-        sol = least_squares(lambda p: both(p)[1], p0, jac=lambda p: both(p)[0].J, bounds=(lo, hi), method="trf",
+        sol = least_squares(rows, p0, jac=lambda p: both(p)[0].J, bounds=(lo, hi), method="trf",
                             x_scale="jac", max_nfev=max_nfev, xtol=1e-8, ftol=1e-8, gtol=1e-8, tr_solver=TR_SOLVER)
         res = both(sol.x)[0]
         res.nfev, res.success, res.message = int(sol.nfev), bool(sol.status > 0), str(sol.message)
@@ -844,7 +900,9 @@ def synthetic_glide(theta, duration: float = 2.0, species=DEFAULT_SPECIES, launc
 #: the trust-region subproblem solver of least_squares: LSMR needs only products with the Jacobian (the dense
 #: SVD of "exact" is 100 times slower when OpenBLAS threads compete for a busy machine's cores)
 TR_SOLVER = "lsmr"
-LAMBDAS = tuple(10.0 ** k for k in range(6, -2, -1))
+LAMBDAS = tuple(10.0 ** k for k in range(7, -4, -1))
+#: the weights tried stop once Cp has risen this many times in a row
+PATIENCE = 3
 
 
 @dataclass
@@ -896,23 +954,42 @@ def _initial_coefficients(spline: PitchSpline, tau, pw: PointwiseEstimate, prob:
 
 
 def _fit_history(prob: "_Problem", spline: PitchSpline, c0, lambdas=LAMBDAS, max_nfev: int = 100):
-    """The penalised fits from the smoothest down, each warm-started from the one before; stops two weights
-    after Cp last fell. Returns (chosen candidate, kappa^2, every candidate, their Cp)."""
+    """The penalised fits from the smoothest down, each warm-started from the one before; stops :data:`PATIENCE`
+    weights after Cp last fell. Returns (index of the chosen candidate, kappa^2, every candidate, their Cp, the
+    residual's :class:`~glidecore.analysis.pitch_calibration.Discrepancy` or None for velocity residuals)."""
     pitch = _Pitch("spline", spline)
     cands: list[_Candidate] = []
     p = None
     rising = 0
     for lam in lambdas:
         fit = prob.fit(pitch, c0, penalty=True, lam=lam, max_nfev=max_nfev, p0=p)
-        p = np.concatenate([fit.c, fit.launch[2:]]) if prob.fit_launch else fit.c.copy()
+        p = np.concatenate([fit.c, prob.launch_parameters(fit.launch)])
         cands.append(_candidate(prob, fit, lam))
         if len(cands) >= 2:
             _, _, cp = _select(cands)
             rising = rising + 1 if cp[-1] > min(cp[:-1]) else 0
-            if rising >= 2:
+            if rising >= PATIENCE:
                 break
     k, kappa2, cp = _select(cands)
-    return cands[k], kappa2, cands, cp
+    disc = None
+    if prob.data == "position":
+        flex = min(cands, key=lambda c: c.lam)
+        disc = discrepancy(prob.w * flex.fit.r_v, prob.tau.size)
+        if disc.structured:
+            k, cp = _select_structured(cands, disc, prob.w)
+    return k, kappa2, cands, cp, disc
+
+
+def _select_structured(cands: list[_Candidate], disc, w) -> tuple[int, list[float]]:
+    """The roughness choice when the residual is structured (the model cannot fly the glide within the noise):
+    :func:`~glidecore.analysis.pitch_calibration.structured_cp`, the residuals counted as the independent samples
+    they are worth, so that the choice does not chase a misfit into oscillation (issue 29)."""
+    cp = []
+    for c in cands:
+        Hi = np.linalg.pinv(c.H, rcond=1e-13, hermitian=True)
+        df = float(np.trace(Hi @ (c.fit.J_v.T @ c.fit.J_v)))
+        cp.append(float(structured_cp(disc, w * c.fit.r_v, df)))
+    return int(np.argmin(cp)), cp
 
 
 # --- results --------------------------------------------------------------------------------------------------
@@ -953,15 +1030,18 @@ class ControlEffort:
         RMS and largest |d theta/dt|.
     beyond : list of dict
         For every fold and Hopf point of the model's pitch bifurcation diagram: {kind, pitch_deg, side, seconds,
-        fraction}: the time the pitch spends on the far side of that critical pitch from pitch 0 (the paper's
-        assumption), where the equilibria it ends or changes (a fold's pair, a Hopf point's focus stability) are
+        fraction}: the time the pitch spends on the far side of that critical pitch from ``centre_deg`` (where the
+        glide flies), where the equilibria it ends or changes (a fold's pair, a Hopf point's focus stability) are
         those of the other side.
     window_deg : (float, float) or None
-        The critical pitches nearest to 0 below and above (None where there is none on that side).
+        The critical pitches nearest to ``centre_deg`` below and above (None where there is none on that side):
+        the pitch interval with the equilibrium structure of the branch the glide flies near.
     outside_window_s : float
         Time with the pitch outside ``window_deg``: time during which the glide's equilibrium structure differs
-        from pitch 0's.
+        from that of the pitches it mostly flies.
     duration_s : float
+    centre_deg : float
+        The history's time-median pitch, which chooses the window.
     """
 
     mean_deg: float
@@ -975,6 +1055,7 @@ class ControlEffort:
     window_deg: tuple
     outside_window_s: float
     duration_s: float
+    centre_deg: float = 0.0
 
     def as_dict(self) -> dict:
         return {"mean_deg": self.mean_deg, "min_deg": self.min_deg, "max_deg": self.max_deg,
@@ -982,7 +1063,33 @@ class ControlEffort:
                 "rms_rate_deg_s": self.rms_rate_deg_s, "max_rate_deg_s": self.max_rate_deg_s,
                 "beyond": list(self.beyond), "window_deg": list(self.window_deg),
                 "outside_window_s": self.outside_window_s, "outside_window_fraction":
-                    self.outside_window_s / self.duration_s if self.duration_s else 0.0, "duration_s": self.duration_s}
+                    self.outside_window_s / self.duration_s if self.duration_s else 0.0, "duration_s": self.duration_s,
+                "centre_deg": self.centre_deg, "definitions": EFFORT_DEFINITIONS}
+
+
+#: what each control-effort number means (in the JSON and docs/guide/pitch-history.md)
+EFFORT_DEFINITIONS = {
+    "mean_deg": "time-mean of theta(t) over the glide",
+    "range_deg": "largest minus smallest theta(t)",
+    "total_variation_deg": "integral of |d theta/dt| dt over the glide: the total pitch movement",
+    "rms_rate_deg_s": "root mean square of d theta/dt over the glide",
+    "centre_deg": "time-median of theta(t): the pitch the glide mostly flies",
+    "window_deg": "the folds or Hopf points of the model's pitch bifurcation diagram nearest to centre_deg below and "
+                  "above: the pitch interval with the equilibrium structure of the branch the glide flies near",
+    "outside_window_s": "time with theta(t) outside window_deg",
+    "beyond": "per fold or Hopf point: time with theta(t) on its far side from centre_deg",
+}
+#: what the comparison numbers mean
+METRIC_DEFINITIONS = {
+    "error_reduction": "1 - rms_v(history) / rms_v(pitch 0), rms_v the RMS of the speed error of the model glide "
+                       "against the film (both measured by the 81-point moving window); null (n/a) when pitch 0 already "
+                       "fits within the film's noise (pitch_0_noise_ratio <= 1)",
+    "pitch_0_noise_ratio": "the pitch-0 fit's whitened velocity residual sum of squares over the 99th percentile of "
+                           "the film noise's own (parametric bootstrap of the noise)",
+    "band": "theta +- the 95th percentile of |theta* - truth| at each sample, theta* the pitch refitted in a "
+            "parametric bootstrap of the film's noise (roughness choice included; with the structured residual's "
+            "covariance when the model cannot fly the glide within the noise), truth the bootstrap's less smoothed fit",
+}
 
 
 def critical_pitches(model) -> list[tuple[str, float]]:
@@ -994,25 +1101,32 @@ def critical_pitches(model) -> list[tuple[str, float]]:
                   key=lambda x: x[1])
 
 
-def control_effort(spline: PitchSpline, t0: float, duration: float, critical: list, n: int = 4001) -> ControlEffort:
-    """The :class:`ControlEffort` of ``spline`` over [t0, t0 + duration] (s), on ``n`` points."""
+def control_effort(spline: PitchSpline, t0: float, duration: float, critical: list, n: int = 4001,
+                   centre: float | None = None) -> ControlEffort:
+    """The :class:`ControlEffort` of ``spline`` over [t0, t0 + duration] (s), on ``n`` points.
+
+    The window is the interval between the consecutive critical pitches that holds ``centre`` (rad; default the
+    history's time-median pitch: where the glide flies, and so the equilibrium branch it flies near), not the
+    interval around pitch 0 (issue 29: a glider whose stable branch lies at negative pitch spent its whole glide
+    "beyond the critical pitches nearest 0")."""
     tt = t0 + np.linspace(0.0, duration, n)
     th = spline(tt)
     rate = np.abs(spline.rate(tt))
     dt = duration / (n - 1)
+    c = float(np.median(th)) if centre is None else float(centre)
 
     def integral(y):
         return float(np.sum(0.5 * (y[1:] + y[:-1])) * dt)
 
     beyond = []
     for kind, pc in critical:
-        side = "above" if pc > 0 else "below"
-        mask = (th > pc) if pc > 0 else (th < pc)
+        side = "above" if pc > c else "below"
+        mask = (th > pc) if pc > c else (th < pc)
         sec = integral(mask.astype(float))
         beyond.append({"kind": kind, "pitch_deg": pc * DEG, "side": side, "seconds": sec,
                        "fraction": sec / duration if duration else 0.0})
-    below = [pc for _, pc in critical if pc <= 0]
-    above = [pc for _, pc in critical if pc > 0]
+    below = [pc for _, pc in critical if pc <= c]
+    above = [pc for _, pc in critical if pc > c]
     lo = max(below) if below else None
     hi = min(above) if above else None
     out = np.zeros(th.size, bool)
@@ -1024,7 +1138,7 @@ def control_effort(spline: PitchSpline, t0: float, duration: float, critical: li
                          float((th.max() - th.min()) * DEG), integral(rate) * DEG,
                          math.sqrt(integral(rate ** 2) / duration) * DEG, float(rate.max() * DEG), beyond,
                          (None if lo is None else lo * DEG, None if hi is None else hi * DEG),
-                         integral(out.astype(float)), float(duration))
+                         integral(out.astype(float)), float(duration), c * DEG)
 
 
 @dataclass
@@ -1052,8 +1166,16 @@ class PitchHistory:
     constant_pitch, constant_sd : float
         The best constant pitch and its standard deviation (rad).
     effort : ControlEffort
-    error_reduction : float
-        1 - rms_v(history) / rms_v(pitch 0): the fraction of the pitch-0 model's velocity error removed.
+    error_reduction : float or None
+        1 - rms_v(history) / rms_v(pitch 0): the fraction of the pitch-0 model's velocity error removed; None
+        ("n/a") when pitch 0 already fits within the film's noise (``pitch_0_noise_ratio`` <= 1).
+    pitch_0_noise_ratio : float
+        The pitch-0 fit's whitened residual sum of squares over the 99th percentile of the film noise's own (from
+        the band's bootstrap): <= 1 means pitch 0 reproduces the film as well as its noise allows.
+    fit_check : FitCheck
+        Whether the model can fly the glide within the film's noise (:mod:`glidecore.analysis.pitch_calibration`).
+    bootstrap : BootstrapBand
+        The band's parametric bootstrap.
     launch, launch_film : ndarray
         Launch state (x0, z0, vx0, vz0; m, m/s) of the reproduced glide and the film's estimate.
     lam, kappa2 : float
@@ -1076,7 +1198,11 @@ class PitchHistory:
     constant_pitch: float = 0.0
     constant_sd: float = 0.0
     effort: ControlEffort | None = None
-    error_reduction: float = 0.0
+    error_reduction: float | None = 0.0
+    pitch_0_noise_ratio: float = float("inf")
+    fit_check: FitCheck | None = None
+    bootstrap: BootstrapBand | None = field(default=None, repr=False)
+    discrepancy: Discrepancy | None = field(default=None, repr=False)
     launch: np.ndarray = field(default_factory=lambda: np.zeros(4))
     launch_film: np.ndarray = field(default_factory=lambda: np.zeros(4))
     lam: float = 0.0
@@ -1087,6 +1213,7 @@ class PitchHistory:
     coefficient_sd: np.ndarray | None = field(default=None, repr=False)
     seconds: float = 0.0
     species_model: object = field(default=None, repr=False)
+    data_kind: str = "position"
 
     # --- derived ---------------------------------------------------------------------------------------------
     @property
@@ -1158,6 +1285,9 @@ class PitchHistory:
                 "outside_window_s": e.outside_window_s, "constant_pitch_deg": self.constant_pitch * DEG,
                 "rms_v_history_m_s": c["history"].rms_v, "rms_v_pitch_0_m_s": c["pitch_0"].rms_v,
                 "rms_v_constant_m_s": c["constant"].rms_v, "error_reduction": self.error_reduction,
+                "window_deg": list(e.window_deg), "centre_deg": e.centre_deg,
+                "reliable": None if self.fit_check is None else self.fit_check.reliable,
+                "fit_check": None if self.fit_check is None else self.fit_check.line(),
                 "pointwise_median_distance": float(np.median(self.pointwise.distance)),
                 "pointwise_at_edge_fraction": float(np.mean(self.pointwise.at_edge))}
 
@@ -1174,7 +1304,10 @@ class PitchHistory:
                         "roughness_weight": self.lam, "noise_scale_kappa2": self.kappa2,
                         "roughness_weights_tried": [f.lam for f in self.fits], "launch": self.launch_mode,
                         "launch_tolerance_m_s": LAUNCH_TOLERANCE, "alpha_margin_deg": ALPHA_MARGIN * DEG,
-                        "band": "95 % pointwise, sandwich covariance with the film noise scaled by kappa2",
+                        "band": "95 % pointwise: " + METRIC_DEFINITIONS["band"],
+                        "bootstrap": None if self.bootstrap is None else self.bootstrap.as_dict(),
+                        "residuals": self.data_kind,
+                        "discrepancy": None if self.discrepancy is None else self.discrepancy.as_dict(),
                         "seconds": self.seconds},
              "noise": {"sigma_x_m_median": float(np.median(self.film.sigma_x)),
                        "sigma_z_m_median": float(np.median(self.film.sigma_z))},
@@ -1185,7 +1318,9 @@ class PitchHistory:
              "constant_pitch_deg": self.constant_pitch * DEG, "constant_pitch_sd_deg": self.constant_sd * DEG,
              "effort": self.effort.as_dict(),
              "comparisons": {k: v.as_dict() for k, v in self.comparisons.items()},
-             "error_reduction": self.error_reduction,
+             "error_reduction": self.error_reduction, "pitch_0_noise_ratio": self.pitch_0_noise_ratio,
+             "fit_check": None if self.fit_check is None else self.fit_check.as_dict(),
+             "definitions": METRIC_DEFINITIONS,
              "pointwise": {"median_residual": float(np.median(self.pointwise.residual)),
                            "median_distance": float(np.median(self.pointwise.distance)),
                            "at_edge_fraction": float(np.mean(self.pointwise.at_edge))},
@@ -1215,7 +1350,8 @@ def _comparison(prob: "_Problem", fit: _FitResult, name: str, pitch_deg) -> Mode
 
 
 def pitch_history(glide, species=DEFAULT_SPECIES, *, knot_spacing: float = KNOT_SPACING_S, launch: str = "fit",
-                  lambdas=LAMBDAS, critical=None, data_dir=None, max_nfev: int = 60) -> PitchHistory:
+                  lambdas=LAMBDAS, critical=None, data_dir=None, max_nfev: int = 60, resamples: int = RESAMPLES,
+                  seed: int = 0, data: str = "position") -> PitchHistory:
     """Estimate the pitch history theta(t) of a glide (the two steps of the module docstring).
 
     Parameters
@@ -1249,19 +1385,28 @@ def pitch_history(glide, species=DEFAULT_SPECIES, *, knot_spacing: float = KNOT_
     model = coefficients_of(species, data_dir)
     kin = film_kinematics(traj)
     pw = pointwise_pitch(kin, model)
-    prob = _Problem(traj, kin, model, launch)
+    prob = _Problem(traj, kin, model, launch, data=data)
     spline0 = PitchSpline.uniform(traj.duration, knot_spacing)
     c0 = _initial_coefficients(spline0, prob.tau, pw, prob)
-    best, kappa2, cands, _ = _fit_history(prob, spline0, c0, lambdas, max_nfev)
+    k_best, kappa2, cands, _, disc = _fit_history(prob, spline0, c0, lambdas, max_nfev)
+    best = cands[k_best]
     fit = best.fit
-    # the covariance: sandwich with the film noise (scaled by kappa2), the penalties acting as priors
+    # the coefficients' covariance: sandwich with the film noise (scaled by kappa2, or the structured residual's
+    # covariance), the penalties acting as priors
     Hi = np.linalg.pinv(best.H, rcond=1e-13, hermitian=True)
-    cov = kappa2 * Hi @ best.M @ Hi
+    if disc is not None and disc.structured:
+        cov = Hi @ disc.project(fit.J_v) @ Hi
+    else:
+        cov = kappa2 * Hi @ best.M @ Hi
     n_c = spline0.coefficients.size
     cc = cov[:n_c, :n_c]
-    B = spline0.basis(prob.tau)
-    theta_sd = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", B, cc, B), 0.0))
+    # the band: the film's noise through the whole fit (roughness choice included) and the smoothing bias
+    boot = bootstrap_band(prob, cands, k_best, kappa2, spline0, resamples=resamples, seed=seed, discrepancy=disc)
+    theta_sd = boot.sd
     spline = PitchSpline(spline0.knots, fit.c, traj.t[0], spline0.degree)
+    model_traj = Trajectory(traj.t, fit.states[:, 0], fit.states[:, 1], traj.mass, traj.area, traj.chord, traj.rho,
+                            traj.g, traj.label)
+    check = fit_check(kappa2, best.rss, boot, coefficient_distance(kin, film_kinematics(model_traj)), pw.at_edge)
     # the comparisons: pitch 0 and the best constant pitch, launch handled alike
     zero = prob.fit(_Pitch("zero"), [], penalty=False, max_nfev=max_nfev)
     c_start = float(np.clip(np.mean(pw.theta), -PITCH_BOUND / 2, PITCH_BOUND / 2))
@@ -1276,14 +1421,20 @@ def pitch_history(glide, species=DEFAULT_SPECIES, *, knot_spacing: float = KNOT_
     effort = control_effort(spline, traj.t[0], traj.duration, crit)
     W = prob.W
     mv = np.column_stack([W @ fit.states[:, 0], W @ fit.states[:, 1]])
-    red = 1.0 - comps["history"].rms_v / comps["pitch_0"].rms_v if comps["pitch_0"].rms_v > 0 else 0.0
+    # "error removed" means something only when pitch 0 leaves more than the film's noise to remove
+    r0 = prob.w * zero.r_v
+    zero_ratio = float(r0 @ r0) / float(np.quantile(boot.noise_rss, ZERO_FITS_QUANTILE))
+    red = None
+    if zero_ratio > 1.0 and comps["pitch_0"].rms_v > 0:
+        red = float(1.0 - comps["history"].rms_v / comps["pitch_0"].rms_v)
     return PitchHistory(
         label=traj.label, species=species_name(species) or getattr(model, "name", ""), trial=traj.trial, t=traj.t,
         theta=spline(traj.t), theta_sd=theta_sd, spline=spline, pointwise=pw, film=kin, model=fit.states,
         model_velocity=mv, comparisons=comps, constant_pitch=float(const.c[0]), constant_sd=const_sd, effort=effort,
-        error_reduction=float(red), launch=fit.launch, launch_film=prob.launch0, lam=best.lam, kappa2=kappa2,
+        error_reduction=red, pitch_0_noise_ratio=zero_ratio, fit_check=check, bootstrap=boot, discrepancy=disc,
+        launch=fit.launch, launch_film=prob.launch0, lam=best.lam, kappa2=kappa2,
         fits=cands, trajectory=traj, launch_mode=launch, coefficient_sd=np.sqrt(np.maximum(np.diag(cc), 0.0)),
-        seconds=time.perf_counter() - t_start, species_model=model)
+        seconds=time.perf_counter() - t_start, species_model=model, data_kind=data)
 
 
 # --- the 15 trials --------------------------------------------------------------------------------------------
@@ -1301,7 +1452,7 @@ class TrialHistories:
     binned_mean_pitch_interval_deg: tuple
     constant_pitch_deg: float
     constant_pitch_interval_deg: tuple
-    mean_error_reduction: float
+    mean_error_reduction: float | None
 
     def rows(self) -> list[dict]:
         return [h.summary() for h in self.histories]
@@ -1370,7 +1521,8 @@ def trial_histories(trials=None, species=DEFAULT_SPECIES, data_dir=None, progres
     m, iv = mean_interval([h.effort.mean_deg for h in out])
     mb, ivb = mean_interval([h.binned_mean_pitch() * DEG for h in out])
     mc, ivc = mean_interval([h.constant_pitch * DEG for h in out])
-    return TrialHistories(out, name, m, iv, mb, ivb, mc, ivc, float(np.mean([h.error_reduction for h in out])))
+    reds = [h.error_reduction for h in out if h.error_reduction is not None]
+    return TrialHistories(out, name, m, iv, mb, ivb, mc, ivc, float(np.mean(reds)) if reds else None)
 
 
 # --- the FMU --------------------------------------------------------------------------------------------------

@@ -19,9 +19,13 @@ nearest to the measured ones (force balance of SI section 4, weighted by their u
 gamma; (2) theta(t) a cubic B-spline (knots every 0.25 s) with a roughness penalty chosen by Mallows' Cp,
 fitted with scipy.optimize so that the model driven by it reproduces the measured velocities (81-point
 moving-window slopes of the positions, the model's measured alike; launch state from the film, its velocity
-refined). Printed: the pitch (mean, range), the control effort (integral of |d theta/dt|, time beyond the
-folds and Hopf points), and the RMS errors of the reproduced glide against the film beside pitch 0 and the
-best constant pitch.
+refined). Printed: whether the model can fly the glide within the film's noise (one line: "fit consistent"
+or "fit UNRELIABLE" with kappa^2, the residual against its noise-only bootstrap and the distance of the measured
+(CL, CD) to the curves, and the likely cause), the pitch (mean, range), the control effort (integral of
+|d theta/dt|, time beyond the folds and Hopf points around the pitch the glide mostly flies), and the RMS
+errors of the reproduced glide against the film beside pitch 0 and the best constant pitch; "error removed"
+is n/a when pitch 0 already fits within the noise. The 95 % band is a parametric bootstrap of the film's noise
+through the whole fit (docs/guide/pitch-history.md has its coverage study).
 
 TRIAL_OR_FILE is a filmed squirrel trial's number (Bahlman et al. 2013: 8, 15, 17, 19, 22, 23, 27, 29, 33,
 34, 45, 46, 50, 54, 59 are the 15 of the pooled fit), `all` for those 15 with the mean pitch over them, or
@@ -37,9 +41,10 @@ a CSV file of your own:
 (units in the header: t_s or t_ms; x_m, x_cm or x_mm; z likewise, z up; at least 81 rows).
 
 JSON: {label, trial, species, units, animal, method: {knot_spacing_s, roughness_weight, noise_scale_kappa2,
-launch, ...}, launch: {x0_m, z0_m, vx0_m_s, vz0_m_s, film_vx0_m_s, film_vz0_m_s}, summary: {mean_pitch_deg,
-binned_mean_pitch_deg, range_deg, total_variation_deg, error_reduction, ...}, effort: {..., beyond: [{kind,
-pitch_deg, side, seconds, fraction}]}, comparisons: {history, pitch_0, constant: {rms_x_m, rms_z_m, rms_vx_m_s,
+launch, band, bootstrap, ...}, fit_check: {reliable, kappa2, residual_ratio, pointwise_median_distance_sd, cause,
+line, definition}, error_reduction (null: n/a), pitch_0_noise_ratio, definitions, launch: {x0_m, z0_m, vx0_m_s, vz0_m_s, film_vx0_m_s, film_vz0_m_s}, summary: {mean_pitch_deg,
+binned_mean_pitch_deg, range_deg, total_variation_deg, error_reduction, reliable, fit_check, ...}, effort: {...,
+centre_deg, window_deg, outside_window_s, beyond: [{kind, pitch_deg, side, seconds, fraction}], definitions}, comparisons: {history, pitch_0, constant: {rms_x_m, rms_z_m, rms_vx_m_s,
 rms_vz_m_s, rms_v_m_s, outside_data_range_s, pitch_deg}}, series: {t_s, theta_deg, theta_lo_deg, theta_hi_deg,
 theta_pointwise_deg, ...}}; for `all`: {mean_pitch_deg, mean_pitch_interval_deg, binned_mean_pitch_deg, ...,
 rows: [summary per trial], histories: [...]}.
@@ -75,12 +80,15 @@ def _print_one(h) -> None:
           f"{s['binned_mean_pitch_deg']:.2f} deg), from {e.min_deg:.2f} to {e.max_deg:.2f} deg (range "
           f"{e.range_deg:.2f} deg); best constant pitch {h.constant_pitch * 57.29577951308232:.2f} +- "
           f"{h.constant_sd * 57.29577951308232:.2f} deg")
+    if h.fit_check is not None:
+        print(f"  {h.fit_check.line()}")
     print(f"  effort: integral of |d theta/dt| {e.total_variation_deg:.1f} deg, RMS rate {e.rms_rate_deg_s:.1f} "
           f"deg/s, largest {e.max_rate_deg_s:.1f} deg/s")
     if e.beyond:
         lo, hi = e.window_deg
         win = (f"{'-inf' if lo is None else f'{lo:.3f}'} to {'inf' if hi is None else f'{hi:.3f}'} deg")
-        print(f"  beyond the critical pitches nearest 0 ({win}): {e.outside_window_s:.2f} s of {e.duration_s:.2f} s")
+        print(f"  outside the window of critical pitches around the median pitch {e.centre_deg:.2f} deg ({win}): "
+              f"{e.outside_window_s:.2f} s of {e.duration_s:.2f} s")
         for b in e.beyond:
             print(f"    {b['kind']} at {b['pitch_deg']:.3f} deg: {b['seconds']:.2f} s {b['side']} it")
     else:
@@ -92,8 +100,12 @@ def _print_one(h) -> None:
         name = m.name if k != "constant" else f"constant {m.pitch_deg:.2f} deg"
         print(f"  {name:<22} {m.rms_x:8.3f} {m.rms_z:8.3f} {m.rms_vx:9.3f} {m.rms_vz:9.3f} {m.rms_v:8.3f} "
               f"{m.outside_s:11.2f}")
-    print(f"  the pitch history removes {100 * h.error_reduction:.0f} % of the pitch-0 model's speed error; step 1 "
-          f"leaves a median distance of {s['pointwise_median_distance']:.3f} in (CL, CD) to the curves "
+    if h.error_reduction is None:
+        removed = (f"error removed: n/a (pitch 0 already fits within the film's noise: its residual is "
+                   f"{h.pitch_0_noise_ratio:.2f} x the noise's 99th percentile)")
+    else:
+        removed = f"the pitch history removes {100 * h.error_reduction:.0f} % of the pitch-0 model's speed error"
+    print(f"  {removed}; step 1 leaves a median distance of {s['pointwise_median_distance']:.3f} in (CL, CD) to the curves "
           f"({100 * s['pointwise_at_edge_fraction']:.0f} % of samples nearest an end of the data range)")
 
 
@@ -138,9 +150,12 @@ def cmd_pitch_history(args) -> int:
             _print_one(x)
         lo, hi = res.mean_pitch_interval_deg
         blo, bhi = res.binned_mean_pitch_interval_deg
+        red = "n/a" if res.mean_error_reduction is None else f"{100 * res.mean_error_reduction:.0f} %"
+        bad = [x.trial for x in hs if x.fit_check is not None and not x.fit_check.reliable]
         print(f"mean pitch over the {len(hs)} trials: {res.mean_pitch_deg:.2f} deg (95 % interval {lo:.2f} to "
               f"{hi:.2f}); on the samples of the glide-angle bins {res.binned_mean_pitch_deg:.2f} deg ({blo:.2f} to "
-              f"{bhi:.2f}); mean error reduction {100 * res.mean_error_reduction:.0f} %")
+              f"{bhi:.2f}); mean error reduction {red}; fits unreliable: "
+              f"{', '.join(str(b) for b in bad) if bad else 'none'}")
     else:
         _print_one(h)
     return 0
