@@ -93,26 +93,37 @@ def test_noise_estimate_recovers_a_known_noise(noise):
     assert np.median(sx / want) == pytest.approx(1.0, abs=0.2)
 
 
-def test_drive_matches_the_library_and_its_gradient_is_exact(model):
+@pytest.mark.parametrize("data", ["position", "velocity"])
+def test_drive_matches_the_library_and_its_gradient_is_exact(model, data):
     from glidecore.simulation import simulate
 
     tr = ph.synthetic_glide(CASES["sine"], factor=0)
     kin = ph.film_kinematics(tr)
-    prob = ph._Problem(tr, kin, model, "fit")
+    prob = ph._Problem(tr, kin, model, "fit", data=data)
     spl = ph.PitchSpline.uniform(tr.duration)
     pitch = ph._Pitch("spline", spl)
     rng = np.random.default_rng(0)
-    p = np.concatenate([d(1.0 + rng.standard_normal(pitch.n)), prob.launch0[2:]])
+    launch = prob.launch0 + np.array([0.01, -0.02, 0.05, -0.03])
+    p = np.concatenate([d(1.0 + rng.standard_normal(pitch.n)), prob.launch_parameters(launch)])
+    assert p.size == pitch.n + (4 if data == "position" else 2)  # positions fitted: the launch position too
+    x0, z0 = (launch[0], launch[1]) if data == "position" else (prob.launch0[0], prob.launch0[1])
     fit, r = prob.evaluate(pitch, p, penalty=True, lam=10.0)
+    # the residual vector without the sensitivities is the same vector
+    assert np.array_equal(prob.evaluate(pitch, p, penalty=True, lam=10.0, sens=False)[1], r)
     # the RK4 glide (2 steps per 8 ms sample) equals simulate (adaptive, rtol 1e-10) at the samples
     s = spl.with_coefficients(p[:pitch.n])
     lib = simulate(model, tuple(p[-2:]), lambda t: float(s(t)), physical=True, scales=tr.scales(),
-                   t_max=tr.duration, dt=1 / 125, x0=prob.launch0[0])
+                   t_max=tr.duration, dt=1 / 125, x0=x0)
     m = min(lib.t.size, tr.n)
     assert np.max(np.abs(lib.vx[:m] - fit.states[:m, 2])) < 1e-7
-    assert np.max(np.abs(lib.z[:m] + prob.launch0[1] - fit.states[:m, 1])) < 1e-7
+    assert np.max(np.abs(lib.z[:m] + z0 - fit.states[:m, 1])) < 1e-7
+    # the residual rows: model minus film, positions or the moving window's velocities, over their noise sd
+    W = kin.W
+    want = (np.concatenate([fit.states[:, 0] - tr.x, fit.states[:, 1] - tr.z]) if data == "position" else
+            np.concatenate([W @ fit.states[:, 0] - kin.vx, W @ fit.states[:, 1] - kin.vz]))
+    assert np.allclose(r[:2 * tr.n], want / prob.sd, rtol=1e-12, atol=1e-12)
     # forward sensitivities = central differences of the residual vector
-    for j in (0, pitch.n // 2, pitch.n, pitch.n + 1):
+    for j in (0, pitch.n // 2, pitch.n, p.size - 1):
         q = p.copy()
         q[j] += 1e-6
         rp = prob.evaluate(pitch, q, True, lam=10.0)[1]

@@ -456,6 +456,7 @@ def pitch_history_section(sp, model, diag, files_dir, data_dir=None) -> dict:
             "constant_pitch_deg": d["constant_pitch_deg"], "constant_pitch_interval_deg": d["constant_pitch_interval_deg"],
             "mean_error_reduction": d["mean_error_reduction"], "knot_spacing_s": h0.spline.spacing,
             "window_deg": list(h0.effort.window_deg),
+            "unreliable": [int(h.trial) for h in res.histories if h.fit_check is not None and not h.fit_check.reliable],
             "overview": sf.embed(pf.overview_figure(res.histories), f"{sp.id}-pitch-histories"), "trials": trials,
             "command": f"glide pitch-history all --out pitch_histories{'' if data_dir is None else ' --data ' + str(data_dir)}"}
 
