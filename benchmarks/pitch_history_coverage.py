@@ -120,9 +120,9 @@ def run_case(case: Case, **kwargs) -> dict:
 
     f, _ = TRUTHS[case.truth]
     tr = ph.synthetic_glide(f, species=curves(case.fly), noise=film_noise(), factor=case.factor, seed=case.seed)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     h = ph.pitch_history(tr, curves(case.fit), **kwargs)
-    sec = time.perf_counter() - t0
+    sec, cpu = time.perf_counter() - t0, time.process_time() - c0
     tau = tr.t - tr.t[0]
     truth = np.array([f(t) for t in tau])
     core = (tau > EDGE_S) & (tau < tr.duration - EDGE_S)
@@ -135,7 +135,7 @@ def run_case(case: Case, **kwargs) -> dict:
     return {"case": case, "coverage": float(np.mean(inside[core])), "rms_deg": float(np.sqrt(np.mean(err ** 2)) * DEG),
             "max_err_deg": float(np.max(np.abs(err)) * DEG),
             "band_halfwidth_deg": float(np.median((hi - lo)[core]) * 0.5 * DEG), "kappa2": float(h.kappa2),
-            "seconds": sec, "reliable": None if fit is None else bool(fit.reliable),
+            "seconds": sec, "cpu_seconds": cpu, "max_rate_deg_s": float(h.effort.max_rate_deg_s), "reliable": None if fit is None else bool(fit.reliable),
             "verdict": None if fit is None else fit.line(), "history": h}
 
 
@@ -169,8 +169,10 @@ if __name__ == "__main__":  # pragma: no cover - the study as a script
         rows.append(r)
         pw = r["history"].pointwise
         print(f"{c.name:<75} pw {np.median(pw.residual):.3g} cov {100 * r['coverage']:5.1f} %  rms {r['rms_deg']:.4f}  max {r['max_err_deg']:.3f}  "
-              f"half {r['band_halfwidth_deg']:.3f}  k2 {r['kappa2']:.3g}  {r['seconds']:.1f} s  {r['verdict'] or ''}",
+              f"half {r['band_halfwidth_deg']:.3f}  k2 {r['kappa2']:.3g}  rate {r['max_rate_deg_s']:.1f}  "
+              f"{r['seconds']:.1f} s (cpu {r['cpu_seconds']:.1f} s)  {r['verdict'] or ''}",
               flush=True)
     print(markdown_table(rows))
     print(f"time per fit: median {np.median([r['seconds'] for r in rows]):.1f} s, max "
-          f"{max(r['seconds'] for r in rows):.1f} s")
+          f"{max(r['seconds'] for r in rows):.1f} s; processor time median "
+          f"{np.median([r['cpu_seconds'] for r in rows]):.1f} s, max {max(r['cpu_seconds'] for r in rows):.1f} s")

@@ -17,7 +17,8 @@ exact Jacobian of the discrete glide, so each resample costs a few small solves 
    J^T J + lam R (J: whitened velocity rows; R: the roughness Gram matrix); Mallows' Cp of the linearised fits
    chooses the weight again (the roughness choice is inside the bootstrap, not fixed).
 4. The band's half-width at each sample is the 95th percentile of |theta* - theta_truth| over the resamples
-   (variance, bias and the roughness choice together); ``sd`` is that half-width / 1.96.
+   (variance, bias and the roughness choice together), with the spline's own representation error
+   (:func:`representation_error`) added in quadrature; ``sd`` is that half-width / 1.96.
 
 Misfit (:class:`FitCheck`)
 --------------------------
@@ -185,7 +186,8 @@ class BootstrapBand:
                 "method": "parametric bootstrap of the film's position noise (scaled by sqrt(kappa2)) through the "
                           "moving window, the whitening, Mallows' Cp over the roughness weights and the "
                           "least-squares fit (linearised at the chosen fit), about a truth smoothed 10 times "
-                          "less; band = theta +- the 95th percentile of |theta* - truth| at each sample"}
+                          "less; band = theta +- the 95th percentile of |theta* - truth| at each sample, with the spline's "
+                          "interpolation error (5/384) h^4 |d4 theta/dt4| added in quadrature"}
 
 
 def bootstrap_band(prob, cands, chosen: int, kappa2: float, spline, resamples: int = RESAMPLES,
@@ -246,7 +248,10 @@ def bootstrap_band(prob, cands, chosen: int, kappa2: float, spline, resamples: i
     dev = (fit.c[None, :] + dp[:, :n_c] - pilot.fit.c[None, :]) @ B.T   # theta* - truth (B x n)
     # the band's half-width: the 95th percentile of |theta* - truth| at each sample (as a standard deviation:
     # divided by 1.96, so that the band theta +- 1.96 sd is that percentile)
-    sd = np.quantile(np.abs(dev), BAND_LEVEL, axis=0) / BAND_Z
+    half = np.quantile(np.abs(dev), BAND_LEVEL, axis=0)
+    # and the spline's own error, beyond every fit in its span (added in quadrature)
+    rep = representation_error(spline.knots, fit.c, spline.degree, prob.tau)
+    sd = np.sqrt(half ** 2 + rep ** 2) / BAND_Z
     # the chosen weight's residual under pure noise (truth = the chosen fit itself): the null of the misfit test
     rho0 = -E0
     dP0 = -Hinv[chosen] @ (Jv.T @ rho0 + lam0 * Rp[:, None])
@@ -254,6 +259,28 @@ def bootstrap_band(prob, cands, chosen: int, kappa2: float, spline, resamples: i
     rss0 = np.einsum("ib,ib->b", r0, r0)
     return BootstrapBand(sd, lams[pick], rss0, np.einsum("ib,ib->b", rho0, rho0), float(pilot.lam), int(resamples),
                          scale)
+
+
+def representation_error(knots, coefficients, degree: int, tau) -> np.ndarray:
+    """The spline's own error (rad) at times ``tau``: the cubic-spline interpolation bound (5/384) h^4 |f4|
+    (h the knot spacing, f4 the fourth derivative of the pitch), f4 estimated from the fitted cubic's jumps of
+    its third derivative at the knots on either side of each sample, divided by h. What no fit in the spline's
+    span can remove, and so what no bootstrap in it sees: a pitch that changes as fast as the knots allow (a 2 Hz
+    sine at 8 knots per second) needs it."""
+    from scipy.interpolate import BSpline
+
+    if degree != 3:
+        return np.zeros(np.shape(tau))
+    br = np.unique(knots)
+    if br.size < 3:
+        return np.zeros(np.shape(tau))
+    d3 = BSpline(knots, coefficients, degree).derivative(3)(0.5 * (br[1:] + br[:-1]))  # constant per interval
+    h = np.diff(br)
+    jump = np.abs(np.diff(d3))                                  # at the inner knots
+    f4 = np.concatenate([[0.0], jump, [0.0]])                   # per break point
+    f4_int = np.maximum(f4[:-1], f4[1:]) / h                    # per interval: the larger of its two ends
+    i = np.clip(np.searchsorted(br, tau, side="right") - 1, 0, h.size - 1)
+    return 5.0 / 384.0 * h[i] ** 4 * f4_int[i]
 
 
 @dataclass
