@@ -412,3 +412,79 @@ def test_figures(noise, model):
     assert lo < th.min() and th.max() < hi and hi - lo <= 2 * max(span, 5.0) + 1e-9
     assert pf.history_figure(h).axes[0].get_ylim() == (lo, hi)
     assert pf.overview_figure([h, h]).axes[0].get_ylim() == (lo, hi)
+
+
+# --- issue 29: metrics that say when they do not apply, and misfits said -------------------------------------
+def test_effort_window_is_around_the_pitch_flown():
+    """A glider whose stable branch lies at negative pitch: the window is the interval of critical pitches around
+    the pitch the glide flies (-5 deg), not the one around 0 (which the glide never enters)."""
+    spl = ph.PitchSpline.uniform(2.0, coefficients=None)
+    spl = spl.with_coefficients(np.full(spl.coefficients.size, d(-5.0)))
+    crit = [("fold", d(-8.0)), ("Hopf", d(-2.0)), ("fold", d(3.0))]
+    e = ph.control_effort(spl, 0.0, 2.0, crit)
+    assert e.centre_deg == pytest.approx(-5.0, abs=1e-9)
+    assert e.window_deg[0] == pytest.approx(-8.0) and e.window_deg[1] == pytest.approx(-2.0)
+    assert e.outside_window_s == 0.0
+    assert [b["side"] for b in e.beyond] == ["below", "above", "above"]
+    assert [b["seconds"] for b in e.beyond] == [0.0, 0.0, 0.0]
+    # a ramp from -5 to +1 deg: it crosses the Hopf point at -2 deg at t = 1 s, its median pitch; the Hopf point is
+    # at the centre, so it bounds the window from below and the ramp spends 1 s beyond... above it
+    knots = spl.knots
+    from scipy.interpolate import make_lsq_spline
+
+    t = np.linspace(0, 2, 201)
+    c = make_lsq_spline(t, d(-5.0 + 3.0 * t), knots, k=3).c
+    e2 = ph.control_effort(spl.with_coefficients(c), 0.0, 2.0, crit)
+    assert e2.centre_deg == pytest.approx(-2.0, abs=1e-6)
+    hopf = next(b for b in e2.beyond if b["kind"] == "Hopf")
+    assert hopf["seconds"] == pytest.approx(1.0, abs=2e-3)
+    d_ = e2.as_dict()
+    assert set(ph.EFFORT_DEFINITIONS) <= set(d_["definitions"]) and "centre_deg" in d_
+
+
+@pytest.mark.slow
+def test_error_removed_is_na_when_pitch_0_fits(noise, capsys):
+    """A glide whose true pitch is 0: pitch 0 fits within the noise, so "error removed" is n/a (the issue: it
+    printed -161380 %), in the result, the JSON and the text."""
+    tr = ph.synthetic_glide(lambda t: 0.0, noise=noise, factor=1, seed=3)
+    h = ph.pitch_history(tr)
+    assert h.pitch_0_noise_ratio <= 1.0 and h.error_reduction is None
+    d_ = h.as_dict(series=False)
+    assert d_["error_reduction"] is None and d_["summary"]["error_reduction"] is None
+    assert "error_reduction" in d_["definitions"] and "band" in d_["definitions"]
+    json.dumps(d_, allow_nan=False)
+    from glidecore.cli.pitch_history import _print_one
+
+    _print_one(h)
+    out = capsys.readouterr().out
+    assert "error removed: n/a (pitch 0 already fits within the film's noise" in out and "%" not in out.split(
+        "error removed")[1].split(";")[0]
+    assert "fit consistent with the film's noise" in out
+    # and a glide at 2 deg is not n/a: pitch 0 leaves far more than the noise
+    h2, _, _ = recovered("constant", 1, noise)
+    assert h2.pitch_0_noise_ratio > 10 and 0.9 < h2.error_reduction < 1.0
+
+
+@pytest.mark.slow
+def test_issue_misfit_is_said_and_not_chased(capsys):
+    """The issue's case: a glide flown with an interpolating fit of the wind-tunnel squirrel's points and analysed
+    with its default (smoothed) fit. The text, the JSON and the summary row say the fit is unreliable with kappa^2
+    and the likely cause, and the history does not oscillate (the issue's: 2 Hz, up to 270 deg/s)."""
+    from benchmarks.pitch_history_coverage import curves
+
+    tr = ph.synthetic_glide(lambda t: d(1.0 + 3.0 * math.sin(math.pi * t)), species=curves("squirrel interpolated"),
+                            factor=1, seed=1)
+    h = ph.pitch_history(tr, "squirrel")
+    fc = h.fit_check
+    assert not fc.reliable and fc.kappa2 > 100 and fc.distance_sd > 3
+    assert "curves do not match" in fc.cause
+    d_ = h.as_dict(series=False)
+    assert d_["fit_check"]["reliable"] is False and d_["fit_check"]["kappa2"] == pytest.approx(h.kappa2)
+    assert d_["summary"]["reliable"] is False and d_["summary"]["fit_check"].startswith("fit UNRELIABLE")
+    from glidecore.cli.pitch_history import _print_one
+
+    _print_one(h)
+    lines = [x for x in capsys.readouterr().out.splitlines() if "UNRELIABLE" in x]
+    assert len(lines) == 1 and f"kappa^2 = {h.kappa2:.3g}" in lines[0] and "curves do not match" in lines[0]
+    assert h.effort.max_rate_deg_s < 30.0
+    assert h.discrepancy is not None and h.discrepancy.structured

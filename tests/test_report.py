@@ -280,9 +280,18 @@ def test_the_kinematic_squirrels_page_holds_every_trials_pitch_history(built_rep
     row = next(r for r in rows if r["trial"] == 54)
     for k in ("mean_pitch_deg", "range_deg", "total_variation_deg", "rms_v_history_m_s", "rms_v_pitch_0_m_s",
               "rms_v_constant_m_s", "error_reduction"):
-        assert row[k] == pytest.approx(mine[k], rel=1e-9, abs=1e-12), k
+        if mine[k] is None:  # "error removed" n/a: pitch 0 fits within the noise (issue 29)
+            assert row[k] is None, k
+        else:
+            assert row[k] == pytest.approx(mine[k], rel=1e-9, abs=1e-12), k
+    # issue 29: each row says whether its fit is reliable, and the page lists the unreliable trials
+    assert row["reliable"] == mine["reliable"] and row["fit_check"] == mine["fit_check"]
+    assert s["unreliable"] == [r["trial"] for r in rows if not r["reliable"]]
     html = (built_reports / "kinematic_squirrel.html").read_text()
     assert 'id="pitch-histories"' in html and html.count("pitch_histories/trial_") >= 45
+    assert 'id="pitch-history-reliability"' in html and html.count('class="fit-check"') == 15
+    if s["unreliable"]:
+        assert "Fits unreliable" in html
 
 
 def test_each_page_records_the_time_of_its_sections(built_reports):

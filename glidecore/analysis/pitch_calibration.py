@@ -11,8 +11,9 @@ exact Jacobian of the discrete glide, so each resample costs a few small solves 
    flexible one tried): its difference from the chosen fit carries the detail that smoothing removes, so that the
    resamples see the smoothing bias as well as the noise.
 2. Each resample adds Gaussian position noise (the film's per-sample sigma_x, sigma_z, scaled by sqrt(kappa^2)
-   when the residual exceeds the noise: the model-discrepancy term) and passes it through the same 81-point
-   moving window W and whitening as the data.
+   when the residual exceeds the noise, and by :func:`noise_level_margin` for the uncertainty of sigma's own
+   estimate), whitened like the data; when the residual is structured, draws of its own covariance
+   (:class:`Discrepancy`: the model-discrepancy term) instead.
 3. For every roughness weight tried, one Gauss-Newton step from the chosen fit with that weight's normal matrix
    J^T J + lam R (J: whitened velocity rows; R: the roughness Gram matrix); Mallows' Cp of the linearised fits
    chooses the weight again (the roughness choice is inside the bootstrap, not fixed).
@@ -38,6 +39,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+#: the roughness choice's tolerance (glidecore.analysis.pitch_history.CP_TOLERANCE, repeated to keep this module
+#: free of the fit's): the largest weight whose criterion lies within it of the smallest
+CP_TOLERANCE = 2.0
 #: resamples of the band's bootstrap (its RMS deviation converges as 1/sqrt(2 n): 3 % at 500)
 RESAMPLES = 500
 #: the band's level and the normal quantile that turns its half-width into a standard deviation
@@ -163,6 +167,18 @@ def discrepancy(residual, n: int) -> Discrepancy:
     return Discrepancy(tuple(a), tuple(b), tuple(phi), n)
 
 
+def noise_level_margin(n: int, order: int = 4) -> float:
+    """The factor on the film's estimated noise sigma that makes the resamples' noise the upper ~97.5 % bound of
+    what the data allow: sigma is estimated from order-``order`` differences of ``n`` samples, whose squares have
+    a relative variance of 2 sum(rho_k^2) / n (rho the differences' autocorrelation: 1, -0.8, 0.4, -0.114, 0.014
+    for order 4), so sigma's relative standard deviation is half its square root; 1 + 2 of those."""
+    from math import comb
+
+    c = [(-1) ** k * comb(2 * order, order + k) / comb(2 * order, order) for k in range(order + 1)]
+    s2 = 1.0 + 2.0 * sum(x * x for x in c[1:])
+    return 1.0 + 2.0 * 0.5 * math.sqrt(2.0 * s2 / max(n, 1))
+
+
 @dataclass
 class BootstrapBand:
     """The band's bootstrap: ``sd`` (rad, per sample) the 95th percentile of the resampled pitch's distance from
@@ -219,9 +235,9 @@ def bootstrap_band(prob, cands, chosen: int, kappa2: float, spline, resamples: i
     trAS, trASA = np.array(trAS), np.array(trASA)
     # residual of the chosen fit against the bootstrap truth's glide (model minus truth, whitened)
     rho_truth = prob.w * (fit.r_v - pilot.fit.r_v)
-    scale = math.sqrt(max(kappa2, 1.0))
-    rng = np.random.default_rng(seed)
     n = prob.tau.size
+    scale = math.sqrt(max(kappa2, 1.0)) * noise_level_margin(n)
+    rng = np.random.default_rng(seed)
     ex = rng.standard_normal((n, resamples)) * prob.kin.sigma_x[:, None]
     ez = rng.standard_normal((n, resamples)) * prob.kin.sigma_z[:, None]
     E0 = prob.w[:, None] * prob.noise_rows(ex, ez)    # the film's noise alone, whitened
@@ -239,10 +255,15 @@ def bootstrap_band(prob, cands, chosen: int, kappa2: float, spline, resamples: i
     if structured:  # the fit's rule: the structured criterion
         df = np.array([float(np.trace(Hi @ JtJ)) for Hi in Hinv])
         cp = np.stack([structured_cp(discrepancy, res[k], df[k]) for k in range(lams.size)])
+        tol = np.full(resamples, CP_TOLERANCE)
     else:
         k2 = np.maximum(1.0, rss[flex] / max(expected_flex, 1e-12))  # each resample's own kappa^2, as in the fit
         cp = rss - k2[None, :] * N + 2.0 * k2[None, :] * trAS[:, None]
-    pick = np.argmin(cp, axis=0)                     # (B,)
+        tol = CP_TOLERANCE * k2
+    # the fit's rule: the largest weight within the tolerance of the smallest criterion
+    within = cp <= cp.min(axis=0)[None, :] + tol[None, :]
+    order = np.argsort(-lams)                         # largest weight first
+    pick = order[np.argmax(within[order], axis=0)]   # (B,)
     dp = dP[pick, :, np.arange(resamples)]           # (B, P)
     B = spline.basis(prob.tau)
     dev = (fit.c[None, :] + dp[:, :n_c] - pilot.fit.c[None, :]) @ B.T   # theta* - truth (B x n)

@@ -903,6 +903,17 @@ TR_SOLVER = "lsmr"
 LAMBDAS = tuple(10.0 ** k for k in range(7, -4, -1))
 #: the weights tried stop once Cp has risen this many times in a row
 PATIENCE = 3
+#: Cp differences smaller than this (in units of the noise variance: about the criterion's own scatter between
+#: neighbouring weights) do not choose a rougher fit: the largest weight within it of the smallest Cp is taken
+#: (at 16 times the film's noise the plain minimum picked weights down to 0.01 on smooth histories, issue 29)
+CP_TOLERANCE = 2.0
+
+
+def smoothest_within(lams, cp, tol: float) -> int:
+    """Index of the largest roughness weight whose criterion is within ``tol`` of the smallest."""
+    cp = np.asarray(cp, float)
+    ok = np.flatnonzero(cp <= cp.min() + tol)
+    return int(ok[np.argmax(np.asarray(lams, float)[ok])])
 
 
 @dataclass
@@ -934,11 +945,12 @@ def _candidate(prob: "_Problem", fit: _FitResult, lam: float) -> _Candidate:
 def _select(cands: list[_Candidate]) -> tuple[int, float, list[float]]:
     """Mallows' Cp with the film's correlated noise: Cp = RSS - kappa^2 N + 2 kappa^2 tr(A Sigma), with the noise
     scale kappa^2 = max(1, RSS / E[RSS]) of the most flexible fit (what its residual says beyond the film's
-    noise counts as noise too). Returns (index of the smallest Cp, kappa^2, the Cp values)."""
+    noise counts as noise too). Returns (index of the chosen weight, kappa^2, the Cp values): the largest weight
+    whose Cp is within :data:`CP_TOLERANCE` kappa^2 of the smallest (:func:`smoothest_within`)."""
     flex = min(cands, key=lambda c: c.lam)
     kappa2 = max(1.0, flex.rss / max(flex.expected_rss, 1e-12))
     cp = [c.rss - kappa2 * c.fit.r_v.size + 2.0 * kappa2 * c.tr_as for c in cands]
-    return int(np.argmin(cp)), kappa2, cp
+    return smoothest_within([c.lam for c in cands], cp, CP_TOLERANCE * kappa2), kappa2, cp
 
 
 def _initial_coefficients(spline: PitchSpline, tau, pw: PointwiseEstimate, prob: "_Problem") -> np.ndarray:
@@ -989,7 +1001,7 @@ def _select_structured(cands: list[_Candidate], disc, w) -> tuple[int, list[floa
         Hi = np.linalg.pinv(c.H, rcond=1e-13, hermitian=True)
         df = float(np.trace(Hi @ (c.fit.J_v.T @ c.fit.J_v)))
         cp.append(float(structured_cp(disc, w * c.fit.r_v, df)))
-    return int(np.argmin(cp)), cp
+    return smoothest_within([c.lam for c in cands], cp, CP_TOLERANCE), cp
 
 
 # --- results --------------------------------------------------------------------------------------------------
