@@ -98,7 +98,7 @@ def curves(name: str):
 #: the study: every truth at every noise level with the same curves, and the mismatches
 SAME = [Case(t, f) for t in TRUTHS for f in FACTORS]
 MISMATCH = [Case(t, f, "squirrel interpolated", "squirrel") for t in ("constant", "ramp", "sine 0.5 Hz") for f in (1, 4)] \
-    + [Case(t, f, "kinematic_squirrel perturbed", "kinematic_squirrel") for t in ("constant", "ramp", "sine 0.5 Hz")
+    + [Case(t, f, "kinematic_squirrel perturbed", "kinematic_squirrel") for t in ("constant", "ramp", "random 2")
        for f in (1, 4)]
 CASES = SAME + MISMATCH
 

@@ -259,7 +259,10 @@ def test_fifteen_trials_mean_pitch_is_near_zero(trial_54):
     # the data-range penalty is soft: where a film pushes against an end of the curves (trials 19 and 27) the
     # fitted angle of attack passes the end by a hair for a few samples
     assert all(h.comparisons["history"].outside_s < 0.05 for h in res.histories)
-    assert np.mean([h.error_reduction for h in res.histories]) > 0.1
+    reds = [h.error_reduction for h in res.histories if h.error_reduction is not None]
+    assert len(reds) == 15 and np.mean(reds) > 0.1  # pitch 0 fits no film within its noise
+    # no film is flown by the pooled curves within its noise, and every fit says so (issue 29)
+    assert all(not h.fit_check.reliable and h.kappa2 > 4 for h in res.histories)
     json.dumps(res.as_dict(), allow_nan=False)
     # two worker processes give the numbers of one: trial 54 as fitted in this process
     h54 = next(h for h in res.histories if h.trial == 54)

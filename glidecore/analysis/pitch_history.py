@@ -25,27 +25,31 @@ Method
 2. *Trajectory fit* (:func:`pitch_history`): theta(t) a clamped cubic B-spline with knots every
    :data:`KNOT_SPACING_S` seconds, started from a least-squares spline through step 1, fitted with
    ``scipy.optimize.least_squares`` (trust-region reflective) so that the model driven by it reproduces the
-   measured velocities: residuals W x_model - W x_film and W z_model - W z_film, where W is the same
-   moving-window operator that made the film's velocities (so both are measured alike), each divided by its
-   standard deviation from the film's position noise. A roughness penalty lam * integral of theta''(t)^2 dt
-   smooths it; lam is chosen among :data:`LAMBDAS` by Mallows' Cp with the moving window's correlated noise
-   (an unbiased estimate of the prediction error, the form of cross-validation that holds here: held-out
-   samples would leak into the fit through the 81-sample window), the noise scaled up to what the most
-   flexible fit leaves over. The launch position comes from the film (a cubic fit to its first window), the
-   launch velocity starts there and is refined with the pitch (``launch='fit'``, within
-   :data:`LAUNCH_TOLERANCE`; ``'film'`` keeps it). A one-sided penalty keeps the angle of attack
-   :data:`ALPHA_MARGIN` inside the data range, so the fitted glide never needs the coefficients beyond their
-   data. The glide is integrated by RK4 (2 steps per sample) on the system's scalar path; the Jacobian is
-   the exact derivative of that discrete glide (forward sensitivities from GlideSystem.linearization: f,
-   d f/d(vx, vz), d f/d theta).
+   film's positions: residuals x_model - x_film and z_model - z_film, each divided by the film's noise at that
+   sample (white: the least squares and Mallows' Cp are exact; ``data='velocity'`` fits the moving window's
+   velocities W x, W z instead, the method before issue 29, whose correlated noise made the roughness choice
+   erratic). A roughness penalty lam * integral of theta''(t)^2 dt smooths it; lam is chosen among
+   :data:`LAMBDAS` by Mallows' Cp (the largest weight within :data:`CP_TOLERANCE` of the smallest), the noise
+   scaled up to what the most flexible fit leaves over; when that residual is structured (the model cannot fly
+   the glide within the noise) by the criterion of
+   :func:`glidecore.analysis.pitch_calibration.structured_cp`, which does not chase a misfit into oscillation.
+   The launch state comes from the film (a cubic fit to its first window) and is refined with the pitch
+   (``launch='fit'``, within :data:`LAUNCH_POSITION_TOLERANCE` and :data:`LAUNCH_TOLERANCE`; ``'film'`` keeps
+   it). A one-sided penalty keeps the angle of attack :data:`ALPHA_MARGIN` inside the data range, so the fitted
+   glide never needs the coefficients beyond their data. The glide is integrated by RK4 (2 steps per sample) on
+   the system's scalar path; the Jacobian is the exact derivative of that discrete glide (forward sensitivities
+   from GlideSystem.linearization: f, d f/d(vx, vz), d f/d theta).
 
-Outputs: theta(t) with a 95 % band from the fit's covariance (sandwich form with the film noise
-propagated through W, scaled up by the ratio of the residual to what that noise explains), the reproduced
-trajectory against the film (RMS of x, z, vx, vz) beside pitch 0 and the best constant pitch (fitted the
-same way, launch included), the control effort (pitch range, integral of |d theta/dt|, time beyond the
-folds and Hopf points of the model's bifurcation diagram), and the fraction of the pitch-0 model's
-velocity error that the history removes. :func:`drive_fmu` runs the glide FMU in fmpy with the history as
-its pitch input table and compares it with the library's trajectory.
+Outputs: theta(t) with a 95 % band (:mod:`glidecore.analysis.pitch_calibration`: a parametric bootstrap of the
+film's noise through the whole fit, the roughness choice included, with a model-discrepancy term when the
+residuals are structured; its coverage on glides of known pitch is tests/test_pitch_history_coverage.py), the
+verdict whether the model can fly the glide at all (:class:`~glidecore.analysis.pitch_calibration.FitCheck`),
+the reproduced trajectory against the film (RMS of x, z, vx, vz) beside pitch 0 and the best constant pitch
+(fitted the same way, launch included), the control effort (pitch range, integral of |d theta/dt|, time beyond
+the folds and Hopf points of the model's bifurcation diagram around the pitch the glide flies), and the
+fraction of the pitch-0 model's velocity error that the history removes (n/a when pitch 0 fits within the
+noise). :func:`drive_fmu` runs the glide FMU in fmpy with the history as its pitch input table and compares it
+with the library's trajectory.
 
 Outside the data range the comparisons (pitch 0, constant pitch) hold CL and CD at the nearest end of the
 range, as the FMUs do (:class:`ClampedCoefficients`); the time they spend there is reported.
@@ -920,7 +924,7 @@ def smoothest_within(lams, cp, tol: float) -> int:
 class _Candidate:
     lam: float
     fit: _FitResult
-    rss: float       # whitened velocity residual sum of squares
+    rss: float       # whitened residual sum of squares (positions, or velocities)
     tr_as: float     # tr(A Sigma): the fit's share of the (correlated) noise
     tr_asa: float    # tr(A Sigma A^T)
     H: np.ndarray    # J^T J of every residual row (data, range, roughness)
@@ -1383,6 +1387,10 @@ def pitch_history(glide, species=DEFAULT_SPECIES, *, knot_spacing: float = KNOT_
         Roughness weights to try, largest first (Mallows' Cp picks one).
     critical : list, optional
         (kind, pitch rad) of the folds and Hopf points (default: from the model's bifurcation diagram).
+    resamples, seed : int
+        The band's parametric bootstrap (:func:`glidecore.analysis.pitch_calibration.bootstrap_band`).
+    data : {'position', 'velocity'}
+        Fit the film's positions (default) or its moving-window velocities (the method before issue 29).
 
     Returns
     -------

@@ -16,10 +16,9 @@ DESCRIPTION = """\
 The pitch history theta(t) with which the glide model (eq 2.3-2.4, physical units) flies a sampled glide,
 in two steps: (1) at each sample the angle of attack whose (CL, CD) on the coefficient model's curves is
 nearest to the measured ones (force balance of SI section 4, weighted by their uncertainty), theta = alpha -
-gamma; (2) theta(t) a cubic B-spline (knots every 0.25 s) with a roughness penalty chosen by Mallows' Cp,
-fitted with scipy.optimize so that the model driven by it reproduces the measured velocities (81-point
-moving-window slopes of the positions, the model's measured alike; launch state from the film, its velocity
-refined). Printed: whether the model can fly the glide within the film's noise (one line: "fit consistent"
+gamma; (2) theta(t) a cubic B-spline (knots every 0.125 s) with a roughness penalty chosen by Mallows' Cp,
+fitted with scipy.optimize so that the model driven by it reproduces the film's positions, each weighted by
+the film's noise (launch state from the film, refined). Printed: whether the model can fly the glide within the film's noise (one line: "fit consistent"
 or "fit UNRELIABLE" with kappa^2, the residual against its noise-only bootstrap and the distance of the measured
 (CL, CD) to the curves, and the likely cause), the pitch (mean, range), the control effort (integral of
 |d theta/dt|, time beyond the folds and Hopf points around the pitch the glide mostly flies), and the RMS
