@@ -97,7 +97,8 @@ def curves(name: str):
 
 #: the study: every truth at every noise level with the same curves, and the mismatches
 SAME = [Case(t, f) for t in TRUTHS for f in FACTORS]
-MISMATCH = [Case(t, f, "squirrel interpolated", "squirrel") for t in ("constant", "ramp", "sine 0.5 Hz") for f in (1, 4)] \
+MISMATCH = [Case(t, f, "squirrel interpolated", "squirrel") for t in ("constant", "ramp", "sine 0.5 Hz")
+            for f in (1, 4)] \
     + [Case(t, f, "kinematic_squirrel perturbed", "kinematic_squirrel") for t in ("constant", "ramp", "random 2")
        for f in (1, 4)]
 CASES = SAME + MISMATCH
@@ -135,7 +136,8 @@ def run_case(case: Case, **kwargs) -> dict:
     return {"case": case, "coverage": float(np.mean(inside[core])), "rms_deg": float(np.sqrt(np.mean(err ** 2)) * DEG),
             "max_err_deg": float(np.max(np.abs(err)) * DEG),
             "band_halfwidth_deg": float(np.median((hi - lo)[core]) * 0.5 * DEG), "kappa2": float(h.kappa2),
-            "seconds": sec, "cpu_seconds": cpu, "max_rate_deg_s": float(h.effort.max_rate_deg_s), "reliable": None if fit is None else bool(fit.reliable),
+            "seconds": sec, "cpu_seconds": cpu, "max_rate_deg_s": float(h.effort.max_rate_deg_s),
+            "reliable": None if fit is None else bool(fit.reliable),
             "verdict": None if fit is None else fit.line(), "history": h}
 
 
@@ -168,7 +170,8 @@ if __name__ == "__main__":  # pragma: no cover - the study as a script
         r = run_case(c, **kw)
         rows.append(r)
         pw = r["history"].pointwise
-        print(f"{c.name:<75} pw {np.median(pw.residual):.3g} cov {100 * r['coverage']:5.1f} %  rms {r['rms_deg']:.4f}  max {r['max_err_deg']:.3f}  "
+        print(f"{c.name:<75} pw {np.median(pw.residual):.3g} cov {100 * r['coverage']:5.1f} %  "
+              f"rms {r['rms_deg']:.4f}  max {r['max_err_deg']:.3f}  "
               f"half {r['band_halfwidth_deg']:.3f}  k2 {r['kappa2']:.3g}  rate {r['max_rate_deg_s']:.1f}  "
               f"{r['seconds']:.1f} s (cpu {r['cpu_seconds']:.1f} s)  {r['verdict'] or ''}",
               flush=True)

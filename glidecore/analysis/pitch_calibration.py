@@ -51,7 +51,8 @@ PILOT_FRACTION = 0.1
 #: kappa^2 above which the residual is no longer the film's noise (the residual's RMS twice the noise's)
 KAPPA2_LIMIT = 4.0
 #: median Mahalanobis distance of the film's (CL, CD) to the fitted glide's (in standard deviations of the
-#: measurement; median 1.18 when the model flies the glide) above which the curves are off the glide's coefficients
+#: measurement; 0.65-1.04 in the coverage study when the model flies the glide, 39-320 under curve mismatch)
+#: above which the curves are off the glide's coefficients
 DISTANCE_LIMIT = 3.0
 
 
@@ -182,7 +183,8 @@ def noise_level_margin(n: int, order: int = 4) -> float:
 @dataclass
 class BootstrapBand:
     """The band's bootstrap: ``sd`` (rad, per sample) the 95th percentile of the resampled pitch's distance from
-    the bootstrap's truth, divided by 1.96; ``lams`` the roughness weight each resample chose; ``rss_null`` the chosen fit's whitened
+    the bootstrap's truth, divided by 1.96; ``lams`` the roughness weight each resample chose; ``rss_null`` the
+    chosen fit's whitened
     residual sum of squares in every resample (its distribution under the film's noise); ``noise_rss`` the noise's
     own sum of squares (no fit) per resample; ``pilot_lam`` the bootstrap truth's roughness weight."""
 
@@ -202,7 +204,8 @@ class BootstrapBand:
                 "method": "parametric bootstrap of the film's position noise (scaled by sqrt(kappa2)) through the "
                           "moving window, the whitening, Mallows' Cp over the roughness weights and the "
                           "least-squares fit (linearised at the chosen fit), about a truth smoothed 10 times "
-                          "less; band = theta +- the 95th percentile of |theta* - truth| at each sample, with the spline's "
+                          "less; band = theta +- the 95th percentile of |theta* - truth| at each sample, "
+                          "with the spline's "
                           "interpolation error (5/384) h^4 |d4 theta/dt4| added in quadrature"}
 
 
@@ -318,7 +321,8 @@ class FitCheck:
         film's noise (> 1: beyond the noise).
     distance_sd : float
         Median Mahalanobis distance (in the measurement's standard deviations) of the film's (CL, CD) from the
-        fitted glide's, measured alike (:func:`coefficient_distance`; 1.18 when the model flies the glide).
+        fitted glide's, measured alike (:func:`coefficient_distance`; 0.65-1.04 on the study's glides that the
+        model flies).
     at_edge_fraction : float
         Fraction of the samples whose nearest point is an end of the data range.
     reliable : bool
@@ -355,9 +359,9 @@ class FitCheck:
 def coefficient_distance(kin, model_kin) -> np.ndarray:
     """Per sample, the Mahalanobis distance (in the measurement's standard deviations, the covariance of
     ``kin.cov``) between the film's (CL, CD) and those of the fitted model glide measured alike (the same moving
-    windows and force balance on its positions): about chi with 2 degrees of freedom (median 1.18) when the
-    model flies the glide; large when the fitted glide's coefficients, which lie on the curves, are off the
-    film's."""
+    windows and force balance on its positions): at most about chi with 2 degrees of freedom (median 1.18; less,
+    0.65-1.04, on the study's glides) when the model flies the glide; large when the fitted glide's coefficients,
+    which lie on the curves, are off the film's."""
     e = np.stack([kin.cl - model_kin.cl, kin.cd - model_kin.cd], axis=1)
     inv = np.linalg.inv(kin.cov + np.eye(2) * 1e-18)
     return np.sqrt(np.maximum(np.einsum("ni,nij,nj->n", e, inv, e), 0.0))

@@ -1098,7 +1098,8 @@ EFFORT_DEFINITIONS = {
 #: what the comparison numbers mean
 METRIC_DEFINITIONS = {
     "error_reduction": "1 - rms_v(history) / rms_v(pitch 0), rms_v the RMS of the speed error of the model glide "
-                       "against the film (both measured by the 81-point moving window); null (n/a) when pitch 0 already "
+                       "against the film (both measured by the 81-point moving window); null (n/a) when pitch 0 "
+                       "already "
                        "fits within the film's noise (pitch_0_noise_ratio <= 1)",
     "pitch_0_noise_ratio": "the pitch-0 fit's whitened velocity residual sum of squares over the 99th percentile of "
                            "the film noise's own (parametric bootstrap of the noise)",

@@ -13,22 +13,23 @@ import re
 from .common import data_argument, dump, write_csv
 
 DESCRIPTION = """\
-The pitch history theta(t) with which the glide model (eq 2.3-2.4, physical units) flies a sampled glide,
-in two steps: (1) at each sample the angle of attack whose (CL, CD) on the coefficient model's curves is
-nearest to the measured ones (force balance of SI section 4, weighted by their uncertainty), theta = alpha -
-gamma; (2) theta(t) a cubic B-spline (knots every 0.125 s) with a roughness penalty chosen by Mallows' Cp,
-fitted with scipy.optimize so that the model driven by it reproduces the film's positions, each weighted by
-the film's noise (launch state from the film, refined). Printed: whether the model can fly the glide within the film's noise (one line: "fit consistent"
-or "fit UNRELIABLE" with kappa^2, the residual against its noise-only bootstrap and the distance of the measured
-(CL, CD) to the curves, and the likely cause), the pitch (mean, range), the control effort (integral of
-|d theta/dt|, time beyond the folds and Hopf points around the pitch the glide mostly flies), and the RMS
-errors of the reproduced glide against the film beside pitch 0 and the best constant pitch; "error removed"
-is n/a when pitch 0 already fits within the noise. The 95 % band is a parametric bootstrap of the film's noise
-through the whole fit (docs/guide/pitch-history.md has its coverage study).
+The pitch history theta(t) with which the glide model (eq 2.3-2.4, physical units) flies a sampled glide, in
+two steps: (1) at each sample the angle of attack whose (CL, CD) on the coefficient model's curves is nearest
+to the measured ones (force balance of SI section 4, weighted by their uncertainty), theta = alpha - gamma;
+(2) theta(t) a cubic B-spline (knots every 0.125 s) with a roughness penalty chosen by Mallows' Cp, fitted
+with scipy.optimize so that the model driven by it reproduces the film's positions, each weighted by the
+film's noise (launch state from the film, refined). Printed: whether the model can fly the glide within the
+film's noise (one line: "fit consistent" or "fit UNRELIABLE" with kappa^2, the residual against its noise-only
+bootstrap and the distance of the film's (CL, CD) to the fitted glide's, and the likely cause), the pitch (mean,
+range), the control effort (integral of |d theta/dt|, time beyond the folds and Hopf points around the pitch
+the glide mostly flies), and the RMS errors of the reproduced glide against the film beside pitch 0 and the
+best constant pitch; "error removed" is n/a when pitch 0 already fits within the noise. The 95 % band is a
+parametric bootstrap of the film's noise through the whole fit (docs/guide/pitch-history.md has its coverage
+study).
 
-TRIAL_OR_FILE is a filmed squirrel trial's number (Bahlman et al. 2013: 8, 15, 17, 19, 22, 23, 27, 29, 33,
-34, 45, 46, 50, 54, 59 are the 15 of the pooled fit), `all` for those 15 with the mean pitch over them, or
-a CSV file of your own:
+TRIAL_OR_FILE is a filmed squirrel trial's number (Bahlman et al. 2013: 8, 15, 17, 19, 22, 23, 27, 29, 33, 34,
+45, 46, 50, 54, 59 are the 15 of the pooled fit), `all` for those 15 with the mean pitch over them, or a CSV
+file of your own:
 
     # mass_kg = 0.0927
     # area_m2 = 0.0154
@@ -40,14 +41,15 @@ a CSV file of your own:
 (units in the header: t_s or t_ms; x_m, x_cm or x_mm; z likewise, z up; at least 81 rows).
 
 JSON: {label, trial, species, units, animal, method: {knot_spacing_s, roughness_weight, noise_scale_kappa2,
-launch, band, bootstrap, ...}, fit_check: {reliable, kappa2, residual_ratio, pointwise_median_distance_sd, cause,
-line, definition}, error_reduction (null: n/a), pitch_0_noise_ratio, definitions, launch: {x0_m, z0_m, vx0_m_s, vz0_m_s, film_vx0_m_s, film_vz0_m_s}, summary: {mean_pitch_deg,
-binned_mean_pitch_deg, range_deg, total_variation_deg, error_reduction, reliable, fit_check, ...}, effort: {...,
-centre_deg, window_deg, outside_window_s, beyond: [{kind, pitch_deg, side, seconds, fraction}], definitions}, comparisons: {history, pitch_0, constant: {rms_x_m, rms_z_m, rms_vx_m_s,
-rms_vz_m_s, rms_v_m_s, outside_data_range_s, pitch_deg}}, series: {t_s, theta_deg, theta_lo_deg, theta_hi_deg,
-theta_pointwise_deg, ...}}; for `all`: {mean_pitch_deg, mean_pitch_interval_deg, binned_mean_pitch_deg, ...,
-rows: [summary per trial], histories: [...]}.
-CSV: one row per sample (the series); for `all` one row per trial (the summaries)."""
+launch, band, bootstrap, ...}, fit_check: {reliable, kappa2, residual_ratio, pointwise_median_distance_sd,
+cause, line, definition}, error_reduction (null: n/a), pitch_0_noise_ratio, definitions, launch: {x0_m, z0_m,
+vx0_m_s, vz0_m_s, film_vx0_m_s, film_vz0_m_s}, summary: {mean_pitch_deg, binned_mean_pitch_deg, range_deg,
+total_variation_deg, error_reduction, reliable, fit_check, ...}, effort: {..., centre_deg, window_deg,
+outside_window_s, beyond: [{kind, pitch_deg, side, seconds, fraction}], definitions}, comparisons: {history,
+pitch_0, constant: {rms_x_m, rms_z_m, rms_vx_m_s, rms_vz_m_s, rms_v_m_s, outside_data_range_s, pitch_deg}},
+series: {t_s, theta_deg, theta_lo_deg, theta_hi_deg, theta_pointwise_deg, ...}}; for `all`: {mean_pitch_deg,
+mean_pitch_interval_deg, binned_mean_pitch_deg, ..., rows: [summary per trial], histories: [...]}. CSV: one
+row per sample (the series); for `all` one row per trial (the summaries)."""
 
 
 def _glide(args):
@@ -104,7 +106,8 @@ def _print_one(h) -> None:
                    f"{h.pitch_0_noise_ratio:.2f} x the noise's 99th percentile)")
     else:
         removed = f"the pitch history removes {100 * h.error_reduction:.0f} % of the pitch-0 model's speed error"
-    print(f"  {removed}; step 1 leaves a median distance of {s['pointwise_median_distance']:.3f} in (CL, CD) to the curves "
+    print(f"  {removed}; step 1 leaves a median distance of {s['pointwise_median_distance']:.3f} in (CL, CD) to the "
+          f"curves "
           f"({100 * s['pointwise_at_edge_fraction']:.0f} % of samples nearest an end of the data range)")
 
 
