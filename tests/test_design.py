@@ -312,7 +312,7 @@ max_iterations = 100
 """
 
 
-def test_an_infeasible_design_says_what_and_by_how_much(glide, tmp_path):
+def test_an_infeasible_design_is_proved_and_names_the_conflicting_rows(glide, tmp_path):
     f = tmp_path / "bad.toml"
     f.write_text(INFEASIBLE)
     out = tmp_path / "out"
@@ -320,16 +320,19 @@ def test_an_infeasible_design_says_what_and_by_how_much(glide, tmp_path):
     (out / "too_flat" / "too_flat_design.json").write_text("{}")  # a previous success of this design
     (out / "too_flat" / "too_flat.toml").write_text("id = 'too_flat'\n")
     r = glide("design", f, "--out", out, "--serial", "--skip", "robustness")
-    assert r.returncode == 1, r.stderr
-    assert "is infeasible" in r.stderr and "cannot be met, short by" in r.stderr
-    assert "limit max_ld" in r.stderr or "flat:" in r.stderr
+    assert r.returncode == 4, r.stderr  # proved infeasible
+    assert "is infeasible" in r.stderr and "cannot be met (proved)" in r.stderr
+    # the irreducible subset: the glide angle's equality, L/D <= 3 and the change of CL, all at 12 deg
+    assert "flat: glide angle 12 deg" in r.stderr and "limit max_ld" in r.stderr
     assert sorted(p.name for p in (out / "too_flat").iterdir()) == ["too_flat_FAILED.json"]
     d = json.loads((out / "too_flat" / "too_flat_FAILED.json").read_text())
-    assert d["status"] == "infeasible" and d["infeasible"]["violations"]
-    assert all(v["violation"] > 0 for v in d["infeasible"]["violations"])
+    assert d["status"] == "infeasible" and d["infeasible"]["verdict"] == "infeasible"
+    cert = d["infeasible"]["certificate"]
+    assert cert["kind"] == "linear" and cert["smallest_violation"] > 1e-4
+    assert {x["group"] for x in cert["rows"]} >= {"flat", "limit max_ld"}
     assert not list(out.glob(".*staging*"))
     r = glide("design", f, "--serial", "--json", "--skip", "robustness")
-    assert r.returncode == 1
+    assert r.returncode == 4
     assert json.loads(r.stdout)["status"] == "infeasible"
 
 

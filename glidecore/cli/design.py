@@ -1,9 +1,11 @@
 """``glide design``: lift and drag curves that put chosen equilibria where they are wanted (the inverse problem).
 
 Exit status: 0 every target met by glide's own analysis of the written species (and the switch scenario
-passed); 1 the design is infeasible (the targets or limits that cannot be met are listed, each with the
-smallest violation found), its verification failed, or its switch scenario failed: nothing that looks like
-a success is written (``OUT/NAME`` then holds only ``NAME_FAILED.json``); 2 bad input; 130 interrupted.
+passed); 1 no design found (no start met the constraints, and there is no proof that none exists: the
+smallest violation found is listed), its verification failed after the refinement rounds, or its switch
+scenario failed; 4 the design is proved infeasible (a certificate: the conflicting rows are named). On 1
+and 4 nothing that looks like a success is written (``OUT/NAME`` then holds only ``NAME_FAILED.json``);
+2 bad input; 3 an internal error; 130 interrupted.
 """
 
 from __future__ import annotations
@@ -12,15 +14,19 @@ import sys
 
 from .common import dump, executor_arguments, executor_of, force_argument
 
-JSON_KEYS = ("JSON: {name, status (met | infeasible | not met | switch failed), design_file, design_sha256, "
+#: the exit status of a design proved infeasible
+EXIT_INFEASIBLE = 4
+
+JSON_KEYS = ("JSON: {name, status (met | infeasible | not found | not met | switch failed), design_file, design_sha256, "
              "glide_version, solver: {starts, feasible_starts, failed_starts, evaluations, seconds, start_seconds, "
              "evaluations_per_second, executor, variables, rows, method, chosen_start, objective, iterations}, "
              "extras: [{name, value, unit}], change: {cl_rms, cl_max_abs, cl_max_at_deg, cd_rms_relative, "
              "cd_max_relative, ...}, verification: [{target, what, wanted, achieved, met, value}], robustness: "
              "{samples, succeeded, size, correlation_deg, survives_deg, targets: [{target, frequency (met as stated), "
              "survives (type right, within survives_deg), n, n_survives, n_ok, intervals_5_95}]}, switch: [{host, "
-             "fmu, passed, expected, measured}], infeasible: {violations: [{group, what, violation, unit, "
-             "alpha_deg}], start, message}, files, seconds, message}. Angles in degrees.")
+             "fmu, passed, expected, measured}], infeasible: {verdict (infeasible | not found), violations: [{group, "
+             "what, violation, unit, alpha_deg}], start, message, tried, certificate: {kind, rows: [{group, what, "
+             "unit, alpha_deg}], smallest_violation, lp}}, files, seconds, message}. Angles in degrees.")
 
 
 def _examples(as_json: bool) -> int:
@@ -77,20 +83,21 @@ def cmd_design(args) -> int:
         return 1
     if args.json:
         print(dump(res.as_dict()))
-        return 0 if res.ok else 1
+        return 0 if res.ok else EXIT_INFEASIBLE if res.status == "infeasible" else 1
     st = res.solver
     if st:
         print(f"solved: {st['starts']} start(s), {st['feasible_starts']} feasible, {st['evaluations']} evaluations in "
               f"{st['start_seconds']:.1f} s of solver time ({st['evaluations_per_second']:.0f} per second); "
               f"{st['variables']} variables, {st['rows']} constraint rows")
-    if res.status == "infeasible":
-        print(f"glide: design {spec.name} is infeasible: {res.infeasible.message}", file=sys.stderr)
+    if res.status in ("infeasible", "not found"):
+        head = "is infeasible" if res.status == "infeasible" else "was not solved"
+        print(f"glide: design {spec.name} {head}: {res.infeasible.message}", file=sys.stderr)
         for line in res.infeasible.lines():
             print(f"  {line}", file=sys.stderr)
         if res.folder:
             print(f"  nothing of the design was written; {args.out}/{res.folder}/{spec.name}_FAILED.json says why",
                   file=sys.stderr)
-        return 1
+        return EXIT_INFEASIBLE if res.status == "infeasible" else 1
     if res.verification:
         print("verification by glide's analysis of the written species:")
         print(as_table(res.verification))
@@ -138,9 +145,10 @@ def add_parsers(sub) -> None:
                                    "(the table: target, wanted, achieved, met); then the robustness to small smooth "
                                    "perturbations, the FMUs, the switch scenario of a hysteresis design (fmpy and "
                                    "libcosim) and the report page. Only --out DIR keeps files (OUT/NAME/)."
-                                   "\n\nExit status: 0 every target met; 1 infeasible (the targets or limits that "
-                                   "cannot be met are listed with the smallest violation found), not met by the "
-                                   "verification, or the switch failed; 2 bad input.\n\n" + JSON_KEYS)
+                                   "\n\nExit status: 0 every target met; 1 no design found (no proof that none "
+                                   "exists; the smallest violation found is listed), not met by the verification "
+                                   "after the refinement rounds, or the switch failed; 4 proved infeasible (the "
+                                   "conflicting rows of the certificate are named); 2 bad input.\n\n" + JSON_KEYS)
     s.add_argument("file", metavar="FILE.toml", nargs="?", default=None,
                    help="a design file, or the name of a shipped example (see --examples)")
     s.add_argument("--out", default=None, metavar="DIR", help="write the design into DIR/NAME/ (default: nothing kept)")

@@ -44,8 +44,9 @@ MARKERS = ("_design.json", "_FAILED.json")
 
 @dataclass
 class DesignResult:
-    """What :func:`run_design` found and wrote. ``status``: 'met', 'infeasible', 'not met' (the verification)
-    or 'switch failed'."""
+    """What :func:`run_design` found and wrote. ``status``: 'met'; 'infeasible' (proved: a certificate names
+    the conflicting rows); 'not found' (no start met the constraints, no proof that none exists); 'not met'
+    (the verification by glide's analysis failed, after the refinement rounds); or 'switch failed'."""
 
     name: str
     status: str
@@ -155,7 +156,7 @@ def _pipeline(spec, res, folder, stages, executor, workers, scheduler, progress,
         rows = verify(spec, model, base)
         if all_met(rows):
             return True, []
-        rejected_rows.setdefault("first", rows)
+        rejected_rows["last"] = rows
         return False, [(r.target, f"{r.what}: wanted {r.wanted}, achieved {r.achieved}", None, "") for r in rows
                        if not r.met]
 
@@ -167,15 +168,25 @@ def _pipeline(spec, res, folder, stages, executor, workers, scheduler, progress,
     _tick(bar, res, "solve", t0)
     if sol.best is None and sol.rejected:
         res.status = "not met"
-        res.verification = rejected_rows["first"]
+        res.verification = rejected_rows["last"]
         bad = [r for r in res.verification if not r.met]
+        rounds = sol.refinement
+        ref = ""
+        if rounds:
+            angles = sorted({round(a, 2) for r in rounds for a in r["alpha_deg"]})
+            segs = {k: n for r in rounds for k, n in r["segments"].items()}
+            ref = (f"; {len(rounds)} refinement round(s) added {len(angles)} angle(s) of attack"
+                   + (f" ({', '.join(f'{a:g}' for a in angles[:10])}{', ...' if len(angles) > 10 else ''} deg)"
+                      if angles else "")
+                   + (f" and points of the segments {sorted(segs)}" if segs else "")
+                   + (f"; {rounds[-1]['note']}" if rounds[-1].get("note") else ""))
         res.message = (f"{len(sol.rejected)} start(s) solved the design's constraints but glide's analysis of their "
                        "curves misses: " + "; ".join(f"{r.target}: {r.what} (wanted {r.wanted}, achieved {r.achieved})"
-                                                    for r in bad[:5]) + "; try more starts")
+                                                    for r in bad[:5]) + ref)
         return
     if sol.best is None:
-        res.status = "infeasible"
         res.infeasible = infeasibility(sol)
+        res.status = res.infeasible.verdict
         res.message = res.infeasible.message
         return
     best = sol.best

@@ -80,6 +80,9 @@ class Solution:
     executor: str
     failures: list = field(default_factory=list)  # (start, reason) of starts that failed as tasks
     rejected: list = field(default_factory=list)  # (start, why) feasible starts that a checked target rejected
+    certificate: object = None  # a proof of infeasibility (glidecore.design.certify), when no start is feasible
+    refinement: list = field(default_factory=list)  # the refinement rounds: {round, alpha_deg, segments, ...}
+    tried: dict = field(default_factory=dict)  # what the search tried (for the 'not found' verdict)
 
     def model(self, name: str = "designed") -> DesignedCoefficients:
         if self.best is None:
@@ -100,19 +103,31 @@ class Solution:
         return {"starts": len(self.starts), "feasible_starts": sum(s.feasible for s in self.starts),
                 "failed_starts": len(self.failures), "evaluations": ev, "seconds": self.seconds,
                 "start_seconds": busy, "evaluations_per_second": ev / busy if busy > 0 else math.nan,
-                "executor": self.executor, "variables": self.problem.size, "rows": rows_count(self.problem)}
+                "executor": self.executor, "variables": self.problem.size, "rows": rows_count(self.problem),
+                "refinement_rounds": len(self.refinement), "refinement": self.refinement,
+                "homotopy": any(s.index == -1 for s in self.starts)}
 
 
 @dataclass
 class Infeasible:
-    """Why a design cannot be met: the groups (targets, limits) still violated at the smallest total violation
-    found, each with its largest violation."""
+    """Why no design was found. With a ``certificate`` (:mod:`glidecore.design.certify`) the design is proved
+    infeasible (``verdict`` 'infeasible'): its conflicting rows are named. Without one (``verdict`` 'not
+    found') the search failed: the groups (targets, limits) still violated at the smallest total violation
+    found, each with its largest violation, and what was tried."""
 
     violations: list  # [{group, what, violation, unit, alpha_deg}]
     start: int
     message: str
+    certificate: object = None
+    tried: dict = field(default_factory=dict)
+
+    @property
+    def verdict(self) -> str:
+        return "infeasible" if self.certificate is not None else "not found"
 
     def lines(self) -> list[str]:
+        if self.certificate is not None:
+            return self.certificate.lines()
         out = []
         for v in self.violations:
             at = f" at alpha {v['alpha_deg']:.2f} deg" if v.get("alpha_deg") is not None else ""
@@ -120,11 +135,13 @@ class Infeasible:
             if v["violation"] is None:
                 out.append(f"{v['group']}: {v['what']}{at}: not met")
             else:
-                out.append(f"{v['group']}: {v['what']}{at}: cannot be met, short by {v['violation']:.4g}{unit}")
+                out.append(f"{v['group']}: {v['what']}{at}: not met, short by {v['violation']:.4g}{unit}")
         return out
 
     def as_dict(self) -> dict:
-        return {"violations": self.violations, "start": self.start, "message": self.message}
+        return {"verdict": self.verdict, "violations": self.violations, "start": self.start,
+                "message": self.message, "tried": self.tried,
+                "certificate": None if self.certificate is None else self.certificate.as_dict()}
 
 
 def rows_count(P: Problem) -> int:
@@ -390,19 +407,20 @@ def _least_violation(P: Problem, x0, maxiter: int):
         return x0
 
 
-def solve_start(P: Problem, index: int, seed: int, method: str = "SLSQP", maxiter: int = 300) -> StartResult:
+def solve_start(P: Problem, index: int, seed: int, method: str = "SLSQP", maxiter: int = 300,
+                x0=None) -> StartResult:
     """One start of the design problem, in two phases: (1) the elastic problem from the start point (the sum
     of the groups' slacks minimised: a feasible point, or the smallest violation found and which targets or
     limits carry it); (2) from a feasible point, the objective under every constraint. If phase 2 does not
     end feasible, the start keeps phase 1's feasible point."""
     with one_thread():
-        return _solve_start(P, index, seed, method, maxiter)
+        return _solve_start(P, index, seed, method, maxiter, x0)
 
 
-def _solve_start(P: Problem, index: int, seed: int, method: str, maxiter: int) -> StartResult:
+def _solve_start(P: Problem, index: int, seed: int, method: str, maxiter: int, x_start=None) -> StartResult:
     t0 = time.perf_counter()
     e0 = P.evaluations
-    x0 = start_point(P, index, seed)
+    x0 = start_point(P, index, seed) if x_start is None else np.asarray(x_start, float).copy()
     msg = ""
     worst, groups = violations(P, x0)
     x1 = x0
@@ -416,6 +434,17 @@ def _solve_start(P: Problem, index: int, seed: int, method: str, maxiter: int) -
             x1, eg = x0, {g: v for g, v in groups.items() if v[0] > FEASIBLE}
             msg = f"the elastic problem failed: {exc}; "
         worst, groups = violations(P, x1)
+        if worst > FEASIBLE:  # continuation: the constrained problem itself from the elastic point
+            try:
+                r = _minimize(P, x1, method, maxiter)
+                xc = np.asarray(r.x, float)
+                if np.all(np.isfinite(xc)):
+                    wc, gc = violations(P, xc)
+                    if wc <= FEASIBLE:
+                        x1, worst, groups = xc, wc, gc
+                        msg += "feasible by SLSQP from the elastic point; "
+            except (ValueError, FloatingPointError, np.linalg.LinAlgError):
+                pass
         if worst > FEASIBLE:
             res = StartResult(index, x1, P.objective(x1)[0], P.change(x1), worst, groups, 0, 0, 0.0,
                               msg + "no feasible point found (the smallest violation is reported)")
@@ -457,49 +486,178 @@ def _starts_task(items, P):
     return [solve_start(P, i, s, m, it) for i, s, m, it in items]
 
 
+#: the homotopy in the limits: every limit loosened by these factors in turn, each stage from the last one's
+#: solution, the last stage the design's own limits
+HOMOTOPY = (3.0, 2.0, 1.5, 1.2, 1.0)
+
+
+def loosened_limits(spec, factor: float):
+    """``spec`` with every limit ``factor`` times looser (changes, curvatures and max_ld larger, cd_min
+    smaller, slope intervals wider about their middle)."""
+    from dataclasses import replace
+
+    lim = dict(spec.limits)
+    for k in ("cl_change", "cl_change_relative", "cd_change", "cd_change_relative", "cl_curvature",
+              "cd_curvature", "max_ld"):
+        if k in lim:
+            lim[k] = lim[k] * factor
+    if "cd_min" in lim:
+        lim["cd_min"] = lim["cd_min"] / factor
+    for k in ("cl_slope", "cd_slope"):
+        if k in lim:
+            a, b = lim[k]
+            m, h = 0.5 * (a + b), 0.5 * (b - a) * factor
+            lim[k] = (m - h, m + h)
+    return replace(spec, limits=lim)
+
+
+def homotopy(spec, P: Problem, seed: int, method: str, maxiter: int, factors=HOMOTOPY) -> StartResult:
+    """Continuation in the limits: solve with the limits loosened (:func:`loosened_limits`), then tighten
+    them stage by stage, each stage starting from the previous one's point, down to the design's own."""
+    from .targets import build_problem
+
+    x = None
+    last = None
+    t0 = time.perf_counter()
+    evals = 0
+    for f in factors:
+        Pk = P if f == 1.0 else build_problem(loosened_limits(spec, f), P.base, P.basis, P.refine)
+        r = solve_start(Pk, 0, seed, method, maxiter, x0=x)
+        evals += r.evaluations
+        if r.feasible or f == 1.0:
+            x = r.x
+        last = r
+    last.index = -1
+    last.message = f"homotopy in the limits (x {', '.join(f'{f:g}' for f in factors)}): " + last.message
+    last.seconds = time.perf_counter() - t0
+    last.evaluations = evals
+    return last
+
+
 def solve(spec, problem: Problem | None = None, executor: str = "serial", workers=None, scheduler=None,
           progress: bool = False, data_dir=None, force: bool = False, starts: int | None = None,
-          accept=None) -> Solution:
+          accept=None, refine_rounds: int | None = None, continuation: bool = True) -> Solution:
     """Solve ``spec`` from ``[solve] starts`` starts (``starts`` overrides). ``accept(model) -> (ok, why)``
-    checks a feasible start's curves against the targets that are not optimised (basins); the first
-    acceptable start in order of the objective is the answer."""
+    checks a feasible start's curves against glide's analysis; the first acceptable start in order of the
+    objective is the answer.
+
+    When no start meets the rows, the certificate is tried (:func:`glidecore.design.certify.certify`); without
+    one, the homotopy in the limits (``continuation``) is the last attempt. When feasible starts are
+    rejected by ``accept``, the refinement (:mod:`glidecore.design.refine`) adds the angles where the dense
+    problem is violated and solves again from those starts, for at most ``refine_rounds`` rounds."""
     from ..analysis.tasks import check_executor, run_tasks
+    from .certify import certify
+    from .refine import REFINE_ROUNDS, probe, refined
 
     check_executor(executor, workers, scheduler)
     P = problem if problem is not None else prepare(spec, data_dir, force)
+    if accept is None:  # at least the limits, between the grid points too (verify's 0.05-deg grid)
+        accept = _limits_accept(spec, P.base)
     s = spec.solve
     n = int(starts if starts is not None else s["starts"])
     check_size("design starts", n, MAX_STARTS, force=force)
     items = [(k, s["seed"], s["method"], s["max_iterations"]) for k in range(n)]
     failures = []
     t0 = time.perf_counter()
+    # a proof first (an LP and a few comparisons, milliseconds): a design proved infeasible is not searched
+    cert = certify(spec, P)
+    if cert is not None:
+        sol = Solution(P, None, [], time.perf_counter() - t0, executor, failures, certificate=cert,
+                       tried={"starts": 0})
+        return sol
     results = run_tasks(_starts_task, items, P, executor, workers, scheduler, progress, chunk=1, desc="starts",
                         timeout=s["timeout_s"], on_failure=lambda k, why: failures.append((k, why)), scatter=True)
-    seconds = time.perf_counter() - t0
     results.sort(key=lambda r: r.index)
-    sol = Solution(P, None, results, seconds, executor, failures)
-    feasible = sorted([r for r in results if r.feasible], key=lambda r: (r.objective, r.index))
-    for r in feasible:
-        if accept is None:
-            sol.best = r
+    sol = Solution(P, None, results, 0.0, executor, failures)
+    sol.tried = {"starts": n, "seed": s["seed"], "method": s["method"], "max_iterations": s["max_iterations"],
+                 "continuation_from_the_elastic_point": True}
+    if not any(r.feasible for r in results):
+        if continuation:
+            h = homotopy(spec, P, s["seed"], s["method"], s["max_iterations"])
+            sol.starts.append(h)
+            sol.tried["homotopy_in_the_limits"] = list(HOMOTOPY)
+    _choose(sol, accept)
+    rounds = REFINE_ROUNDS if refine_rounds is None else int(refine_rounds)
+    k = 0
+    while sol.best is None and accept is not None and sol.rejected and k < rounds:
+        k += 1
+        # the rejected starts, best first: the dense problem's violated angles of the first two
+        cand = sorted([r for r in sol.starts if r.feasible and r.index in {i for i, _ in sol.rejected}],
+                      key=lambda r: (r.objective, r.index))[:2]
+        found = [probe(sol.problem, r.x) for r in cand]
+        new = {"alpha": sorted({a for f in found for a in f["alpha"]}), "s": {}}
+        for f in found:
+            for key, v in f["s"].items():
+                new["s"].setdefault(key, set()).update(v)
+        new["s"] = {key: sorted(v) for key, v in new["s"].items()}
+        info = {"round": k, "alpha_deg": [a * 180.0 / math.pi for a in new["alpha"]],
+                "segments": {key: len(v) for key, v in new["s"].items()},
+                "worst": max((f["worst"] for f in found), default=0.0),
+                "groups": sorted({g for f in found for g in f["groups"]})}
+        sol.refinement.append(info)
+        if not new["alpha"] and not any(new["s"].values()):
+            info["note"] = "the dense problem holds at the rejected starts: refining the grids cannot help"
             break
-        ok, why = accept(sol.problem_model(r.x))
-        if ok:
-            sol.best = r
-            break
-        sol.rejected.append((r.index, why))
+        P2 = refined(sol.problem, new)
+        sol.problem = P2
+        redo = [solve_start(P2, r.index, s["seed"], s["method"], s["max_iterations"], x0=r.x) for r in cand]
+        for r in redo:
+            r.message = f"refinement round {k}: " + r.message
+        sol.starts = [r for r in sol.starts if r.index not in {q.index for q in redo}] + redo
+        sol.rejected = []
+        _choose(sol, accept)
+    sol.seconds = time.perf_counter() - t0
     return sol
 
 
+def _limits_accept(spec, base):
+    from .verify import check_limits
+
+    def accept(model):
+        bad = [r for r in check_limits(spec, base, model) if not r.met]
+        return not bad, [(r.target, f"{r.what}: wanted {r.wanted}, achieved {r.achieved}", None, "") for r in bad]
+
+    return accept
+
+
+def _choose(sol: Solution, accept) -> None:
+    feasible = sorted([r for r in sol.starts if r.feasible], key=lambda r: (r.objective, r.index))
+    sol.best = None
+    sol.rejected = []
+    for r in feasible:
+        if accept is None:
+            sol.best = r
+            return
+        ok, why = accept(sol.problem_model(r.x))
+        if ok:
+            sol.best = r
+            return
+        sol.rejected.append((r.index, why))
+
+
 def infeasibility(sol: Solution) -> Infeasible:
-    """The smallest violation found over the starts (each start's elastic problem), per group."""
+    """The verdict of a design without a solution: proved infeasible (the certificate's conflicting rows), or
+    not found (the smallest violation found over the starts, each start's elastic problem, per group)."""
+    tried = dict(getattr(sol, "tried", {}))
+    tried["refinement_rounds"] = len(getattr(sol, "refinement", []))
+    cert = getattr(sol, "certificate", None)
+    if cert is not None:
+        what = {"linear": "the linear rows below (limits, glide angles, tau at fixed angles, taken without "
+                          f"margins) admit no curves: the closest any curves come is {cert.smallest_violation:.4g} "
+                          "in the rows' units (an LP, HiGHS)",
+                "opposite rows": "the rows below bound one quantity from both sides at the same angle of attack, "
+                                 "with bounds that cross",
+                "targets": "the targets below contradict each other by their definitions"}[cert.kind]
+        return Infeasible([], -1, f"cannot be met (proved): {what}", cert, tried)
     if not sol.starts:
-        return Infeasible([], -1, "no start finished: " + "; ".join(f"start {k}: {w}" for k, w in sol.failures))
+        return Infeasible([], -1, "no start finished: " + "; ".join(f"start {k}: {w}" for k, w in sol.failures),
+                          None, tried)
     if sol.rejected and any(r.feasible for r in sol.starts):
         # every feasible start failed a check that is not optimised (glide's analysis of its curves, a basin)
         k, why = sol.rejected[0]
         return Infeasible([dict(group=w[0], what=w[1], violation=w[2], unit=w[3], alpha_deg=None) for w in why],
-                          k, "every start that meets the optimised constraints misses a check of glide's analysis")
+                          k, "every start that meets the optimised constraints misses a check of glide's analysis",
+                          None, tried)
     scored = []
     for r in sol.starts:
         el = r.elastic if r.elastic is not None else {g: v for g, v in r.groups.items() if v[0] > FEASIBLE}
@@ -507,8 +665,13 @@ def infeasibility(sol: Solution) -> Infeasible:
     total, k, el = min(scored, key=lambda t: (t[0], t[1]))
     rows = [dict(group=g, what=v[1], violation=v[0], unit=v[2], alpha_deg=v[3])
             for g, v in sorted(el.items(), key=lambda kv: -kv[1][0])]
-    return Infeasible(rows, k, f"no start met every target and limit; the smallest total violation found "
-                               f"(start {k}) leaves {len(rows)} of them unmet")
+    how = f"{tried.get('starts', len(sol.starts))} starts"
+    if "homotopy_in_the_limits" in tried:
+        how += " and a homotopy in the limits"
+    where = "the homotopy" if k == -1 else f"start {k}"
+    return Infeasible(rows, k, f"no design found in {how} (no proof that none exists); the smallest total "
+                               f"violation found ({where}) leaves {len(rows)} of the targets and limits unmet",
+                      None, tried)
 
 
 def extras_report(P: Problem, x) -> list[dict]:

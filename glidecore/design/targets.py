@@ -60,6 +60,14 @@ M_SENS = 0.02  # of the larger bound of d gamma*/d theta (at least 1)
 M_ALONE_DEG = 0.25
 ALONE_SKIP_DEG = 3.0
 SEGMENT_POINTS = 16
+#: the probe problem of the refinement (:func:`glidecore.design.refine`): its grids and segments
+DENSE_STEP_DEG = 0.05
+DENSE_POINTS = 400
+#: margin of the limits on the change and on CD (a fraction of the limit at each angle), so that the curves
+#: between the grid points keep the limit
+LIMIT_MARGIN = 1e-3
+#: the coefficients' box, in units of the largest change allowed on each basis function's support
+SEARCH_BOX = 3.0
 #: the sharpness of the smooth maximum (in units of each condition's scale)
 SMAX_K = 12.0
 #: grid (deg) of the window conditions (no saddle, no Hopf point)
@@ -258,6 +266,9 @@ class LinearBlock:
     b: np.ndarray
     unit: str = ""
     alpha: np.ndarray | None = None  # where each row holds (for messages), rad
+    #: added to ``b`` gives the row without its margin: a condition every design that meets the target or
+    #: limit satisfies (what the certificate of :mod:`glidecore.design.certify` may use); None: no margin
+    relax: np.ndarray | None = None
 
     @property
     def rows(self) -> int:
@@ -301,6 +312,12 @@ class Problem:
         self.limit_text: dict = {}
         self.bistable: dict = {}  # bistable target name -> indices of its extras (a_lo, f1, f2, a_hi)
         self.evaluations = 0
+        #: angles of attack (rad) where the limits must hold besides their grid (the targets' own angles)
+        self.key_alphas: list = []
+        #: refinement (:func:`build_problem`'s ``refine``): extra angles of the window and limit grids
+        #: ('alpha', rad), extra fractions of the branch segments ('s': {segment key: fractions}), or
+        #: 'dense' (a probe: every grid at DENSE_STEP_DEG, DENSE_POINTS per segment)
+        self.refine: dict = {}
 
     # the design vector ---------------------------------------------------------------------------------
     @property
@@ -374,9 +391,10 @@ class Problem:
             if blk.M.shape[1] < self.size:
                 blk.M = np.hstack([blk.M, np.zeros((blk.M.shape[0], self.size - blk.M.shape[1]))])
 
-    def add_linear(self, group, what, kind, M, b, unit="", alpha=None) -> LinearBlock:
+    def add_linear(self, group, what, kind, M, b, unit="", alpha=None, relax=None) -> LinearBlock:
         blk = LinearBlock(group, what, kind, np.atleast_2d(np.asarray(M, float)), np.atleast_1d(np.asarray(b, float)),
-                          unit, None if alpha is None else np.atleast_1d(np.asarray(alpha, float)))
+                          unit, None if alpha is None else np.atleast_1d(np.asarray(alpha, float)),
+                          None if relax is None else np.atleast_1d(np.asarray(relax, float)))
         self.linear.append(blk)
         return blk
 
@@ -603,11 +621,14 @@ def _roots(theta_fn, lo, hi, pitch_rad, n=801):
     return [float(a[i] - f[i] * (a[i + 1] - a[i]) / (f[i + 1] - f[i])) for i in idx]
 
 
-def build_problem(spec, base, basis) -> Problem:
-    """The constraints and objective of ``spec`` on ``base`` with the correction ``basis``."""
+def build_problem(spec, base, basis, refine: dict | None = None) -> Problem:
+    """The constraints and objective of ``spec`` on ``base`` with the correction ``basis``; ``refine`` adds
+    angles to the grids and fractions to the segments (see :attr:`Problem.refine`), without changing the
+    design vector (a solution of one problem is a start of the refined one)."""
     from ..analysis.bifurcation import critical_points
 
     P = Problem(base, basis, spec)
+    P.refine = dict(refine or {})
     lo, hi = P.lo, P.hi
     theta_base = lambda a: np.asarray(a) - np.arctan2(base.cd(a), base.cl(a))  # noqa: E731
     try:
@@ -627,19 +648,38 @@ def _rad(deg):
     return math.radians(deg)
 
 
-def _type_rows(P: Problem, group, alpha, typ, A=None, ramp=None, what=""):
-    """Rows that make the equilibria at ``alpha`` (fixed, or a0 + A z) of type ``typ``."""
+def _fractions(P: Problem, key: str) -> np.ndarray:
+    """The fractions 0 .. 1 of a branch segment where its rows hold: SEGMENT_POINTS + 1 even ones and the
+    refinement's (DENSE_POINTS + 1 in a probe)."""
+    if P.refine.get("dense"):
+        return np.linspace(0.0, 1.0, DENSE_POINTS + 1)
+    s = np.r_[np.linspace(0.0, 1.0, SEGMENT_POINTS + 1), P.refine.get("s", {}).get(key, [])]
+    return _unique(s, 1e-9)
+
+
+def _unique(v, tol):
+    v = np.sort(np.asarray(v, float))
+    if v.size == 0:
+        return v
+    keep = np.r_[True, np.diff(v) > tol]
+    return v[keep]
+
+
+def _type_rows(P: Problem, group, alpha, typ, A=None, ramp=None, what="", seg=None):
+    """Rows that make the equilibria at ``alpha`` (fixed, or a0 + A z) of type ``typ``; ``seg`` = (key,
+    fractions) names the rows of a branch segment (for the refinement)."""
     alpha = np.atleast_1d(alpha)
     ramp = np.ones(alpha.size) if ramp is None else np.asarray(ramp, float)
+    pr = {} if seg is None else {"seg": seg[0], "s": np.asarray(seg[1], float)}
     if typ == "saddle":
-        P.add(group, f"saddle{what}: Delta < 0", "ineq", "delta", alpha, -1.0, M_DELTA * ramp, A)
+        P.add(group, f"saddle{what}: Delta < 0", "ineq", "delta", alpha, -1.0, M_DELTA * ramp, A, params=pr)
         return
-    P.add(group, f"stable{what}: Delta > 0", "ineq", "delta", alpha, 1.0, M_DELTA * ramp, A)
-    P.add(group, f"stable{what}: tau > 0", "ineq", "tau", alpha, 1.0, M_TAU, A)
+    P.add(group, f"stable{what}: Delta > 0", "ineq", "delta", alpha, 1.0, M_DELTA * ramp, A, params=pr)
+    P.add(group, f"stable{what}: tau > 0", "ineq", "tau", alpha, 1.0, M_TAU, A, params=pr)
     if typ == "stable node":
-        P.add(group, f"node{what}: tau^2 - 8 Delta > 0", "ineq", "disc", alpha, 1.0, M_DISC, A)
+        P.add(group, f"node{what}: tau^2 - 8 Delta > 0", "ineq", "disc", alpha, 1.0, M_DISC, A, params=pr)
     elif typ == "stable focus":
-        P.add(group, f"focus{what}: tau^2 - 8 Delta < 0", "ineq", "disc", alpha, -1.0, M_DISC, A)
+        P.add(group, f"focus{what}: tau^2 - 8 Delta < 0", "ineq", "disc", alpha, -1.0, M_DISC, A, params=pr)
 
 
 def _add_equilibrium(P: Problem, t, theta_base, folds):
@@ -656,6 +696,7 @@ def _add_equilibrium(P: Problem, t, theta_base, folds):
     s = DEG * math.cos(g) ** 2 / L0
     P.add_linear(t.name, f"glide angle {v['gamma_deg']:g} deg at pitch {v['pitch_deg']:g} deg (CD = tan(gamma) CL)",
                  "eq", s * (Md - math.tan(g) * Ml), s * (bd - math.tan(g) * bl), "deg", [a])
+    P.key_alphas.append(a)
     _type_rows(P, t.name, a, v["type"])
     if v.get("max_real") is not None:
         func = {"stable node": "re_node", "stable focus": "re_focus"}.get(v["type"])
@@ -756,16 +797,15 @@ def _add_bistable(P: Problem, t, theta_base, folds):
         M[r, 2 * P.n + i] -= DEG
     P.add_linear(t.name, "order of the branch's angles (lower branch, folds, upper branch)", "ineq", M,
                  np.full(3, -MIN_GAP_DEG), "deg")
-    s = np.linspace(0.0, 1.0, SEGMENT_POINTS + 1)
-    s_open = s[:-1]
+    s_open = _fractions(P, f"{t.name}:lower")[:-1]
     _type_rows(P, t.name, np.zeros(s_open.size), "stable", _segment(P, ia, i1, s_open), ramp=1.0 - s_open,
-               what=" (lower branch)")
-    inner = s[1:-1]
+               what=" (lower branch)", seg=(f"{t.name}:lower", s_open))
+    inner = _fractions(P, f"{t.name}:mid")[1:-1]
     P.add(t.name, "saddles between the folds: Delta < 0", "ineq", "delta", np.zeros(inner.size), -1.0,
-          M_DELTA * 4 * inner * (1 - inner), _segment(P, i1, i2, inner))
-    s_up = s[1:]
+          M_DELTA * 4 * inner * (1 - inner), _segment(P, i1, i2, inner), params={"seg": f"{t.name}:mid", "s": inner})
+    s_up = _fractions(P, f"{t.name}:upper")[1:]
     _type_rows(P, t.name, np.zeros(s_up.size), "stable", _segment(P, i2, ib, s_up), ramp=s_up,
-               what=" (upper branch)")
+               what=" (upper branch)", seg=(f"{t.name}:upper", s_up))
     P.bistable[t.name] = (ia, i1, i2, ib)
 
 
@@ -783,6 +823,7 @@ def _add_sensitivity(P: Problem, t, theta_base, folds):
     s = DEG * math.cos(g) ** 2 / L0
     P.add_linear(t.name, f"the branch passes through glide angle {v['gamma_deg']:g} deg at pitch {a:g} deg", "eq",
                  s * (Md - math.tan(g) * Ml), s * (bd - math.tan(g) * bl), "deg", [a0])
+    P.key_alphas.append(a0)
     roots = [r for r in _roots(theta_base, a0, P.hi, _rad(b)) if r > a0 + _rad(MIN_GAP_DEG)]
     guess = min(roots) if roots else min(P.hi - 1e-3, a0 + _rad(b - a) + _rad(1.0))
     ie = P.extra(f"{t.name}: alpha at pitch {b:g} deg", a0 + _rad(0.2), P.hi, guess)
@@ -790,22 +831,33 @@ def _add_sensitivity(P: Problem, t, theta_base, folds):
     A = np.zeros((1, ne))
     A[0, ie] = 1.0
     P.add(t.name, f"the branch reaches pitch {b:g} deg", "eq", "theta_deg", [0.0], 1.0, b, A)
-    sp = np.linspace(0.0, 1.0, SEGMENT_POINTS + 1)
+    sp = _fractions(P, f"{t.name}:branch")
     A = np.zeros((sp.size, ne))
     A[:, ie] = sp
     a_s = a0 * (1 - sp)
-    P.add(t.name, "the branch is monotone (Delta > 0)", "ineq", "delta", a_s, 1.0, M_DELTA, A)
+    pr = {"seg": f"{t.name}:branch", "s": sp}
+    P.add(t.name, "the branch is monotone (Delta > 0)", "ineq", "delta", a_s, 1.0, M_DELTA, A, params=pr)
     m = M_SENS * max(1.0, abs(v.get("max", 0.0)), abs(v.get("min", 0.0)))
     if "max" in v:
-        P.add(t.name, f"d gamma*/d theta <= {v['max']:g}", "ineq", "sens", a_s, -1.0, -v["max"] + m, A)
+        P.add(t.name, f"d gamma*/d theta <= {v['max']:g}", "ineq", "sens", a_s, -1.0, -v["max"] + m, A, params=pr)
     if "min" in v:
-        P.add(t.name, f"d gamma*/d theta >= {v['min']:g}", "ineq", "sens", a_s, 1.0, v["min"] + m, A)
+        P.add(t.name, f"d gamma*/d theta >= {v['min']:g}", "ineq", "sens", a_s, 1.0, v["min"] + m, A, params=pr)
+
+
+def _grid(P, step_deg):
+    """A grid (rad) of the design range about ``step_deg`` apart, with the refinement's angles (DENSE_STEP_DEG
+    apart in a probe)."""
+    if P.refine.get("dense"):
+        step_deg = min(step_deg, DENSE_STEP_DEG)
+    n = max(8, int(round(math.degrees(P.hi - P.lo) / step_deg)) + 1)
+    extra = [a for a in P.refine.get("alpha", []) if P.lo < a < P.hi]
+    return _unique(np.r_[np.linspace(P.lo, P.hi, n), extra], 1e-9)
 
 
 def _pairs(P):
-    """Neighbouring angles (rad) of the window grid: every interval of WINDOW_STEP_DEG over the range."""
-    n = max(8, int(round(math.degrees(P.hi - P.lo) / WINDOW_STEP_DEG)) + 1)
-    g = np.linspace(P.lo, P.hi, n)
+    """Neighbouring angles (rad) of the window grid: every interval of WINDOW_STEP_DEG over the range, split
+    at the refinement's angles."""
+    g = _grid(P, WINDOW_STEP_DEG)
     return g[:-1], g[1:]
 
 
@@ -860,53 +912,71 @@ _ADD = {"equilibrium": _add_equilibrium, "bistable": _add_bistable, "sensitivity
 
 
 def _limits(P: Problem):
-    """The limits. Changes and the smallest CD are bounds on the B-spline coefficients: the basis functions are
-    >= 0 and sum to 1, so |Delta CL(alpha)| <= max |c_j| over the functions alive at alpha, and bounds on the
-    coefficients keep the curves within the limit at every angle, not only on a grid (a sufficient
-    condition: the change may be a little smaller than the limit allows). The other limits are rows on the
-    grid of ``step_deg``."""
+    """The limits, as linear rows on a grid of ``step_deg`` (at most 0.5 deg for the change and CD) with the
+    targets' angles of attack and the refinement's angles added: |Delta CL(alpha)| and |Delta CD(alpha)| at
+    most (1 - LIMIT_MARGIN) times the limit there, CD >= cd_min (1 + LIMIT_MARGIN), CL/CD <= max_ld, slopes
+    and curvatures. The coefficients also get a box (SEARCH_BOX times the largest limit over each basis
+    function's support) that only keeps the search finite: the curve limits themselves are the rows, so the
+    limits are met with all they allow, not with a sufficient condition on the coefficients (that, with a
+    relative limit, allowed only a fraction of it). Between the grid points the verification checks them, and
+    the refinement adds the angles it finds."""
     lim = P.spec.limits
     n = P.n
     lo = np.full(2 * n, -np.inf)
     hi = np.full(2 * n, np.inf)
-    groups = [None] * (2 * n)
-    # where each basis function lives, and the base curves there
+    groups = ["search box (coefficients)"] * (2 * n)
     fine = np.linspace(P.lo, P.hi, 2001)
     Bf = P.basis.matrix(fine) > 1e-12
     L0f, D0f = P.base.clcd(fine)
+    floor_l = 0.1 * float(np.max(np.abs(L0f)))
+
+    def cl_limit(L0):
+        if "cl_change" in lim:
+            return np.full(np.shape(L0), lim["cl_change"]), "limit cl_change"
+        if "cl_change_relative" in lim:
+            return lim["cl_change_relative"] * np.maximum(np.abs(L0), floor_l), "limit cl_change_relative"
+        return None, None
+
+    def cd_limit(D0):
+        if "cd_change" in lim:
+            return np.full(np.shape(D0), lim["cd_change"]), "limit cd_change"
+        if "cd_change_relative" in lim:
+            return lim["cd_change_relative"] * np.asarray(D0), "limit cd_change_relative"
+        return None, None
+
+    el, _ = cl_limit(L0f)
+    ed, _ = cd_limit(D0f)
     for j in range(n):
         on = Bf[:, j]
-        if "cl_change" in lim:
-            e, g = lim["cl_change"], "limit cl_change"
-        elif "cl_change_relative" in lim:
-            e = lim["cl_change_relative"] * float(np.min(np.maximum(np.abs(L0f[on]), 0.1 * np.max(np.abs(L0f)))))
-            g = "limit cl_change_relative"
-        else:
-            e, g = np.inf, None
-        lo[j], hi[j], groups[j] = -e, e, g
-        if "cd_change" in lim:
-            e, g = lim["cd_change"], "limit cd_change"
-        elif "cd_change_relative" in lim:
-            e, g = lim["cd_change_relative"] * float(np.min(D0f[on])), "limit cd_change_relative"
-        else:
-            e, g = np.inf, None
-        cd_min = lim.get("cd_min", 0.5 * float(np.min(D0f)))
-        floor = cd_min - float(np.min(D0f[on]))
-        if floor > -e:
-            lo[n + j], groups[n + j] = floor, "limit cd_min"
-        else:
-            lo[n + j], groups[n + j] = -e, g
-        hi[n + j] = e
-        if g is None and groups[n + j] is None:
-            groups[n + j] = None
+        if el is not None:
+            e = SEARCH_BOX * float(np.max(el[on]))
+            lo[j], hi[j] = -e, e
+        if ed is not None:
+            e = SEARCH_BOX * float(np.max(ed[on]))
+            lo[n + j], hi[n + j] = -e, e
     P.coef_bounds = (lo, hi, groups)
+    cd_min = lim.get("cd_min", 0.5 * float(np.min(D0f)))
     P.limit_text = {"limit cl_change": f"|Delta CL| <= {lim.get('cl_change', 0):g}",
                     "limit cl_change_relative": f"|Delta CL| <= {lim.get('cl_change_relative', 0):g} |CL| "
                                                 "(10 % floor)",
                     "limit cd_change": f"|Delta CD| <= {lim.get('cd_change', 0):g}",
                     "limit cd_change_relative": f"|Delta CD| <= {lim.get('cd_change_relative', 0):g} CD",
-                    "limit cd_min": f"CD >= {lim.get('cd_min', 0.5 * float(np.min(D0f))):.4g}"}
-    grid = np.linspace(P.lo, P.hi, max(8, int(round(math.degrees(P.hi - P.lo) / lim["step_deg"])) + 1))
+                    "limit cd_min": f"CD >= {cd_min:.4g}",
+                    "search box (coefficients)": f"|coefficient| <= {SEARCH_BOX:g} x the largest change allowed "
+                                                 "on its support"}
+    keys = [a for a in P.key_alphas if P.lo <= a <= P.hi]
+    grid = _unique(np.r_[_grid(P, lim["step_deg"]), keys], 1e-9)
+    cgrid = _unique(np.r_[_grid(P, min(lim["step_deg"], 0.5)), keys], 1e-9)
+    Mlc, blc = P.curve_rows(cgrid, "cl")
+    Mdc, bdc = P.curve_rows(cgrid, "cd")
+    e, g = cl_limit(blc)
+    if e is not None:  # |CL - CL0| <= e (1 - margin): two rows, in CL
+        P.add_linear(g, P.limit_text[g], "ineq", np.vstack([-Mlc, Mlc]), np.r_[e, e] * (1 - LIMIT_MARGIN), "CL", np.r_[cgrid, cgrid], relax=np.r_[e, e] * LIMIT_MARGIN)
+    e, g = cd_limit(bdc)
+    if e is not None:
+        P.add_linear(g, P.limit_text[g], "ineq", np.vstack([-Mdc, Mdc]), np.r_[e, e] * (1 - LIMIT_MARGIN), "CD", np.r_[cgrid, cgrid], relax=np.r_[e, e] * LIMIT_MARGIN)
+    P.add_linear("limit cd_min", P.limit_text["limit cd_min"], "ineq", Mdc, bdc - cd_min * (1 + LIMIT_MARGIN), "CD",
+                 cgrid, relax=np.full(cgrid.size, cd_min * LIMIT_MARGIN))
     Ml, bl = P.curve_rows(grid, "cl")
     Md, bd = P.curve_rows(grid, "cd")
     if "max_ld" in lim:
