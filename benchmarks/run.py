@@ -23,6 +23,8 @@ the ratios, measured back to back, are what to compare.
 9. The kinematic squirrel's bootstrap, serial against a 2-worker Dask cluster (:mod:`benchmarks.uncertainty_bench`).
 10. The compiled kernels against the Python loops they replace: a pitch history, orbit branches, the slider's
     basins, a velocity polar diagram per species (:mod:`benchmarks.kernels_bench`).
+11. The planted design problems: how often ``glide design`` finds a design glide's analysis verifies, that it
+    never calls a solvable one infeasible, and the seconds per design (:mod:`benchmarks.design_bench`).
 """
 
 from __future__ import annotations
@@ -150,7 +152,8 @@ def bench_orbits(cases=(("kinematic_squirrel", 0), ("sugar_glider", 0)), max_orb
     return {"ratio": tb / tc, "continuation_s": tc, "baseline_s": tb, "rows": out}
 
 
-ALL = ("bifurcation", "orbits", "fmu", "vpd", "equilibria", "figures", "reports", "native", "uncertainty", "kernels")
+ALL = ("bifurcation", "orbits", "fmu", "vpd", "equilibria", "figures", "reports", "native", "uncertainty", "kernels",
+       "design")
 
 
 def main(argv=None) -> int:
@@ -210,6 +213,13 @@ def main(argv=None) -> int:
         print("10. compiled kernels vs the Python loops: a pitch history, orbit branches, the slider's basins, VPDs",
               flush=True)
         results["kernels"] = bench_kernels(quick=args.quick)
+    if "design" in only:
+        from .design_bench import bench_design, report as report_design
+
+        print("11. planted design problems: found and verified, never called infeasible, seconds per design",
+              flush=True)
+        results["design"] = bench_design(quick=args.quick, progress=False)
+        report_design(results["design"])
     Path(args.out).write_text(json.dumps(results, indent=2))
     print(f"wrote {args.out}")
     return 0

@@ -542,3 +542,106 @@ def test_free_text_cannot_break_the_written_species(tmp_path):
     assert sp.id == "g1" and sp.recipe.files == ("g1.csv",) and 'id = "evil"' in sp.note
     a = np.linspace(base.alpha_min, base.alpha_max, 333)
     assert np.max(np.abs(sp.coefficients().cl(a) - base.cl(a))) < 1e-6
+
+
+# --- verdicts that match the evidence (issue 31) ------------------------------------------------------------------
+def _design(body, base='species = "squirrel"', starts=2):
+    return parse_design(f'name = "v"\n[base]\n{base}\n{body}[solve]\nstarts = {starts}\n', "v.toml")
+
+
+LIZARD = ('[limits]\ncl_change_relative = {r}\ncd_change_relative = {r}\n[[target]]\nname = "steep"\n'
+          'kind = "equilibrium"\npitch_deg = 0.0\ngamma_deg = 28.0\ntype = "stable"\n')
+
+
+def test_a_relative_limit_is_used_whole_not_a_fraction_of_it():
+    """The chukar has no equilibrium at 28 deg at pitch 0 (its glide there is at 23.3 deg): CD/CL at alpha 28 deg
+    must grow from 0.416 to tan 28 deg = 0.532, which CL - r and CD + r reach for r >= 0.1225. With r = 0.2
+    (the issue's 'lizard') glide used to say 'cannot be met'; now it meets it, within the limits."""
+    spec = parse_design(f'name = "v"\n[base]\nspecies = "chukar"\n{LIZARD.format(r=0.2)}[solve]\nstarts = 1\n', "v")
+    b = get_species("chukar").coefficients()
+    a = math.radians(28.0)
+    ratio = float(b.cd(a) / b.cl(a))
+    r_min = (math.tan(a) - ratio) / (math.tan(a) + ratio)  # (1 + r) / (1 - r) ratio = tan 28
+    assert 0.12 < r_min < 0.125
+    sol = solve(spec)
+    assert sol.best is not None
+    rows = verify(spec, sol.model(), b)
+    assert all_met(rows), O.as_table(rows)
+    ch = curve_change(b, sol.model())
+    assert ch["cd_max_relative"] <= 0.2 + 1e-6 and ch["cd_max_relative"] > r_min - 1e-3
+
+
+def test_below_the_smallest_sufficient_change_it_is_proved_infeasible():
+    spec = parse_design(f'name = "v"\n[base]\nspecies = "chukar"\n{LIZARD.format(r=0.12)}[solve]\nstarts = 1\n', "v")
+    sol = solve(spec)
+    inf = infeasibility(sol)
+    assert sol.best is None and inf.verdict == "infeasible" and inf.certificate.kind == "linear"
+    groups = {r["group"] for r in inf.certificate.rows}
+    assert groups == {"steep", "limit cl_change_relative", "limit cd_change_relative"}
+    # every conflicting row holds at alpha 28 deg, and the subset is irreducible: without any one row the LP
+    # can be met (an independent check of the deletion filter)
+    assert all(abs(r["alpha_deg"] - 28.0) < 1e-9 for r in inf.certificate.rows)
+    from glidecore.design import certify as C
+
+    P = sol.problem
+    Ae, be, ie, Ai, bi, ii = C.linear_rows(P)
+    sel = [tuple(x) for x in inf.certificate.lp["subset"]]
+    assert C._t_of(P, sel, Ae, be, Ai, bi) > C.CERTIFICATE_TOL
+    for drop in range(len(sel)):  # irreducible: without any one of its rows the rest can be met
+        assert C._t_of(P, sel[:drop] + sel[drop + 1:], Ae, be, Ai, bi) <= C.CERTIFICATE_TOL
+
+
+def test_contradicting_targets_get_the_certificate_naming_both():
+    two = ('[limits]\ncl_change = 0.3\ncd_change_relative = 0.3\n[[target]]\nname = "a"\nkind = "equilibrium"\n'
+           'pitch_deg = 0.0\ngamma_deg = 25.0\ntype = "stable node"\n[[target]]\nname = "b"\nkind = "equilibrium"\n'
+           'pitch_deg = -5.0\ngamma_deg = 30.0\ntype = "stable"\n')  # both at alpha 25 deg: CD/CL = tan 25 and tan 30
+    inf = infeasibility(solve(_design(two)))
+    assert inf.verdict == "infeasible" and {"a", "b"} <= {r["group"] for r in inf.certificate.rows}
+    node_saddle = two.replace("pitch_deg = -5.0\ngamma_deg = 30.0\ntype = \"stable\"",
+                              "pitch_deg = 0.0\ngamma_deg = 25.0\ntype = \"saddle\"")
+    inf = infeasibility(solve(_design(node_saddle)))
+    assert inf.certificate.kind == "opposite rows"
+    assert [r["group"] for r in inf.certificate.rows] == ["a", "b"]
+    assert all("Delta" in r["what"] for r in inf.certificate.rows)
+    alone = node_saddle.replace('type = "stable node"\n', 'type = "stable node"\nalone = true\n', 1).replace(
+        'gamma_deg = 25.0\ntype = "saddle"', 'gamma_deg = 40.0\ntype = "stable"')
+    inf = infeasibility(solve(_design(alone)))
+    assert inf.certificate.kind == "targets" and [r["group"] for r in inf.certificate.rows] == ["a", "b"]
+
+
+def test_a_limit_missed_between_grid_points_is_refined_away():
+    """The margin objective drives CD to its limit; between the 0.5-deg rows the curve passed it by 0.6 %.
+    Without refinement that start is rejected; the refinement adds the angles and solves again."""
+    base, body = KINDS["margin"]
+    spec = parse_design(f'name = "k"\n[base]\n{base}\n{body}[solve]\nstarts = 1\n', "margin.toml")
+    raw = solve(spec, refine_rounds=0)
+    assert raw.best is None and raw.rejected
+    sol = solve(spec)
+    assert sol.best is not None and 1 <= len(sol.refinement) <= 3
+    assert sol.refinement[0]["alpha_deg"] and "limit cd_change_relative" in sol.refinement[0]["groups"]
+    b = get_species("squirrel").coefficients()
+    assert all_met(verify(spec, sol.model(), b))
+
+
+def test_planted_designs_are_found_and_never_called_infeasible():
+    """A quick subset of the planted benchmark (benchmarks/design_bench.py runs all 42)."""
+    from glidecore.design.planted import SPECIES, problems
+    from glidecore.design.run import run_design
+
+    ps = problems(3, kinds=("equilibrium", "no_saddle"), species=SPECIES[:3])
+    assert len(ps) == 3
+    for p in ps:
+        assert 0.5 <= min(p.usage.values()) and max(p.usage.values()) <= 0.95
+        res = run_design(parse_design(p.text, p.name), None, "serial", skip=("robustness", "fmu", "switch", "report"))
+        assert res.status == "met", (p.name, res.message)
+
+
+@pytest.mark.slow
+def test_the_planted_benchmark():
+    from benchmarks.design_bench import bench_design
+
+    res = bench_design(progress=False)
+    assert res["problems"] >= 40 and len(res["species"]) == 6
+    assert set(res["per_kind"]) == {"equilibrium", "bistable", "no_saddle", "hopf", "sensitivity", "basin"}
+    assert res["said_infeasible"] == 0
+    assert res["success_rate"] >= 0.95, [r for r in res["rows"] if r["status"] != "met"]

@@ -168,7 +168,8 @@ def linear_certificate(P) -> Certificate | None:
         out.append({"group": g, "what": w, "unit": u, "alpha_deg": None if al is None else al * DEG})
     return Certificate("linear", out, t, {"rows": ne + ni, "conflicting_rows": len(kept), "variables": P.size,
                                           "irreducible": len(rows) <= MAX_FILTER_ROWS,
-                                          "smallest_violation_of_the_subset": t_iis, "solver": "HiGHS"})
+                                          "smallest_violation_of_the_subset": t_iis, "solver": "HiGHS",
+                                          "subset": [[kind, int(k)] for kind, k in kept]})
 
 
 def _t_of(P, sel, Ae, be, Ai, bi):

@@ -642,8 +642,9 @@ def infeasibility(sol: Solution) -> Infeasible:
     tried["refinement_rounds"] = len(getattr(sol, "refinement", []))
     cert = getattr(sol, "certificate", None)
     if cert is not None:
+        t = cert.smallest_violation
         what = {"linear": "the linear rows below (limits, glide angles, tau at fixed angles, taken without "
-                          f"margins) admit no curves: the closest any curves come is {cert.smallest_violation:.4g} "
+                          f"margins) admit no curves: the closest any curves come is {t if t is None else f'{t:.4g}'} "
                           "in the rows' units (an LP, HiGHS)",
                 "opposite rows": "the rows below bound one quantity from both sides at the same angle of attack, "
                                  "with bounds that cross",
