@@ -755,8 +755,16 @@ def _add_bistable(P: Problem, t, theta_base, folds):
         a, b = min(pairs, key=lambda ab: abs(math.degrees(ab[0].pitch) - p2) + abs(math.degrees(ab[1].pitch) - p1))
         f1, f2 = a.alpha, b.alpha
     else:
-        mid = lo + 0.4 * (hi - lo)
-        f1, f2 = mid, mid + _rad(5.0)
+        # no fold pair in the base: put the pair where the base's branch passes the window's high pitch (the
+        # lower branch then ends there), room left above for the upper branch; else mid-range
+        room = _rad(8.0)
+        r = [x for x in _roots(theta_base, lo + _rad(2.0), hi - room, _rad(p2))]
+        if r:
+            f1 = r[0]
+            f2 = f1 + _rad(3.0)
+        else:
+            mid = lo + 0.4 * (hi - lo)
+            f1, f2 = mid, mid + _rad(5.0)
     r_lo = [r for r in _roots(theta_base, lo, f1, _rad(lf)) if r < f1 - gap]
     a_lo = max(r_lo) if r_lo else max(lo + gap, f1 - _rad(6.0))
     r_hi = [r for r in _roots(theta_base, f2, hi, _rad(ut)) if r > f2 + gap]
@@ -894,8 +902,10 @@ def _add_hopf(P: Problem, t, theta_base, folds):
     A[0, ih] = 1.0
     P.add(t.name, "Hopf point: tau = 0", "eq", "tau", [0.0], 1.0, 0.0, A)
     P.add(t.name, "Hopf point: Delta > 0", "ineq", "delta", [0.0], 1.0, M_DELTA, A)
-    P.add(t.name, f"Hopf point at pitch >= {a:g} deg", "ineq", "theta_deg", [0.0], 1.0, a, A)
-    P.add(t.name, f"Hopf point at pitch <= {b:g} deg", "ineq", "theta_deg", [0.0], -1.0, -b, A)
+    # inside the window by a margin, so that the written curves (an interpolant of the design) keep it inside
+    m = min(M_THETA_DEG, 0.25 * (b - a))
+    P.add(t.name, f"Hopf point at pitch >= {a:g} deg", "ineq", "theta_deg", [0.0], 1.0, a + m, A)
+    P.add(t.name, f"Hopf point at pitch <= {b:g} deg", "ineq", "theta_deg", [0.0], -1.0, -b + m, A)
     crit = t.values["criticality"]
     if crit is not None:
         sgn = 1.0 if crit == "subcritical" else -1.0

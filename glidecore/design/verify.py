@@ -200,15 +200,53 @@ def check_bistable(model, t, diag=None, spec=None) -> list[Row]:
     lower = next((s for s in segs if abs(s["alpha_deg"][1] - f_hi.alpha * DEG) < 1e-6), None)
     upper = next((s for s in segs if abs(s["alpha_deg"][0] - f_lo.alpha * DEG) < 1e-6), None)
     lf, ut = v["lower_from_deg"], v["upper_to_deg"]
-    ok = lower is not None and lower["stable"] and lower["pitch_deg"][0] <= lf + 1e-9 and not lower["hopf"]
-    got = (f"stable from {lower['pitch_deg'][0]:.3f} deg" if lower and lower["stable"] else "not stable throughout")
+    ok, reach = _stable_part(model, lower, diag, lf, "lower")
+    got = "no such branch" if reach is None else f"stable from {reach:.3f} deg"
     rows.append(Row(t.name, f"the branch ending at the {w_hi:.2f} deg fold", f"stable from {lf:g} deg up to the fold",
-                    got, ok, None if lower is None else lower["pitch_deg"][0]))
-    ok = upper is not None and upper["stable"] and upper["pitch_deg"][1] >= ut - 1e-9 and not upper["hopf"]
-    got = (f"stable up to {upper['pitch_deg'][1]:.3f} deg" if upper and upper["stable"] else "not stable throughout")
+                    got, ok, reach))
+    ok, reach = _stable_part(model, upper, diag, ut, "upper")
+    got = "no such branch" if reach is None else f"stable up to {reach:.3f} deg"
     rows.append(Row(t.name, f"the branch starting at the {w_lo:.2f} deg fold", f"stable from the fold up to {ut:g} deg",
-                    got, ok, None if upper is None else upper["pitch_deg"][1]))
+                    got, ok, reach))
     return rows
+
+
+#: samples of a branch piece in the bistable check
+PART_SAMPLES = 401
+
+
+def _stable_part(model, seg, diag, pitch, side):
+    """Whether the monotone piece ``seg`` is stable from its fold out to ``pitch``: the lower branch from
+    ``pitch`` up to the fold at its end, the upper one from the fold at its start up to ``pitch`` (what the
+    target asks; beyond that the branch may lose stability). Walking away from the fold on PART_SAMPLES
+    samples, the stable part ends at the first sample with tau <= 0 or Delta <= 0 or at a Hopf point.
+    (ok, reach): the pitch the stable part reaches (None without the piece), and whether that is ``pitch``."""
+    from ..analysis.equilibria import equilibrium_state, tau_delta
+
+    if seg is None:
+        return False, None
+    a, b = (x / DEG for x in seg["alpha_deg"])
+    al = np.linspace(a, b, PART_SAMPLES)
+    if side == "lower":
+        al = al[::-1]  # walk away from the fold (at b) towards smaller angles
+    al = al[1:]  # the fold itself has Delta = 0
+    th = np.array([float(equilibrium_state(model, x)[1]) for x in al]) * DEG
+    tau, delta = tau_delta(model, al)
+    good = (tau > 0) & (delta > 0)
+    stop = al.size
+    bad = np.flatnonzero(~good)
+    if bad.size:
+        stop = int(bad[0])
+    for h in diag.hopf:  # a Hopf point ends the stable part too
+        if min(a, b) < h.alpha < max(a, b):
+            k = int(np.argmin(np.abs(al - h.alpha)))
+            stop = min(stop, k)
+    if stop == 0:
+        return False, float(th[0])
+    part = th[:stop]
+    reach = float(np.min(part)) if side == "lower" else float(np.max(part))
+    ok = reach <= pitch + 1e-9 if side == "lower" else reach >= pitch - 1e-9
+    return ok, reach
 
 
 def check_sensitivity(model, t) -> list[Row]:
