@@ -645,3 +645,33 @@ def test_the_planted_benchmark():
     assert set(res["per_kind"]) == {"equilibrium", "bistable", "no_saddle", "hopf", "sensitivity", "basin"}
     assert res["said_infeasible"] == 0
     assert res["success_rate"] >= 0.95, [r for r in res["rows"] if r["status"] != "met"]
+
+
+def test_the_sugar_gliders_hysteresis_window_is_found_and_verified():
+    """The issue's second case: two stable glides between folds at 2 and 4 deg for the sugar glider, whose
+    curves have no fold pair. It used to end 'not met: the branch starting at the 2.00 deg fold is not stable
+    throughout' (the check asked for stability to the end of the piece, beyond what the target asks)."""
+    from glidecore.analysis.equilibria import equilibria
+
+    spec = parse_design('name = "sg"\n[base]\nspecies = "sugar_glider"\n[[target]]\nname = "switch"\n'
+                        'kind = "bistable"\npitch_deg = [2.0, 4.0]\n[solve]\nstarts = 1\n', "sg.toml")
+    b = get_species("sugar_glider").coefficients()
+    sol = solve(spec, accept=lambda m: (all_met(verify(spec, m, b)), []))
+    assert sol.best is not None
+    m = sol.model()
+    # independently: two stable glides at pitches inside the window, one outside on either side
+    for p, n in ((2.5, 2), (3.0, 2), (3.5, 2), (1.5, 1), (4.5, 1)):
+        assert sum(e.type.startswith("stable") for e in equilibria(m, math.radians(p))) == n, p
+
+
+@pytest.mark.slow
+def test_not_found_is_no_claim_of_infeasibility(glide, tmp_path):
+    f = tmp_path / "nf.toml"
+    f.write_text('name = "nf"\n[base]\nspecies = "squirrel"\n[limits]\ncl_change = 0.01\ncd_change_relative = 0.01\n'
+                 '[[target]]\nname = "fast"\nkind = "equilibrium"\npitch_deg = 0.0\ngamma_deg = 22.83\n'
+                 'type = "stable node"\nmax_real = -5.0\n[solve]\nstarts = 1\nmax_iterations = 50\n')
+    r = glide("design", f, "--serial", "--skip", "robustness")
+    assert r.returncode == 1, r.stderr
+    assert "was not solved: no design found in 1 start and a homotopy" in r.stderr
+    assert "no proof that none exists" in r.stderr and "cannot be met" not in r.stderr
+    assert "fast: Re(lambda) <= -5: not met, short by" in r.stderr

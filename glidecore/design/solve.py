@@ -413,7 +413,11 @@ def solve_start(P: Problem, index: int, seed: int, method: str = "SLSQP", maxite
     of the groups' slacks minimised: a feasible point, or the smallest violation found and which targets or
     limits carry it); (2) from a feasible point, the objective under every constraint. If phase 2 does not
     end feasible, the start keeps phase 1's feasible point."""
-    with one_thread():
+    import warnings
+
+    # nan from a square root or a division at a far point is handled as an infinite violation: no warnings
+    with one_thread(), warnings.catch_warnings(), np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        warnings.simplefilter("ignore", RuntimeWarning)
         return _solve_start(P, index, seed, method, maxiter, x0)
 
 
@@ -666,7 +670,8 @@ def infeasibility(sol: Solution) -> Infeasible:
     total, k, el = min(scored, key=lambda t: (t[0], t[1]))
     rows = [dict(group=g, what=v[1], violation=v[0], unit=v[2], alpha_deg=v[3])
             for g, v in sorted(el.items(), key=lambda kv: -kv[1][0])]
-    how = f"{tried.get('starts', len(sol.starts))} starts"
+    ns = tried.get("starts", len(sol.starts))
+    how = f"{ns} start{'s' if ns != 1 else ''}"
     if "homotopy_in_the_limits" in tried:
         how += " and a homotopy in the limits"
     where = "the homotopy" if k == -1 else f"start {k}"
