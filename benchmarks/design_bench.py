@@ -31,7 +31,10 @@ def bench_design(n: int = 42, quick: bool = False, progress: bool = True) -> dic
         rows.append({"name": p.name, "species": p.species, "kinds": list(p.kinds), "usage": p.usage,
                      "status": res.status, "seconds": sec,
                      "refinement_rounds": res.solver.get("refinement_rounds", 0),
-                     "homotopy": res.solver.get("homotopy", False), "message": res.message[:300]})
+                     "homotopy": res.solver.get("homotopy", False),
+                     "chosen_start": res.solver.get("chosen_start"),
+                     "from_the_elastic_point": "from the elastic point" in res.solver.get("solver_message", ""),
+                     "message": res.message[:300]})
         if progress:
             print(f"{p.name}: {res.status} in {sec:.1f} s", flush=True)
     met = [r for r in rows if r["status"] == "met"]
@@ -49,7 +52,13 @@ def bench_design(n: int = 42, quick: bool = False, progress: bool = True) -> dic
             "seconds_max": secs[-1] if secs else float("nan"), "seconds_making_problems": made,
             "usage_range": [min(min(r["usage"].values()) for r in rows), max(max(r["usage"].values()) for r in rows)]
             if rows else None,
-            "refined": sum(r["refinement_rounds"] > 0 for r in rows), "rows": rows}
+            "refined": sum(r["refinement_rounds"] > 0 for r in rows),
+            # what each strategy rescued: a met design that needed it (without it, that start was rejected, or
+            # no start was feasible)
+            "met_after_refinement": sum(r["refinement_rounds"] > 0 and r["status"] == "met" for r in rows),
+            "met_by_the_homotopy": sum(r["chosen_start"] == -1 and r["status"] == "met" for r in rows),
+            "met_from_the_elastic_point": sum(r["from_the_elastic_point"] and r["status"] == "met" for r in rows),
+            "rows": rows}
 
 
 def report(res: dict) -> None:
@@ -57,6 +66,8 @@ def report(res: dict) -> None:
           f"{len(res['species'])} species; said infeasible: {res['said_infeasible']}; not found: {res['not_found']}; "
           f"not met: {res['not_met']}; refined: {res['refined']}")
     print(f"  per kind (met / problems): {res['per_kind']}")
+    print(f"  met after refinement rounds: {res['met_after_refinement']}; by the homotopy in the limits: "
+          f"{res['met_by_the_homotopy']}; by SLSQP from the elastic point: {res['met_from_the_elastic_point']}")
     print(f"  seconds per design: median {res['seconds_median']:.1f}, mean {res['seconds_mean']:.1f}, "
           f"max {res['seconds_max']:.1f}")
 

@@ -7,11 +7,16 @@ the FMUs, the scenarios and the reports:
 * :mod:`.curves`: the base plus C4 B-spline corrections (linear in the design vector);
 * :mod:`.targets`: targets and limits as smooth constraints with exact gradients;
 * :mod:`.solve`: SLSQP from several starts as tasks of :func:`glidecore.analysis.tasks.run_tasks`, the
-  elastic problem that says what cannot be met, the size limits;
+  elastic problem that says what is left unmet (no proof), the homotopy in the limits, the size limits;
 * :mod:`.output`: the designed curves as a species file and CSV with their provenance;
 * :mod:`.verify`: every target checked by glide's own analysis of the written species, and the robustness
   to small smooth perturbations;
 * :mod:`.switch`: the switch scenario of a hysteresis design in fmpy and libcosim;
+* :mod:`.certify`: proofs that a design cannot be met (an LP of the linear rows and its irreducible
+  infeasible subset, opposite rows at one angle, targets that contradict each other);
+* :mod:`.refine`: the dense probe and the refined grids, when glide's analysis finds a violation between
+  grid points;
+* :mod:`.planted`: design problems with a known solution (the planted benchmark, benchmarks/design_bench.py);
 * :mod:`.page`: the design's report page; :mod:`.run`: the whole pipeline of ``glide design``;
   :mod:`.bench`: the solver's benchmark.
 

@@ -11,11 +11,18 @@ points, the analysis does not). Start 0 begins at the base curves with the first
 guesses of the extras; start k > 0 perturbs the extras (normal, 2 deg) and the corrections (small smooth
 changes), from the design's seed, so a run is reproducible with any executor.
 
+Before any start, :func:`glidecore.design.certify.certify` looks for a proof that the design cannot be met
+(then nothing is searched and the verdict is 'infeasible'). When no start is feasible, a homotopy in the
+limits is the last attempt; when glide's analysis rejects every feasible start, the refinement
+(:mod:`glidecore.design.refine`) adds the angles where a dense version of the problem is violated and solves
+again, for at most three rounds.
+
 A start that ends infeasible runs a second, *elastic* problem from where it stopped: every group of rows
 (a target, a limit) gets a slack s_g >= 0 (rows |h| <= s_g, g >= -s_g) and the sum of the slacks is
 minimised. It always has a feasible point, so it ends at a local minimum of the total violation: the groups
-with s_g > 0 there are the targets or limits that cannot be met, each by its largest row violation in that
-row's unit. That is what an infeasible design reports (:class:`Infeasible`).
+with s_g > 0 there are the targets or limits left unmet there, each by its largest row violation in that
+row's unit: a local minimum, no proof. That is what a design 'not found' reports (:class:`Infeasible`);
+then SLSQP runs on the whole problem from the elastic point (a continuation from the slack solution).
 
 Work is bounded before it starts (:mod:`glidecore.io.limits`): starts, starts x iterations (the evaluations
 of the constraints), the size of the problem; each start has a timeout.
@@ -607,7 +614,8 @@ def solve(spec, problem: Problem | None = None, executor: str = "serial", worker
         redo = [solve_start(P2, r.index, s["seed"], s["method"], s["max_iterations"], x0=r.x) for r in cand]
         for r in redo:
             r.message = f"refinement round {k}: " + r.message
-        sol.starts = [r for r in sol.starts if r.index not in {q.index for q in redo}] + redo
+        sol.starts = sorted([r for r in sol.starts if r.index not in {q.index for q in redo}] + redo,
+                            key=lambda r: (r.index < 0, r.index))
         sol.rejected = []
         _choose(sol, accept)
     sol.seconds = time.perf_counter() - t0

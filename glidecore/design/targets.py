@@ -981,10 +981,12 @@ def _limits(P: Problem):
     Mdc, bdc = P.curve_rows(cgrid, "cd")
     e, g = cl_limit(blc)
     if e is not None:  # |CL - CL0| <= e (1 - margin): two rows, in CL
-        P.add_linear(g, P.limit_text[g], "ineq", np.vstack([-Mlc, Mlc]), np.r_[e, e] * (1 - LIMIT_MARGIN), "CL", np.r_[cgrid, cgrid], relax=np.r_[e, e] * LIMIT_MARGIN)
+        P.add_linear(g, P.limit_text[g], "ineq", np.vstack([-Mlc, Mlc]), np.r_[e, e] * (1 - LIMIT_MARGIN), "CL",
+                     np.r_[cgrid, cgrid], relax=np.r_[e, e] * LIMIT_MARGIN)
     e, g = cd_limit(bdc)
     if e is not None:
-        P.add_linear(g, P.limit_text[g], "ineq", np.vstack([-Mdc, Mdc]), np.r_[e, e] * (1 - LIMIT_MARGIN), "CD", np.r_[cgrid, cgrid], relax=np.r_[e, e] * LIMIT_MARGIN)
+        P.add_linear(g, P.limit_text[g], "ineq", np.vstack([-Mdc, Mdc]), np.r_[e, e] * (1 - LIMIT_MARGIN), "CD",
+                     np.r_[cgrid, cgrid], relax=np.r_[e, e] * LIMIT_MARGIN)
     P.add_linear("limit cd_min", P.limit_text["limit cd_min"], "ineq", Mdc, bdc - cd_min * (1 + LIMIT_MARGIN), "CD",
                  cgrid, relax=np.full(cgrid.size, cd_min * LIMIT_MARGIN))
     Ml, bl = P.curve_rows(grid, "cl")
