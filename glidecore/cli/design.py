@@ -19,8 +19,8 @@ EXIT_INFEASIBLE = 4
 
 JSON_KEYS = ("JSON: {name, status (met | infeasible | not found | not met | switch failed), design_file, "
              "design_sha256, glide_version, solver: {starts, feasible_starts, failed_starts, evaluations, seconds, "
-             "start_seconds, evaluations_per_second, executor, variables, rows, method, chosen_start, objective, iterations, "
-             "refinement_rounds, refinement: [{round, alpha_deg, segments, worst, groups}], homotopy}, "
+             "start_seconds, evaluations_per_second, executor, variables, rows, method, chosen_start, objective, "
+             "iterations, refinement_rounds, refinement: [{round, alpha_deg, segments, worst, groups}], homotopy}, "
              "extras: [{name, value, unit}], change: {cl_rms, cl_max_abs, cl_max_at_deg, cd_rms_relative, "
              "cd_max_relative, ...}, verification: [{target, what, wanted, achieved, met, value}], robustness: "
              "{samples, succeeded, size, correlation_deg, survives_deg, targets: [{target, frequency (met as stated), "
