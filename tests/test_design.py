@@ -599,10 +599,8 @@ def test_contradicting_targets_get_the_certificate_naming_both():
     assert inf.verdict == "infeasible" and {"a", "b"} <= {r["group"] for r in inf.certificate.rows}
     node_saddle = two.replace("pitch_deg = -5.0\ngamma_deg = 30.0\ntype = \"stable\"",
                               "pitch_deg = 0.0\ngamma_deg = 25.0\ntype = \"saddle\"")
-    inf = infeasibility(solve(_design(node_saddle)))
-    assert inf.certificate.kind == "opposite rows"
-    assert [r["group"] for r in inf.certificate.rows] == ["a", "b"]
-    assert all("Delta" in r["what"] for r in inf.certificate.rows)
+    inf = infeasibility(solve(_design(node_saddle)))  # the same equilibrium, a node and a saddle
+    assert inf.certificate.kind == "targets" and [r["group"] for r in inf.certificate.rows] == ["a", "b"]
     alone = node_saddle.replace('type = "stable node"\n', 'type = "stable node"\nalone = true\n', 1).replace(
         'gamma_deg = 25.0\ntype = "saddle"', 'gamma_deg = 40.0\ntype = "stable"')
     inf = infeasibility(solve(_design(alone)))

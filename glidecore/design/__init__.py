@@ -13,7 +13,7 @@ the FMUs, the scenarios and the reports:
   to small smooth perturbations;
 * :mod:`.switch`: the switch scenario of a hysteresis design in fmpy and libcosim;
 * :mod:`.certify`: proofs that a design cannot be met (an LP of the linear rows and its irreducible
-  infeasible subset, opposite rows at one angle, targets that contradict each other);
+  infeasible subset, targets that contradict each other);
 * :mod:`.refine`: the dense probe and the refined grids, when glide's analysis finds a violation between
   grid points;
 * :mod:`.planted`: design problems with a known solution (the planted benchmark, benchmarks/design_bench.py);

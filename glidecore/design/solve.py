@@ -658,8 +658,6 @@ def infeasibility(sol: Solution) -> Infeasible:
         what = {"linear": "the linear rows below (limits, glide angles, tau at fixed angles, taken without "
                           f"margins) admit no curves: the closest any curves come is {t if t is None else f'{t:.4g}'} "
                           "in the rows' units (an LP, HiGHS)",
-                "opposite rows": "the rows below bound one quantity from both sides at the same angle of attack, "
-                                 "with bounds that cross",
                 "targets": "the targets below contradict each other by their definitions"}[cert.kind]
         return Infeasible([], -1, f"cannot be met (proved): {what}", cert, tried)
     if not sol.starts:
