@@ -383,7 +383,7 @@ def _elastic(P: Problem, x_end, groups0: dict, maxiter: int):
     return x, found
 
 
-def _least_violation(P: Problem, x0, maxiter: int):
+def _least_violation(P: Problem, x0, maxiter: int, inner: bool = False):
     """Phase 1: least squares of the violations (equalities, and inequalities below a small margin) under the
     bounds, by scipy's trust-region reflective method; the point it ends at (feasible or nearly)."""
     from scipy.optimize import least_squares
@@ -401,8 +401,8 @@ def _least_violation(P: Problem, x0, maxiter: int):
         eJ, iJ = cache.jacobians(x)
         return np.vstack([eJ, np.where((iv - margin < 0)[:, None], iJ, 0.0)])
 
-    lo = np.array([b[0] if b[0] is not None else -np.inf for b in P.bounds()])
-    hi = np.array([b[1] if b[1] is not None else np.inf for b in P.bounds()])
+    lo = np.array([b[0] if b[0] is not None else -np.inf for b in P.bounds(inner)])
+    hi = np.array([b[1] if b[1] is not None else np.inf for b in P.bounds(inner)])
     with np.errstate(invalid="ignore"):
         x0 = np.clip(x0, np.where(np.isfinite(lo), lo + 1e-12, lo), np.where(np.isfinite(hi), hi - 1e-12, hi))
         x0 = np.where(np.isfinite(lo) & np.isfinite(hi) & (hi - lo < 1e-9), 0.5 * (lo + hi), x0)
@@ -412,6 +412,28 @@ def _least_violation(P: Problem, x0, maxiter: int):
         return np.asarray(r.x, float)
     except (ValueError, FloatingPointError, np.linalg.LinAlgError):
         return x0
+
+
+def _inner_phase(P: Problem, x0, method: str, maxiter: int):
+    """Least squares and then the objective under every constraint within the inner box; the point if it is
+    feasible, else None."""
+    lo, hi, _ = P.inner_bounds
+    x = x0.copy()
+    x[:2 * P.n] = np.clip(x[:2 * P.n], lo, hi)
+    worst, _ = violations(P, x)
+    if worst > FEASIBLE:
+        x = _least_violation(P, x, maxiter, inner=True)
+        worst, _ = violations(P, x)
+        if worst > FEASIBLE:
+            return None
+    try:
+        r = _minimize(P, x, method, maxiter, bounds=P.bounds(inner=True))
+        xr = np.asarray(r.x, float)
+        if np.all(np.isfinite(xr)) and violations(P, xr)[0] <= FEASIBLE:
+            return xr
+    except (ValueError, FloatingPointError, np.linalg.LinAlgError):
+        pass
+    return x
 
 
 def solve_start(P: Problem, index: int, seed: int, method: str = "SLSQP", maxiter: int = 300,
@@ -433,6 +455,13 @@ def _solve_start(P: Problem, index: int, seed: int, method: str, maxiter: int, x
     e0 = P.evaluations
     x0 = start_point(P, index, seed) if x_start is None else np.asarray(x_start, float).copy()
     msg = ""
+    if x_start is None and P.inner_bounds is not None:
+        # phase 0: the inner box (the limits as bounds on the coefficients, a sufficient condition), least
+        # squares and SLSQP; a feasible end is the start of the rest, which can only improve on it
+        xi = _inner_phase(P, x0, method, maxiter)
+        if xi is not None:
+            x0 = xi
+            msg = "from the inner box's solution; "
     worst, groups = violations(P, x0)
     x1 = x0
     if worst > FEASIBLE:
@@ -582,8 +611,10 @@ def solve(spec, problem: Problem | None = None, executor: str = "serial", worker
     sol = Solution(P, None, results, 0.0, executor, failures)
     sol.tried = {"starts": n, "seed": s["seed"], "method": s["method"], "max_iterations": s["max_iterations"],
                  "continuation_from_the_elastic_point": True}
+    loosens = {"cl_change", "cl_change_relative", "cd_change", "cd_change_relative", "cl_curvature",
+               "cd_curvature", "max_ld", "cd_min", "cl_slope", "cd_slope"} & set(spec.limits)
     if not any(r.feasible for r in results):
-        if continuation:
+        if continuation and loosens:  # (without a limit to loosen, every stage would be the same problem)
             h = homotopy(spec, P, s["seed"], s["method"], s["max_iterations"])
             sol.starts.append(h)
             sol.tried["homotopy_in_the_limits"] = list(HOMOTOPY)

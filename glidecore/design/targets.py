@@ -309,6 +309,7 @@ class Problem:
         self.objective_linear: dict[int, float] = {}
         self.verify_only: list = []
         self.coef_bounds = (np.full(2 * self.n, -np.inf), np.full(2 * self.n, np.inf), [None] * (2 * self.n))
+        self.inner_bounds = None
         self.limit_text: dict = {}
         self.bistable: dict = {}  # bistable target name -> indices of its extras (a_lo, f1, f2, a_hi)
         self.evaluations = 0
@@ -333,8 +334,10 @@ class Problem:
         n = self.n
         return x[:n], x[n:2 * n], x[2 * n:]
 
-    def bounds(self):
-        lo, hi, _ = self.coef_bounds
+    def bounds(self, inner: bool = False):
+        """Bounds of the design vector: the coefficients' search box, or with ``inner`` the inner box (a
+        sufficient condition for the change limits and cd_min, see :func:`_limits`), then the extras'."""
+        lo, hi, _ = self.inner_bounds if inner and self.inner_bounds is not None else self.coef_bounds
         b = [(None if not np.isfinite(a) else float(a), None if not np.isfinite(c) else float(c))
              for a, c in zip(lo, hi)]
         return b + [(e.lo, e.hi) for e in self.extras]
@@ -965,6 +968,21 @@ def _limits(P: Problem):
             e = SEARCH_BOX * float(np.max(ed[on]))
             lo[n + j], hi[n + j] = -e, e
     P.coef_bounds = (lo, hi, groups)
+    # the inner box: the basis functions are >= 0 and sum to 1, so |c_j| <= the smallest limit on the support
+    # of B_j (and d_j >= cd_min - the smallest base CD there) keeps the curves within the limits at every
+    # angle. A sufficient condition, and with a relative limit only a fraction of it: the solver's first
+    # phase, whose solution (when it has one) is feasible for the rows and the second phase improves on it
+    ilo, ihi = np.full(2 * n, -np.inf), np.full(2 * n, np.inf)
+    for j in range(n):
+        on = Bf[:, j]
+        if el is not None:
+            e = float(np.min(el[on]))
+            ilo[j], ihi[j] = -e, e
+        e = float(np.min(ed[on])) if ed is not None else np.inf
+        cmin = lim.get("cd_min", 0.5 * float(np.min(D0f)))
+        floor = cmin - float(np.min(D0f[on]))
+        ilo[n + j], ihi[n + j] = max(-e, floor), e
+    P.inner_bounds = (ilo, ihi, groups)
     cd_min = lim.get("cd_min", 0.5 * float(np.min(D0f)))
     P.limit_text = {"limit cl_change": f"|Delta CL| <= {lim.get('cl_change', 0):g}",
                     "limit cl_change_relative": f"|Delta CL| <= {lim.get('cl_change_relative', 0):g} |CL| "
