@@ -34,6 +34,7 @@ def bench_design(n: int = 42, quick: bool = False, progress: bool = True) -> dic
                      "homotopy": res.solver.get("homotopy", False),
                      "chosen_start": res.solver.get("chosen_start"),
                      "from_the_elastic_point": "from the elastic point" in res.solver.get("solver_message", ""),
+                     "from_the_inner_box": "from the inner box" in res.solver.get("solver_message", ""),
                      "message": res.message[:300]})
         if progress:
             print(f"{p.name}: {res.status} in {sec:.1f} s", flush=True)
@@ -58,6 +59,8 @@ def bench_design(n: int = 42, quick: bool = False, progress: bool = True) -> dic
             "met_after_refinement": sum(r["refinement_rounds"] > 0 and r["status"] == "met" for r in rows),
             "met_by_the_homotopy": sum(r["chosen_start"] == -1 and r["status"] == "met" for r in rows),
             "met_from_the_elastic_point": sum(r["from_the_elastic_point"] and r["status"] == "met" for r in rows),
+            # met, but the inner box (the limits as sufficient bounds on the coefficients) had no solution
+            "met_beyond_the_inner_box": sum(not r["from_the_inner_box"] and r["status"] == "met" for r in rows),
             "rows": rows}
 
 
@@ -67,7 +70,8 @@ def report(res: dict) -> None:
           f"not met: {res['not_met']}; refined: {res['refined']}")
     print(f"  per kind (met / problems): {res['per_kind']}")
     print(f"  met after refinement rounds: {res['met_after_refinement']}; by the homotopy in the limits: "
-          f"{res['met_by_the_homotopy']}; by SLSQP from the elastic point: {res['met_from_the_elastic_point']}")
+          f"{res['met_by_the_homotopy']}; by SLSQP from the elastic point: {res['met_from_the_elastic_point']}; "
+          f"beyond the inner box: {res['met_beyond_the_inner_box']}")
     print(f"  seconds per design: median {res['seconds_median']:.1f}, mean {res['seconds_mean']:.1f}, "
           f"max {res['seconds_max']:.1f}")
 

@@ -26,6 +26,8 @@ import numpy as np
 DEG = 180.0 / math.pi
 SPECIES = ("squirrel", "snake", "chukar", "sugar_glider", "flying_fish", "kinematic_squirrel")
 KINDS = ("equilibrium", "bistable", "no_saddle", "hopf", "sensitivity", "basin")
+#: stable glides added to an 'equilibrium' problem besides the first
+EXTRA_GLIDES = 3
 #: the fraction of each limit the planted change uses (uniform between these)
 USAGE = (0.5, 0.95)
 
@@ -217,12 +219,15 @@ def make(species: str, kind: str, seed: int):
     targets = []
     eq, e = _eq_target("glide", model, base, rng, used)
     if kind == "equilibrium":
+        # up to four stable glides, 4 deg of angle of attack apart: they pin the curves at four angles, so the
+        # design needs much of the planted change there
         if eq is None:
             return None
         targets.append(eq)
-        eq2, _ = _eq_target("glide2", model, base, rng, used)
-        if eq2 is not None:
-            targets.append(eq2)
+        for k in range(2, 2 + EXTRA_GLIDES):
+            more, _ = _eq_target(f"glide{k}", model, base, rng, used)
+            if more is not None:
+                targets.append(more)
     else:
         fn = {"bistable": lambda: _bistable_target("window", model, diag),
               "no_saddle": lambda: _no_saddle_target("clear", model, base, diag, rng),
@@ -238,6 +243,9 @@ def make(species: str, kind: str, seed: int):
         targets.append(t)
         if eq is not None and kind != "hopf":
             targets.insert(0, eq)
+            more, _ = _eq_target("glide2", model, base, rng, used)
+            if more is not None:
+                targets.insert(1, more)
     lim, usage = _limits_text(base, model, basis, rng, relative_cl=bool(seed % 2))
     text = head + lim + "".join(targets) + "[solve]\nstarts = 4\n[robustness]\nsamples = 0\n"
     spec = parse_design(text, f"planted {species} {kind} {seed}")
