@@ -622,12 +622,13 @@ def test_a_limit_missed_between_grid_points_is_refined_away():
 
 
 def test_planted_designs_are_found_and_never_called_infeasible():
-    """A quick subset of the planted benchmark (benchmarks/design_bench.py runs all 42)."""
+    """A quick subset of the planted benchmark (benchmarks/design_bench.py and the slow test run all 42): the
+    planted change uses 50 to 95 % of the limits, and glide meets the targets read off the planted curves."""
     from glidecore.design.planted import SPECIES, problems
     from glidecore.design.run import run_design
 
-    ps = problems(3, kinds=("equilibrium", "no_saddle"), species=SPECIES[:3])
-    assert len(ps) == 3
+    ps = problems(2, kinds=("equilibrium", "no_saddle"), species=SPECIES[:1])
+    assert [p.kinds[-1] for p in ps] == ["equilibrium", "no_saddle"]
     for p in ps:
         assert 0.5 <= min(p.usage.values()) and max(p.usage.values()) <= 0.95
         res = run_design(parse_design(p.text, p.name), None, "serial", skip=("robustness", "fmu", "switch", "report"))
