@@ -59,8 +59,10 @@ def bench_design(n: int = 42, quick: bool = False, progress: bool = True) -> dic
             "met_after_refinement": sum(r["refinement_rounds"] > 0 and r["status"] == "met" for r in rows),
             "met_by_the_homotopy": sum(r["chosen_start"] == -1 and r["status"] == "met" for r in rows),
             "met_from_the_elastic_point": sum(r["from_the_elastic_point"] and r["status"] == "met" for r in rows),
-            # met, but the inner box (the limits as sufficient bounds on the coefficients) had no solution
-            "met_beyond_the_inner_box": sum(not r["from_the_inner_box"] and r["status"] == "met" for r in rows),
+            # met, where the chosen start's inner-box phase (least squares within the limits as sufficient
+            # bounds on the coefficients) found no feasible point and the start went on from its start point
+            "met_without_an_inner_box_point": sum(not r["from_the_inner_box"] and r["status"] == "met"
+                                                  for r in rows),
             "rows": rows}
 
 
@@ -71,7 +73,7 @@ def report(res: dict) -> None:
     print(f"  per kind (met / problems): {res['per_kind']}")
     print(f"  met after refinement rounds: {res['met_after_refinement']}; by the homotopy in the limits: "
           f"{res['met_by_the_homotopy']}; by SLSQP from the elastic point: {res['met_from_the_elastic_point']}; "
-          f"beyond the inner box: {res['met_beyond_the_inner_box']}")
+          f"without an inner-box point: {res['met_without_an_inner_box_point']}")
     print(f"  seconds per design: median {res['seconds_median']:.1f}, mean {res['seconds_mean']:.1f}, "
           f"max {res['seconds_max']:.1f}")
 
