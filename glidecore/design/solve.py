@@ -578,8 +578,8 @@ def solve(spec, problem: Problem | None = None, executor: str = "serial", worker
           progress: bool = False, data_dir=None, force: bool = False, starts: int | None = None,
           accept=None, refine_rounds: int | None = None, continuation: bool = True) -> Solution:
     """Solve ``spec`` from ``[solve] starts`` starts (``starts`` overrides). ``accept(model) -> (ok, why)``
-    checks a feasible start's curves against glide's analysis; the first acceptable start in order of the
-    objective is the answer.
+    checks a feasible start's curves against glide's analysis (by default :func:`glidecore.design.verify.verify`
+    of every target and limit); the first acceptable start in order of the objective is the answer.
 
     When no start meets the rows, the certificate is tried (:func:`glidecore.design.certify.certify`); without
     one, the homotopy in the limits (``continuation``) is the last attempt. When feasible starts are
@@ -591,8 +591,8 @@ def solve(spec, problem: Problem | None = None, executor: str = "serial", worker
 
     check_executor(executor, workers, scheduler)
     P = problem if problem is not None else prepare(spec, data_dir, force)
-    if accept is None:  # at least the limits, between the grid points too (verify's 0.05-deg grid)
-        accept = _limits_accept(spec, P.base)
+    if accept is None:  # glide's analysis of the start's curves: every target, the limits between grid points
+        accept = _verify_accept(spec, P.base)
     s = spec.solve
     n = int(starts if starts is not None else s["starts"])
     check_size("design starts", n, MAX_STARTS, force=force)
@@ -653,11 +653,11 @@ def solve(spec, problem: Problem | None = None, executor: str = "serial", worker
     return sol
 
 
-def _limits_accept(spec, base):
-    from .verify import check_limits
+def _verify_accept(spec, base):
+    from .verify import verify
 
     def accept(model):
-        bad = [r for r in check_limits(spec, base, model) if not r.met]
+        bad = [r for r in verify(spec, model, base) if not r.met]
         return not bad, [(r.target, f"{r.what}: wanted {r.wanted}, achieved {r.achieved}", None, "") for r in bad]
 
     return accept
