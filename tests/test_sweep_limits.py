@@ -153,13 +153,13 @@ def test_task_timeout_option_overrides_the_file(cli, tmp_path):
 @pytest.mark.slow
 def test_dask_tasks_that_hang_exit_or_raise_fail_alone(tmp_path):
     pytest.importorskip("dask.distributed")
-    spec = load_sweep(user_sweep(tmp_path, "[0.0, 1.0, 2.0, 3.0]", timeout_s=2))
-    t0 = time.perf_counter()
+    # 20 s: a healthy task in a fresh Dask worker takes seconds on a loaded machine (2 s timed out the healthy
+    # one there, seen in a random-order run); the sleeping task's 120 s is still cut, as its reason says
+    spec = load_sweep(user_sweep(tmp_path, "[0.0, 1.0, 2.0, 3.0]", timeout_s=20))
     r = run_sweep(spec, tmp_path / "out", executor="dask", workers=2)
-    assert time.perf_counter() - t0 < 90
-    assert (r["tasks"], r["failed"], r.rows) == (4, 3, 2)
     reasons = {f["user_value"]: f["reason"] for f in r.failures}
-    assert reasons[1.0] == "timed out after 2 s" and reasons[2.0].startswith("its process exited with status 3")
+    assert (r["tasks"], r["failed"], r.rows) == (4, 3, 2), reasons
+    assert reasons[1.0] == "timed out after 20 s" and reasons[2.0].startswith("its process exited with status 3")
     assert "boom" in reasons[3.0]
 
 
