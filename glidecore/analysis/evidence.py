@@ -525,7 +525,7 @@ def evidence(species, diagram=None, n: int = N_MEMBERS, seed: int = 0, data_dir=
     sp = None
     if not hasattr(species, "alpha_range"):
         sp = get_species(species)
-        if sp.recipe is None:
+        if sp.recipe is None and sp.kinematics is None:
             return None
         model = sp.coefficients(data_dir)
     else:

@@ -43,46 +43,45 @@ def cmd_equilibria(args) -> int:
 
 
 def _verdict_text(v) -> str:
-    if v is None:
-        return ""
-    shift = v.shift_quintic_deg if v.in_quintic is False else v.shift_monotone_deg if v.in_monotone is False else None
-    text = f"  [{v.verdict}" + (f": an alternative fit moves it {shift:+.2f} deg" if shift is not None else "")
-    if v.verdict == "fit-dependent" and shift is None:
-        text += ": absent from an alternative fit"
-    if v.criticality_verdict is not None:
-        text += f"; criticality {v.criticality_verdict}"
-    return text + "]"
+    return "" if v is None else f"  [{v.text()}]"
 
 
 def cmd_bifurcation(args) -> int:
     from ..analysis.bifurcation import critical_points
-    from ..analysis.robustness import robustness
+    from ..analysis.evidence import N_MEMBERS, evidence
 
     sp, c = model_of(args)
     diagram = critical_points(c, n_branch=args.samples)
-    rob = robustness(c, diagram)
+    ev = evidence(sp if (getattr(sp, "recipe", None) is not None or getattr(sp, "kinematics", None) is not None)
+                  else c, diagram)
     d = diagram.as_dict()
     for kind, key in (("fold", "folds"), ("hopf", "hopf")):
         for f in d[key]:
-            v = None if rob is None else rob.for_feature(kind, f["pitch_deg"])
-            f["robustness"] = None if v is None else v.as_dict()
-    d["robustness_warnings"] = [] if rob is None else rob.warnings
+            v = None if ev is None else ev.for_feature(kind, f["pitch_deg"])
+            f["evidence"] = None if v is None else v.as_dict()
+    d["evidence"] = None if ev is None else {k: x for k, x in ev.as_dict().items() if k != "points"}
+    d["evidence_warnings"] = [] if ev is None else ev.warnings()
     if args.json:
         print(dump(d))
         return 0
-    print(f"{sp.name}: pitch bifurcation diagram (verdicts: the feature in a monotone and a quintic refit "
-          "of the same points, docs: Species, 'Your own species')")
+    print(f"{sp.name}: pitch bifurcation diagram"
+          + ("" if ev is None else f" (evidence: {ev.n_ok} plausible fits of the same data, {ev.errors.describe()}; "
+             "robust: exists in >= 95 % of them; docs: Uncertainty)"))
     for f in d["folds"]:
-        v = None if rob is None else rob.for_feature("fold", f["pitch_deg"])
+        v = None if ev is None else ev.for_feature("fold", f["pitch_deg"])
         print(f"  fold ({f['kind']}): pitch {f['pitch_deg']:.4f} deg, glide angle {f['gamma_deg']:.4f} deg"
               + _verdict_text(v))
     for h in d["hopf"]:
-        v = None if rob is None else rob.for_feature("hopf", h["pitch_deg"])
+        v = None if ev is None else ev.for_feature("hopf", h["pitch_deg"])
         print(f"  Hopf ({h['criticality']}, {h['direction']}): pitch {h['pitch_deg']:.4f} deg, glide angle "
               f"{h['gamma_deg']:.4f} deg, omega {h['omega']:.4f}, first Lyapunov coefficient {h['lyapunov']:.4g}"
               + _verdict_text(v))
     for e in d["edges"]:
         print(f"  edge ({e['reason']}): pitch {e['pitch_deg']:.4f} deg, glide angle {e['gamma_deg']:.4f} deg")
+    for j in ([] if ev is None else ev.jumps):
+        print(f"  {j.kind} of the computed polar: {j.text()}")
+    for w in d["evidence_warnings"]:
+        print(f"  warning: {w}")
     return 0
 
 
@@ -202,10 +201,12 @@ def add_parsers(sub) -> None:
                             + units + "\n\nJSON: {folds: [{pitch_deg, gamma_deg, alpha_deg, v, kind}], "
                             "hopf: [{pitch_deg, gamma_deg, omega, lyapunov, d, period, criticality, ...}], "
                             "edges: [{pitch_deg, gamma_deg, reason}], branch: [{alpha_deg, pitch_deg, "
-                            "gamma_deg, v, type, segment}], robustness_warnings: [...]}; each fold and Hopf "
-                            "point has robustness: {verdict ('robust' | 'fit-dependent'), in_monotone, in_quintic, "
-                            "shift_monotone_deg, shift_quintic_deg, criticality_quintic, criticality_verdict "
-                            "('confirmed' | 'uncertain')} (null for constant coefficients).")
+                            "gamma_deg, v, type, segment}], evidence: {members, succeeded, errors, fits, jumps, ...}, "
+                            "evidence_warnings: [...]}; each fold and Hopf point has evidence: {probability (the "
+                            "share of an ensemble of plausible fits that has it), pitch_interval_deg (5-95 %), "
+                            "gamma_interval_deg, alpha_interval_deg, criticality_agreement, verdict ('robust': "
+                            "probability >= 0.95 | 'uncertain'), criticality_verdict ('confirmed' | 'uncertain'), "
+                            "absent_in, artefact} (null for constant coefficients; docs: Uncertainty).")
     s.add_argument("--samples", type=int, default=501, help="branch samples in the JSON (default 501)")
 
     s = _parser(sub, "linearize", cmd_linearize, help="python-control check of the eigenvalue formulas",

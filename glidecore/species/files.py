@@ -21,8 +21,11 @@ or the top level of a user's ``.toml`` file) has these keys::
     range_deg = [-10, 60]
     keep_deg = [-12, 61]
     resample_deg = [-10, 0, 10, 20, 30, 40, 50, 60]
-    [uncertainty]               # optional: the digitisation error of the points (glide uncertainty, reports)
-    digitisation_error = 0.02   #   a fraction of each point's magnitude, or
+    [uncertainty]               # optional: what the points are and their errors (glide uncertainty, reports)
+    points = "digitised"        #   measured | digitised | computed (default: computed for points without
+                                #   scatter, else digitised)
+    sd = [0.01, 0.0005]         #   measured: sd of CL and CD, or sd = "columns" (the table's cl_sd, cd_sd)
+    digitisation_error = 0.02   #   digitised: a fraction of each point's magnitude, or
                                 #   digitisation_error_absolute = [0.01, 0.002] (CL, CD)
     [physical]                  # optional; chord_cm plus one of epsilon | mass_g + area_cm2 | wing_loading,
     chord_cm = 10.0             #   or epsilon_table = { common_name = "...", notes = "..." } (a row of
@@ -50,11 +53,11 @@ from ..io.names import check_identifier, safe_identifier
 from ..io.paths import regular_input_file
 from ..io.tomlfile import read_toml
 from ..scaling import RHO_AIR, Scales
-from .species import DATA_KINDS, PhysicalDefaults, Species, TableRow
+from .species import DATA_KINDS, POINT_KINDS, PhysicalDefaults, Species, TableRow
 
 _TOP_KEYS = {"id", "name", "latin", "source", "kind", "note", "data", "fit", "physical", "trial_species",
              "uncertainty"}
-_UNCERTAINTY_KEYS = {"digitisation_error", "digitisation_error_absolute"}
+_UNCERTAINTY_KEYS = {"digitisation_error", "digitisation_error_absolute", "points", "sd"}
 _DATA_KEYS = {"table", "lift", "drag", "mat", "constant", "kinematics"}
 _FIT_KEYS = {"degree", "smoothing", "range_deg", "keep_deg", "resample_deg"}
 _PHYSICAL_KEYS = {"chord_cm", "epsilon", "mass_g", "area_cm2", "wing_loading", "rho", "epsilon_table"}
@@ -122,6 +125,41 @@ def _recipe(where, data: dict, fit: dict, default_smoothing="auto") -> Recipe:
                                     if "resample_deg" in fit else None))
     except ParameterError as exc:
         raise DataFileError(where, f"[fit]: {exc}") from None
+
+
+def _points(where, u: dict, recipe) -> dict:
+    """The [uncertainty] table: points (measured | digitised | computed), sd, the digitisation error."""
+    out = {}
+    points = u.get("points")
+    if points is not None and points not in POINT_KINDS:
+        raise DataFileError(where, f"[uncertainty] points must be one of {list(POINT_KINDS)}, got {str(points)[:40]!r}")
+    digit = "digitisation_error" in u or "digitisation_error_absolute" in u
+    if digit and points not in (None, "digitised"):
+        raise DataFileError(where, f"[uncertainty]: a digitisation error is for digitised points, not {points}")
+    if "sd" in u and points != "measured":
+        raise DataFileError(where, '[uncertainty]: sd is for measured points: add points = "measured"')
+    if points == "measured":
+        sd = u.get("sd")
+        if sd == "columns":
+            if recipe.kind != "table":
+                raise DataFileError(where, '[uncertainty] sd = "columns" needs a table file with columns cl_sd, cd_sd')
+            out["point_sd"] = "columns"
+        elif isinstance(sd, list) and len(sd) == 2:
+            vals = tuple(_number(where, f"[uncertainty] sd[{i}]", v) for i, v in enumerate(sd))
+            if min(vals) < 0 or max(vals) == 0:
+                raise DataFileError(where, f"[uncertainty] sd must be >= 0 and not both 0, got {sd!r}")
+            out["point_sd"] = vals
+        else:
+            raise DataFileError(where, '[uncertainty]: measured points need sd = [sd of CL, sd of CD] or sd = '
+                                       f'"columns", got {str(sd)[:40]!r}')
+    if digit:
+        try:
+            out["digitisation"] = digitisation_error(u.get("digitisation_error"), u.get("digitisation_error_absolute"))
+        except ParameterError as exc:
+            raise DataFileError(where, f"[uncertainty]: {exc}") from None
+    if points is not None:
+        out["points"] = points
+    return out
 
 
 def _physical(where, t: dict) -> tuple[PhysicalDefaults | None, TableRow | None]:
@@ -206,11 +244,7 @@ def species_from_table(t: dict, where, base_dir: Path | None, default_id: str | 
         u = _check_keys(where, "[uncertainty]", t["uncertainty"], _UNCERTAINTY_KEYS)
         if "recipe" not in fields:
             raise DataFileError(where, "[uncertainty] applies only to data files (table, lift/drag or mat)")
-        try:
-            fields["digitisation"] = digitisation_error(u.get("digitisation_error"),
-                                                        u.get("digitisation_error_absolute"))
-        except ParameterError as exc:
-            raise DataFileError(where, f"[uncertainty]: {exc}") from None
+        fields.update(_points(where, u, fields["recipe"]))
     if "physical" in t:
         fields["physical"], fields["size_row"] = _physical(where, _check_keys(where, "[physical]", t["physical"],
                                                                                _PHYSICAL_KEYS))

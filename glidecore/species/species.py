@@ -28,6 +28,8 @@ from ..scaling import Scales
 
 log = logging.getLogger(__name__)
 
+#: what the points of a species' curves are (their error model, :class:`glidecore.analysis.evidence.PointErrors`)
+POINT_KINDS = ("measured", "digitised", "computed")
 #: what the curves of a species were measured on (paper table 1)
 DATA_KINDS = ("airfoil", "whole animal", "kinematics", "constant", "user data")
 
@@ -111,6 +113,13 @@ class Species:
     digitisation : tuple or None
         The digitisation error of its points for the digitisation check, ``('relative', fraction)`` or
         ``('absolute', (cl_error, cd_error))`` (None: the check's default, 2 % of each point's magnitude).
+    points : str or None
+        What the points are, one of :data:`POINT_KINDS`: 'measured' (with standard deviations ``point_sd``),
+        'digitised' (the digitisation error above) or 'computed' (a solver's polar: no noise, but
+        convergence artefacts). None: the default of the source (:meth:`point_errors`).
+    point_sd : tuple or None
+        For measured points: (sd of CL, sd of CD), each a number for the whole curve, or ``'columns'``: the
+        table's columns ``cl_sd`` and ``cd_sd``, one per point.
     """
 
     id: str
@@ -128,6 +137,8 @@ class Species:
     note: str = ""
     file: Path | None = None
     digitisation: tuple | None = None
+    points: str | None = None
+    point_sd: tuple | str | None = None
     _models: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self):
@@ -136,6 +147,52 @@ class Species:
             raise ParameterError(f"species {self.id!r} needs exactly one of recipe, constant or kinematics")
         if self.kind not in DATA_KINDS:
             raise ParameterError(f"species {self.id!r}: kind must be one of {DATA_KINDS}, got {self.kind!r}")
+        if self.points is not None and self.points not in POINT_KINDS:
+            raise ParameterError(f"species {self.id!r}: points must be one of {POINT_KINDS}, got {self.points!r}")
+        if self.points == "measured" and self.point_sd is None:
+            raise ParameterError(f"species {self.id!r}: measured points need their standard deviations (sd)")
+
+    def point_errors(self, data_dir=None):
+        """The error model of the points (:class:`glidecore.analysis.evidence.PointErrors`): what the species
+        file states; else the default of the source: a built-in's published points are digitised (the data
+        README, 2 % of each point's magnitude), a kinematic species' are measured (its bootstrap), and a
+        user's points are computed when they have no scatter (:func:`glidecore.analysis.robustness.is_clean`)
+        and digitised otherwise."""
+        from ..analysis.evidence import PointErrors
+
+        stated = "stated in " + (self.file.name if self.file is not None else "the species table")
+        if self.points == "computed":
+            return PointErrors("computed", None, stated)
+        if self.points == "measured":
+            if self.point_sd == "columns":
+                from ..io.datafiles import read_table_csv
+                from ..aero.fitting import ALPHA_NAMES
+
+                t = read_table_csv(self.data_files(data_dir)[0], {"alpha_deg": ALPHA_NAMES, "cl_sd": ("cl_sd",),
+                                                                  "cd_sd": ("cd_sd",)})
+                return PointErrors("measured", (t["cl_sd"], t["cd_sd"]), stated + " (columns cl_sd, cd_sd)")
+            return PointErrors("measured", tuple(self.point_sd), stated)
+        if self.points == "digitised" or self.digitisation is not None:
+            kind, size = self.digitisation or ("relative", 0.02)
+            return PointErrors("digitised", size if kind == "relative" else tuple(size),
+                               stated if self.digitisation is not None else stated + " (default error 2 %)")
+        if self.kinematics is not None:
+            from ..aero.fitting import noise_sigma
+
+            m = self.coefficients(data_dir)
+            sd = (noise_sigma(m.lift.alpha, m.lift.values), noise_sigma(m.drag.alpha, m.drag.values))
+            return PointErrors("measured", sd, "glide-angle bin means of filmed glides: sd from their own scatter "
+                                               "(the bootstrap over the trials is in the uncertainty section)")
+        if self.base_dir is None:
+            return PointErrors("digitised", 0.02, "default for the shipped published data (digitised, data README)")
+        from ..analysis.robustness import is_clean
+
+        model = self.coefficients(data_dir)
+        if hasattr(model, "lift") and is_clean(model.lift) and is_clean(model.drag):
+            return PointErrors("computed", None, "assumed: the points have no scatter (say points = ... in "
+                                                 "[uncertainty] of a species file)")
+        return PointErrors("digitised", 0.02, "assumed: the points scatter (say points = ... in [uncertainty] "
+                                              "of a species file)")
 
     @property
     def model_kind(self) -> str:
