@@ -217,7 +217,8 @@ class Evidence:
         return {"members": len(self.members), "succeeded": self.n_ok, "failed": len(failed),
                 "failures": sorted(set(failed))[:5], "seed": self.seed, "seconds": self.seconds,
                 "errors": self.errors.as_dict(), "fits": list(self.fits), "robust_at": ROBUST,
-                "pitch_window_deg": PITCH_WINDOW_DEG, "alpha_window_deg": ALPHA_WINDOW_DEG, "drop": DROP,
+                "subsets": sorted({m.subset for m in self.members}),
+                "between_sd": BETWEEN_SD, "pitch_window_deg": PITCH_WINDOW_DEG, "alpha_window_deg": ALPHA_WINDOW_DEG, "drop": DROP,
                 "points": [p.as_dict() for p in self.points],
                 "jumps": [j.as_dict() for j in self.jumps]}
 

@@ -77,7 +77,10 @@ def cmd_bifurcation(args) -> int:
               f"{h['gamma_deg']:.4f} deg, omega {h['omega']:.4f}, first Lyapunov coefficient {h['lyapunov']:.4g}"
               + _verdict_text(v))
     for e in d["edges"]:
-        print(f"  edge ({e['reason']}): pitch {e['pitch_deg']:.4f} deg, glide angle {e['gamma_deg']:.4f} deg")
+        refused = abs(e["pitch_deg"]) > 90.0  # what --pitch refuses (glidecore.checks.pitch_deg)
+        print(f"  edge ({e['reason']}): pitch {e['pitch_deg']:.4f} deg, glide angle {e['gamma_deg']:.4f} deg"
+              + ("  [beyond the pitches --pitch accepts, [-90, 90] deg: the branch continues into backward dives]"
+                 if refused else ""))
     for j in ([] if ev is None else ev.jumps):
         print(f"  {j.kind} of the computed polar: {j.text()}")
     for w in d["evidence_warnings"]:

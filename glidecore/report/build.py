@@ -264,12 +264,15 @@ def build_reports(out_dir="reports", data_dir=None, species=None, progress: bool
             items.append({"id": sp.id, "name": sp.name, "error": error, "trial": False})
             continue
         _copy_files(Path(folder), under(out, sp.id))
-        html = env.get_template("species.html.j2").render(p=page, version=__version__, docs=docs)
+        html = env.get_template("species.html.j2").render(p=page, version=__version__, docs=docs,
+                                                          user_file=page["provenance"].get("user_file"))
         written.append(write_atomic(under(out, f"{sp.id}.html"), html))
         items.append({"id": sp.id, "name": sp.name, "error": None, "trial": page["trial"], "page": page,
                       "bytes": len(html.encode("utf-8"))})
     idx = write_atomic(out / "index.html", env.get_template("index.html.j2").render(
-        footer_docs=docs, **index_context(items, data_dir)))
+        footer_docs=docs, user_files=[i["page"]["provenance"]["user_file"] for i in items if i.get("page")
+                                      and i["page"]["provenance"].get("user_file")],
+        **index_context(items, data_dir)))
     js = write_atomic(out / "species.json", dumps([_summary(i) for i in items], indent=2))
     if any(i["error"] for i in items):
         bad = ", ".join(i["id"] for i in items if i["error"])

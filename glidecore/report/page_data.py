@@ -150,20 +150,48 @@ def orbit_section(sp, model, diag) -> dict:
             "figure": sf.embed(sf.orbit_figure(brs), f"{sp.id}-orbits")}
 
 
+#: the stability margin an equilibrium of the linear analysis needs: -max Re(lambda) / max |lambda|
+STABILITY_MARGIN = 0.05
+#: ... and its angle of attack this far (deg) from every fold and Hopf point
+CRITICAL_DISTANCE_DEG = 1.0
+
+
+def stability_margin(eq) -> float:
+    """-max Re(lambda) / max |lambda| of an equilibrium's eigenvalues (eq 2.10): > 0 stable, near 0 on the edge
+    of stability (a fold or a Hopf point)."""
+    lam = np.asarray(eq.eigenvalues, complex)
+    big = float(np.max(np.abs(lam)))
+    return -float(np.max(lam.real)) / big if big > 0 else 0.0
+
+
 def representative_equilibrium(model, diag):
-    """A stable equilibrium for the transfer function: the one at pitch 0 with the largest speed, else the
-    stable branch sample nearest pitch 0 (the sample is an exact equilibrium of its own pitch)."""
+    """A stable equilibrium for the transfer function with a clear stability margin: at pitch 0 the stable one
+    with the largest speed among those with margin >= :data:`STABILITY_MARGIN` whose angle of attack lies at
+    least :data:`CRITICAL_DISTANCE_DEG` from every fold and Hopf point; else the stable branch sample nearest
+    pitch 0 that meets both (the sample is an exact equilibrium of its own pitch); else the stable sample
+    with the largest margin. None without a stable equilibrium."""
     from ..analysis.equilibria import equilibria, equilibrium_at
 
-    st = [e for e in equilibria(model, 0.0) if e.type.startswith("stable")]
+    crit = np.array([f.alpha for f in diag.folds] + [h.alpha for h in diag.hopf])
+
+    def clear(e):
+        far = not crit.size or np.min(np.abs(crit - e.alpha)) >= math.radians(CRITICAL_DISTANCE_DEG)
+        return far and stability_margin(e) >= STABILITY_MARGIN
+
+    st = [e for e in equilibria(model, 0.0) if e.type.startswith("stable") and clear(e)]
     if st:
         return max(st, key=lambda e: e.v)
     b = diag.branch
-    m = np.flatnonzero(np.char.startswith(b.type.astype(str), "stable"))
+    m = np.flatnonzero(np.char.startswith(b.type.astype(str), "stable") & (np.abs(b.theta) < math.pi / 2))
     if not m.size:
         return None
-    k = m[np.argmin(np.abs(b.theta[m]))]
-    return equilibrium_at(model, float(b.alpha[k]))
+    best = None
+    for k in m[np.argsort(np.abs(b.theta[m]))]:
+        e = equilibrium_at(model, float(b.alpha[k]))
+        if clear(e):
+            return e
+        best = e if best is None or stability_margin(e) > stability_margin(best) else best
+    return best
 
 
 def trim_polynomial(coeffs, rtol: float = 1e-9) -> np.ndarray:
@@ -206,7 +234,7 @@ def linear_section(sp, model, diag) -> dict:
         out["tf"] = {"na": "The glide angle does not depend on pitch (the coefficients do not depend on the angle "
                            "of attack): the transfer function from pitch to glide angle is zero."}
         return out
-    out["tf"] = {"equilibrium": eq.as_dict(), "num": (num / den[0]).tolist(), "den": (den / den[0]).tolist(),
+    out["tf"] = {"equilibrium": eq.as_dict(), "margin": stability_margin(eq), "num": (num / den[0]).tolist(), "den": (den / den[0]).tolist(),
                  "poles": [[float(z.real), float(z.imag)] for z in poles],
                  "zeros": [[float(z.real), float(z.imag)] for z in zeros],
                  "eigenvalues": [[float(z.real), float(z.imag)] for z in eq.eigenvalues],
@@ -330,6 +358,7 @@ def provenance(sp, data_dir=None) -> dict:
             f"glide report --species {name}{d}"]
     return {"files": files, "recipe": summary["recipe"], "version": __version__,
             "user_file": None if sp.file is None else sp.file.name,
+            "user_file_sha256": None if sp.file is None else _file_sha256(sp.file),
             "computed": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"), "commands": cmds}
 
 
@@ -340,7 +369,6 @@ def species_page(species, files_dir, data_dir=None, scenario_hosts=None, digitis
     digitised points (:func:`uncertainty_section`). Raises GlideError when a part of the analysis fails."""
     from ..aero.fitquality import fit_quality
     from ..analysis.bifurcation import critical_points
-    from ..analysis.robustness import robustness
     from ..species import get_species
     import time
 
@@ -368,17 +396,19 @@ def species_page(species, files_dir, data_dir=None, scenario_hosts=None, digitis
         from ..analysis.orbits import orbit_branches
 
         branches = stage("orbits", orbit_branches, model)
-    unc = stage("uncertainty", uncertainty_section, sp, data_dir, digitisation)
+    ev = stage("evidence", _evidence_or_none, sp, diag, data_dir)
+    unc = stage("uncertainty", uncertainty_section, sp, data_dir, digitisation, ev)
     bands = unc.get("bands") if unc else None
-    feats = unc.get("features") if unc else None
-    rob = stage("robustness", robustness, model, diag)
+    feats = None if ev is None else [p.as_dict() for p in ev.points]
 
     def bifurcation_part():
         return {"figure": sf.embed(sf.bifurcation_figure(sp.id, model, diag, pitches, branches, feats),
                                    f"{sp.id}-bifurcation"),
-                "folds": _with_verdicts(_rows(diag.folds), "fold", rob),
-                "hopf": _with_verdicts(_rows(diag.hopf), "hopf", rob), "edges": _rows(diag.edges),
-                "robustness_warnings": [] if rob is None else rob.warnings,
+                "folds": _with_verdicts(_rows(diag.folds), "fold", ev),
+                "hopf": _with_verdicts(_rows(diag.hopf), "hopf", ev),
+                "edges": _edges(diag, model),
+                "evidence": None if ev is None else {k: x for k, x in ev.as_dict().items() if k != "points"},
+                "robustness_warnings": [] if ev is None else ev.warnings(),
                 "thumbnail": _thumbnail(sp.id, model, diag, pitches)}
 
     bifurcation = stage("bifurcation", bifurcation_part)
@@ -392,6 +422,7 @@ def species_page(species, files_dir, data_dir=None, scenario_hosts=None, digitis
             "coefficients": {"figure": stage("fit", lambda: sf.embed(sf.coefficient_figure(sp, model, data_dir, bands),
                                                                      f"{sp.id}-coefficients")),
                              "kinematic": sp.kinematics is not None,
+                             "jumps": [] if ev is None else [j.as_dict() for j in ev.jumps],
                              "fit": None if quality is None else quality.as_dict()},
             "bifurcation": bifurcation,
             "slider": stage("slider", _slider, model, diag, pitches),
@@ -405,12 +436,58 @@ def species_page(species, files_dir, data_dir=None, scenario_hosts=None, digitis
     return page
 
 
-def _with_verdicts(rows, kind, rob) -> list[dict]:
-    """Fold or Hopf rows with their robustness verdict (None for constant coefficients)."""
+def _with_verdicts(rows, kind, ev) -> list[dict]:
+    """Fold or Hopf rows with their evidence (:mod:`glidecore.analysis.evidence`; None for constant
+    coefficients)."""
     for r in rows:
-        v = None if rob is None else rob.for_feature(kind, r["pitch_deg"])
-        r["robustness"] = None if v is None else v.as_dict()
+        v = None if ev is None else ev.for_feature(kind, r["pitch_deg"])
+        r["evidence"] = None if v is None else v.as_dict()
     return rows
+
+
+def _evidence_or_none(sp, diag, data_dir=None):
+    """The evidence for the species' folds and Hopf points, or None (constant coefficients; a failure is
+    logged: the page never fails because of it)."""
+    import logging
+
+    from ..analysis.evidence import evidence
+
+    if sp.recipe is None and sp.kinematics is None:
+        return None
+    try:
+        return evidence(sp, diag, data_dir=data_dir)
+    except GlideError as exc:
+        logging.getLogger(__name__).warning("species %s: the evidence failed: %s", sp.id, exc)
+        return None
+
+
+def _edges(diag, model) -> list[dict]:
+    """The edges of the branch. An edge at a pitch that ``--pitch`` refuses (outside [-90, 90] deg: the branch
+    continues past -90 deg into backward dives) carries the reason (``refused``) and is shown only with it;
+    an edge that ``--pitch`` accepts but does not list among its equilibria (the end of the data range or
+    CL = 0 lies exactly there) says so (``unlisted``)."""
+    from ..analysis.equilibria import equilibria
+    from ..checks import pitch_deg
+
+    out = []
+    for e in diag.edges:
+        r = e.as_dict()
+        r["refused"] = r["unlisted"] = None
+        try:
+            pitch_deg(r["pitch_deg"], "--pitch")
+        except GlideError as exc:
+            r["refused"] = str(exc)
+            out.append(r)
+            continue
+        try:
+            listed = any(abs(q.alpha - e.alpha) < 1e-6 for q in equilibria(model, float(e.pitch)))
+        except GlideError:
+            listed = False
+        if not listed:
+            r["unlisted"] = (f"glide equilibria --pitch {r['pitch_deg']:.4g} does not list it: the branch ends "
+                             f"there ({e.reason})")
+        out.append(r)
+    return out
 
 
 def pitch_history_section(sp, model, diag, files_dir, data_dir=None) -> dict:
@@ -464,7 +541,7 @@ def pitch_history_section(sp, model, diag, files_dir, data_dir=None) -> dict:
 REPORT_RESAMPLES = 200
 
 
-def uncertainty_section(sp, data_dir=None, digitisation=None) -> dict | None:
+def uncertainty_section(sp, data_dir=None, digitisation=None, ev=None) -> dict | None:
     """The bootstrap (kinematic squirrel) or the digitisation check (species fitted to digitised points:
     ``digitisation`` = ('relative', f) or ('absolute', (e_cl, e_cd)), default the species file's setting, else
     2 % of each point's magnitude), with REPORT_RESAMPLES resamples, serially; None where neither applies
@@ -480,6 +557,16 @@ def uncertainty_section(sp, data_dir=None, digitisation=None) -> dict | None:
             what = (f"{REPORT_RESAMPLES} bootstrap resamples of the {len(r.trials)} filmed trials (seed 0; "
                     f"more with: glide uncertainty {command_name(sp)})")
         elif sp.recipe is not None:
+            errors = sp.point_errors(data_dir)
+            points = errors.as_dict()
+            if digitisation is None and errors.kind == "computed":
+                return {"points": points, "method": "", "computed": True, "evidence": _evidence_summary(ev)}
+            if digitisation is None and errors.kind == "measured":
+                if np.ndim(errors.size[0]) or np.ndim(errors.size[1]):
+                    return {"points": points, "method": "", "computed": False, "evidence": _evidence_summary(ev),
+                            "na_check": "the refits with the standard deviation of each point are the evidence "
+                                        "ensemble's (the table above); no separate check"}
+                digitisation = ("absolute", tuple(float(x) for x in errors.size))
             kind, size = digitisation or sp.digitisation or ("relative", 0.02)
             r = digitisation_check(sp, REPORT_RESAMPLES, size if kind == "relative" else None, seed=0,
                                    data_dir=data_dir, absolute=size if kind == "absolute" else None)
@@ -495,8 +582,18 @@ def uncertainty_section(sp, data_dir=None, digitisation=None) -> dict | None:
     if not s["succeeded"]:
         return {"na": f"The uncertainty analysis has no result: all {s['resamples']} resamples failed ("
                       + "; ".join(s["failures"][:2]) + ")."}
+    points = sp.point_errors(data_dir).as_dict()
+    if digitisation is not None and sp.recipe is not None:
+        points = dict(points, text=describe_error(r.error) + " (as asked for this report)")
     return {"method": what, "summary": s, "features": d["features"], "bands": d["bands"],
-            "sem_comparison": d["sem_comparison"]}
+            "sem_comparison": d["sem_comparison"], "points": points, "evidence": _evidence_summary(ev)}
+
+
+def _evidence_summary(ev) -> dict | None:
+    if ev is None:
+        return None
+    d = ev.as_dict()
+    return {k: d[k] for k in ("members", "succeeded", "failed", "fits", "seconds", "robust_at")}
 
 
 def _slider(model, diag, pitches) -> dict:

@@ -165,8 +165,9 @@ def bifurcation_figure(sp_id, model, diag, pitches, orbits=None, features=None) 
     """Paper figure 6 style: the readable window with the data-range shading, the whole branch in an inset,
     a zoom where features crowd, the pitches of the VPDs dashed, and the periodic orbits' glide-angle
     extremes (``orbits``: OrbitBranch list). ``features``: the uncertainty's feature table
-    (:meth:`~glidecore.analysis.uncertainty.BootstrapResult.feature_table`): 5-95 % pitch intervals drawn as
-    bars through the fold and Hopf markers."""
+    (:meth:`~glidecore.analysis.uncertainty.BootstrapResult.feature_table`) or the evidence's points
+    (:meth:`~glidecore.analysis.evidence.PointEvidence.as_dict`): 5-95 % pitch intervals drawn as bars through
+    the fold and Hopf markers, and the evidence's probability beside each point (grey below 95 %)."""
     fig = Figure(figsize=(7.6, 5.4))
     ax = fig.subplots()
     window = feature_window(diag, pitches)
@@ -177,6 +178,11 @@ def bifurcation_figure(sp_id, model, diag, pitches, orbits=None, features=None) 
         if iv:  # a bar from the 5 % to the 95 % pitch (it need not contain the fit's own point)
             ax.plot(iv, [f["gamma_deg"]] * 2, color="black", lw=1.0, marker="|", ms=6, zorder=6,
                     label="5-95 % interval of the pitch" if k == 0 else None)
+        if f.get("probability") is not None and window[0] <= f["pitch_deg"] <= window[1]:
+            # the evidence (glidecore.analysis.evidence): how often the plausible fits have the point
+            ax.annotate(f"{100 * f['probability']:.0f} %", (f["pitch_deg"], f["gamma_deg"]), xytext=(4, 4),
+                        textcoords="offset points", fontsize=6, color="black" if f["probability"] >= 0.95 else "0.45",
+                        zorder=7)
     ax.legend(fontsize=7, loc="upper right", framealpha=0.9)
     bifurcation_inset(ax, model, diag, [0.05, 0.06, 0.34, 0.28],
                       (float(np.nanmin(th)) - 2, float(np.nanmax(th)) + 2, 0.0, 90.0), "the whole branch")
