@@ -24,6 +24,18 @@ def _fmu_cache_in_tmp(tmp_path_factory):
         os.environ["GLIDE_CACHE"] = old
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _templates_of_this_checkout():
+    """Reports render with this checkout's templates/ (an editable install elsewhere maps glidecore.templates
+    to its own checkout's folder, e.g. when the tests run in a git worktree)."""
+    import glidecore.report.build as build
+
+    old = build.template_dir
+    build.template_dir = lambda: REPO / "templates"
+    yield
+    build.template_dir = old
+
+
 @pytest.fixture(scope="session")
 def data_dir() -> Path:
     """The data glide uses by default: the copy installed with the package."""

@@ -150,8 +150,9 @@ def test_cli_shows_fit_quality_and_verdicts(cli):
     assert "max L/D" in r.stdout and "s = auto" in r.stdout
     r = cli("bifurcation", POLARS / "naca4412.csv", "--json")
     d = json.loads(r.stdout)
-    assert all(f["robustness"]["verdict"] in ("robust", "fit-dependent") for f in d["folds"])
-    assert all(h["robustness"]["criticality_verdict"] in ("confirmed", "uncertain") for h in d["hopf"])
+    assert all(f["evidence"]["verdict"] == ("robust" if f["evidence"]["probability"] >= 0.95
+                                            and not f["evidence"]["artefact"] else "uncertain") for f in d["folds"])
+    assert all(h["evidence"]["criticality_verdict"] in ("confirmed", "uncertain") for h in d["hopf"])
     r = cli("bifurcation", "kinematic_squirrel")
     assert "criticality uncertain" in r.stdout
 

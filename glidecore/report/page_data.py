@@ -152,7 +152,7 @@ def orbit_section(sp, model, diag) -> dict:
 
 #: the stability margin an equilibrium of the linear analysis needs: -max Re(lambda) / max |lambda|
 STABILITY_MARGIN = 0.05
-#: ... and its angle of attack this far (deg) from every fold and Hopf point
+#: ... and its angle of attack this far (deg) from every fold and Hopf point and the ends of the data range
 CRITICAL_DISTANCE_DEG = 1.0
 
 
@@ -167,12 +167,14 @@ def stability_margin(eq) -> float:
 def representative_equilibrium(model, diag):
     """A stable equilibrium for the transfer function with a clear stability margin: at pitch 0 the stable one
     with the largest speed among those with margin >= :data:`STABILITY_MARGIN` whose angle of attack lies at
-    least :data:`CRITICAL_DISTANCE_DEG` from every fold and Hopf point; else the stable branch sample nearest
+    least :data:`CRITICAL_DISTANCE_DEG` from every fold and Hopf point and from the ends of the data range;
+    else the stable branch sample nearest
     pitch 0 that meets both (the sample is an exact equilibrium of its own pitch); else the stable sample
     with the largest margin. None without a stable equilibrium."""
     from ..analysis.equilibria import equilibria, equilibrium_at
 
-    crit = np.array([f.alpha for f in diag.folds] + [h.alpha for h in diag.hopf])
+    crit = np.array([f.alpha for f in diag.folds] + [h.alpha for h in diag.hopf]
+                    + [a for a in model.alpha_range if np.isfinite(a)])
 
     def clear(e):
         far = not crit.size or np.min(np.abs(crit - e.alpha)) >= math.radians(CRITICAL_DISTANCE_DEG)
