@@ -260,7 +260,7 @@ def test_species_file_sets_its_digitisation_error(tmp_path):
             load_species_file(t)
 
 
-def test_the_uncertainty_section_never_fails_the_page(monkeypatch):
+def test_the_uncertainty_section_never_fails_the_page(monkeypatch, tmp_path):
     from glidecore.analysis import uncertainty
     from glidecore.report.page_data import uncertainty_section
 
@@ -268,8 +268,13 @@ def test_the_uncertainty_section_never_fails_the_page(monkeypatch):
         raise IndexError("no refit")
 
     monkeypatch.setattr(uncertainty, "digitisation_check", broken)
-    out = uncertainty_section(polar("e387"))
+    (tmp_path / "p.csv").write_text((POLARS / "e387.csv").read_text())
+    (tmp_path / "d.toml").write_text('[data]\ntable = "p.csv"\n[uncertainty]\npoints = "digitised"\n')
+    out = uncertainty_section(load_species_file(tmp_path / "d.toml"))
     assert out == {"na": "The uncertainty analysis could not be computed: no refit"}
+    # a computed polar (a clean CSV: assumed computed) has no noisy refits to fail: the section says so
+    out = uncertainty_section(polar("e387"))
+    assert out["points"]["kind"] == "computed" and out["computed"] is True
 
 
 @pytest.mark.slow
@@ -286,6 +291,6 @@ def test_report_writes_a_complete_page_for_every_polar(tmp_path):
     assert [x["id"] for x in listed] == list(ALL) and not any("error" in x for x in listed)
     for name in ALL:
         html = (out / f"{name}.html").read_text()
-        assert "max L/D" in html and "change of fit" in html and "How sure are these points?" in html
+        assert "max L/D" in html and "evidence: plausible fits" in html and "How sure are these points?" in html
         assert "could not be computed" not in html and "Traceback" not in html
         assert (out / name / f"{name}_fmi2.fmu").is_file() and (out / name / f"{name}_fmi3.fmu").is_file()
