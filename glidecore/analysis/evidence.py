@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..aero.errormodel import PointErrors  # noqa: F401  (re-exported: the error model of the points)
 from ..errors import GlideError, ParameterError
 
 DEG = 180.0 / math.pi
@@ -56,50 +57,6 @@ DROP = 0.1
 BETWEEN_SD = 3.0
 #: ensemble size of the report, the CLI and :func:`evidence` by default
 N_MEMBERS = 160
-
-
-@dataclass(frozen=True)
-class PointErrors:
-    """The error model of a species' points.
-
-    ``kind`` is 'measured' (Gaussian errors of the given standard deviations: ``size`` = (sd_cl, sd_cd), each a
-    number for the whole curve or an array with one per point), 'digitised' (``size`` = a fraction of each
-    point's magnitude, :func:`glidecore.aero.digitisation.perturb_points`, or an absolute (CL, CD) pair) or
-    'computed' (a solver's polar: no noise, ``size`` None). ``source`` says where it comes from.
-    """
-
-    kind: str
-    size: object = None
-    source: str = ""
-
-    def perturbation(self):
-        """The argument of :func:`~glidecore.aero.digitisation.perturb_points`, or None for no noise."""
-        if self.kind == "computed":
-            return None
-        if self.kind == "digitised" and not isinstance(self.size, tuple):
-            return ("relative", float(self.size))
-        return ("absolute", self.size)
-
-    def describe(self) -> str:
-        """The error model in words."""
-        if self.kind == "computed":
-            return "computed polar: no measurement noise (convergence artefacts are looked for instead)"
-        if self.kind == "digitised":
-            if isinstance(self.size, tuple):
-                return f"digitised points: Gaussian errors of {self.size[0]:g} in C_L and {self.size[1]:g} in C_D"
-            return f"digitised points: Gaussian errors of {100 * float(self.size):g} % of each point's magnitude"
-        sd_cl, sd_cd = self.size
-        if np.ndim(sd_cl) or np.ndim(sd_cd):
-            return "measured points: Gaussian errors of the standard deviations given for each point"
-        return f"measured points: Gaussian errors of sd {float(sd_cl):g} in C_L and {float(sd_cd):g} in C_D"
-
-    def as_dict(self) -> dict:
-        size = self.size
-        if self.kind == "measured":
-            size = [np.asarray(s, float).tolist() for s in size]
-        elif isinstance(size, tuple):
-            size = list(size)
-        return {"kind": self.kind, "size": size, "source": self.source, "text": self.describe()}
 
 
 @dataclass
@@ -255,7 +212,7 @@ def _curves_of(species, model, data_dir=None) -> _Curves:
 def fit_choices(degree: int, clean: bool, smoothed: bool) -> list[tuple]:
     """The reasonable fits of one species' points: (name, degree, smoothing factor or 'pchip'/'interpolate').
 
-    ``clean``: the points have no scatter to speak of (:func:`glidecore.analysis.robustness.is_clean`);
+    ``clean``: the points have no scatter to speak of (:func:`glidecore.aero.errormodel.is_clean`);
     ``smoothed``: the species' own fit smooths (s > 0)."""
     other = 3 if degree == 5 else 5
     out = [("own fit", degree, 1.0), ("quintic" if other == 5 else "cubic", other, 1.0)]
@@ -483,7 +440,7 @@ def point_errors(species, model=None) -> PointErrors:
     points are clean, else digitised (2 %)."""
     if species is not None and hasattr(species, "point_errors"):
         return species.point_errors()
-    from .robustness import is_clean
+    from ..aero.errormodel import is_clean
 
     if is_clean(model.lift) and is_clean(model.drag):
         return PointErrors("computed", None, "inferred: the points have no scatter (a computed polar)")
@@ -502,7 +459,7 @@ def evidence(species, diagram=None, n: int = N_MEMBERS, seed: int = 0, data_dir=
     diagram : BifurcationDiagram, optional
         The species' :func:`critical_points`, if already computed.
     n : int
-        Members of the ensemble (>= 8).
+        How many refits the ensemble has (at least 8).
     seed : int
         Of the noise and the subsets (the same seed gives the same result).
     errors : PointErrors, optional
@@ -517,7 +474,7 @@ def evidence(species, diagram=None, n: int = N_MEMBERS, seed: int = 0, data_dir=
     from ..aero.jumps import find_jumps
     from ..species import coefficients_of, get_species
     from .bifurcation import critical_points
-    from .robustness import is_clean
+    from ..aero.errormodel import is_clean
     from .uncertainty import check_seed
 
     if not (isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n >= 8):

@@ -32,19 +32,12 @@ import numpy as np
 from scipy.interpolate import PchipInterpolator
 
 from ..aero.coefficients import SplineCoefficients, SplineFit
-from ..aero.fitting import fit_spline, noise_sigma
+from ..aero.errormodel import CLEAN_NOISE, is_clean  # noqa: F401  (defined here until issue 29)
+from ..aero.fitting import fit_spline
 from ..species import coefficients_of
 
 PITCH_TOLERANCE_DEG = 0.5
 ALPHA_TOLERANCE_DEG = 3.0
-#: noise of a curve (relative to its range) below which its points count as clean enough to interpolate
-CLEAN_NOISE = 1e-3
-
-
-def is_clean(fit: SplineFit) -> bool:
-    """Whether the points of one fitted curve are clean enough for an interpolant (see :data:`CLEAN_NOISE`)."""
-    span = float(np.ptp(fit.values))
-    return span > 0 and noise_sigma(fit.alpha, fit.values) < CLEAN_NOISE * span
 
 
 @dataclass

@@ -156,9 +156,9 @@ class Species:
         """The error model of the points (:class:`glidecore.analysis.evidence.PointErrors`): what the species
         file states; else the default of the source: a built-in's published points are digitised (the data
         README, 2 % of each point's magnitude), a kinematic species' are measured (its bootstrap), and a
-        user's points are computed when they have no scatter (:func:`glidecore.analysis.robustness.is_clean`)
+        user's points are computed when they have no scatter (:func:`glidecore.aero.errormodel.is_clean`)
         and digitised otherwise."""
-        from ..analysis.evidence import PointErrors
+        from ..aero.errormodel import PointErrors, is_clean
 
         stated = "stated in " + (self.file.name if self.file is not None else "the species table")
         if self.points == "computed":
@@ -185,8 +185,6 @@ class Species:
                                                "(the bootstrap over the trials is in the uncertainty section)")
         if self.base_dir is None:
             return PointErrors("digitised", 0.02, "default for the shipped published data (digitised, data README)")
-        from ..analysis.robustness import is_clean
-
         model = self.coefficients(data_dir)
         if hasattr(model, "lift") and is_clean(model.lift) and is_clean(model.drag):
             return PointErrors("computed", None, "assumed: the points have no scatter (say points = ... in "
