@@ -218,6 +218,7 @@ def test_a_user_page_names_the_kind_of_its_points(user_pages):
     assert "The points are computed (stated in mywing.toml)" in comp and "2 %" not in comp.split("Lift and drag")[0]
     assert "The points are measured (stated in tunnel.toml)" in meas
     assert "sd 0.01 in C_L and 0.0008 in C_D" in meas
+    assert "refits with Gaussian measurement errors (the sd of the species file) of 0.01 in C_L" in meas
     assert "digitisation" not in comp.lower().split("how sure are these points")[1].split("interactive pitch")[0]
 
 

@@ -553,6 +553,7 @@ def uncertainty_section(sp, data_dir=None, digitisation=None, ev=None) -> dict |
 
     from ..analysis.uncertainty import bootstrap_kinematic, describe_error, digitisation_check
 
+    asked = digitisation is not None  # the report's --digitisation-error, over the species' own error model
     try:
         if sp.kinematics is not None and sp.trial is None:
             r = bootstrap_kinematic(REPORT_RESAMPLES, seed=0, data_dir=data_dir)
@@ -574,6 +575,8 @@ def uncertainty_section(sp, data_dir=None, digitisation=None, ev=None) -> dict |
                                    data_dir=data_dir, absolute=size if kind == "absolute" else None)
             what = (f"{REPORT_RESAMPLES} refits with {describe_error(r.error)} (seed 0; more with: glide "
                     f"uncertainty {command_name(sp)})")
+            if errors.kind == "measured" and digitisation == ("absolute", tuple(float(x) for x in errors.size)):
+                what = what.replace("digitisation errors", "measurement errors (the sd of the species file)")
         else:
             return None
         d = r.as_dict()
@@ -585,7 +588,7 @@ def uncertainty_section(sp, data_dir=None, digitisation=None, ev=None) -> dict |
         return {"na": f"The uncertainty analysis has no result: all {s['resamples']} resamples failed ("
                       + "; ".join(s["failures"][:2]) + ")."}
     points = sp.point_errors(data_dir).as_dict()
-    if digitisation is not None and sp.recipe is not None:
+    if asked and sp.recipe is not None:
         points = dict(points, text=describe_error(r.error) + " (as asked for this report)")
     return {"method": what, "summary": s, "features": d["features"], "bands": d["bands"],
             "sem_comparison": d["sem_comparison"], "points": points, "evidence": _evidence_summary(ev)}
