@@ -293,3 +293,25 @@ def test_glide_bifurcation_json_carries_probability_and_interval(cli):
         e = f["evidence"]
         assert e["probability"] == pe.probability and e["pitch_interval_deg"] == pe.pitch_interval_deg
         assert e["verdict"] == ("robust" if pe.probability >= ROBUST and not pe.artefact else "uncertain")
+
+
+def test_a_user_page_shows_a_refused_edge_only_with_its_reason(user_pages):
+    """The measured Clark Y's branch ends at CL = 0 beyond -90 deg of pitch (its zero-lift angle is negative):
+    the page names that edge only with why --pitch refuses it; the other edges are plain rows."""
+    import re
+
+    from glidecore.report.page_data import _edges
+
+    root, pages = user_pages
+    model = load_species_file(root / "tunnel.toml").coefficients()
+    edges = _edges(critical_points(model), model)
+    far = [e for e in edges if abs(e["pitch_deg"]) > 90]
+    assert far
+    table = _text(pages["tunnel"].split('id="critical-points"')[1].split("</table>")[0])
+    for e in far:
+        assert (f"the branch ends at pitch {e['pitch_deg']:.1f} deg ({e['reason']}), which --pitch refuses: "
+                f"--pitch {e['pitch_deg']:.6g} is not a pitch angle: give degrees in [-90, 90]") in table
+        assert f"edge {e['pitch_deg']:.4f}" not in table  # never as a plain row with a pitch --pitch refuses
+    for e in edges:
+        if abs(e["pitch_deg"]) <= 90:
+            assert re.search(rf"edge {e['pitch_deg']:.4f} {e['gamma_deg']:.4f} branch ends: {e['reason']}", table)
