@@ -150,8 +150,9 @@ def test_cli_shows_fit_quality_and_verdicts(cli):
     assert "max L/D" in r.stdout and "s = auto" in r.stdout
     r = cli("bifurcation", POLARS / "naca4412.csv", "--json")
     d = json.loads(r.stdout)
-    assert all(f["robustness"]["verdict"] in ("robust", "fit-dependent") for f in d["folds"])
-    assert all(h["robustness"]["criticality_verdict"] in ("confirmed", "uncertain") for h in d["hopf"])
+    assert all(f["evidence"]["verdict"] == ("robust" if f["evidence"]["probability"] >= 0.95
+                                            and not f["evidence"]["artefact"] else "uncertain") for f in d["folds"])
+    assert all(h["evidence"]["criticality_verdict"] in ("confirmed", "uncertain") for h in d["hopf"])
     r = cli("bifurcation", "kinematic_squirrel")
     assert "criticality uncertain" in r.stdout
 
@@ -259,7 +260,7 @@ def test_species_file_sets_its_digitisation_error(tmp_path):
             load_species_file(t)
 
 
-def test_the_uncertainty_section_never_fails_the_page(monkeypatch):
+def test_the_uncertainty_section_never_fails_the_page(monkeypatch, tmp_path):
     from glidecore.analysis import uncertainty
     from glidecore.report.page_data import uncertainty_section
 
@@ -267,8 +268,13 @@ def test_the_uncertainty_section_never_fails_the_page(monkeypatch):
         raise IndexError("no refit")
 
     monkeypatch.setattr(uncertainty, "digitisation_check", broken)
-    out = uncertainty_section(polar("e387"))
+    (tmp_path / "p.csv").write_text((POLARS / "e387.csv").read_text())
+    (tmp_path / "d.toml").write_text('[data]\ntable = "p.csv"\n[uncertainty]\npoints = "digitised"\n')
+    out = uncertainty_section(load_species_file(tmp_path / "d.toml"))
     assert out == {"na": "The uncertainty analysis could not be computed: no refit"}
+    # a computed polar (a clean CSV: assumed computed) has no noisy refits to fail: the section says so
+    out = uncertainty_section(polar("e387"))
+    assert out["points"]["kind"] == "computed" and out["computed"] is True
 
 
 @pytest.mark.slow
@@ -285,6 +291,6 @@ def test_report_writes_a_complete_page_for_every_polar(tmp_path):
     assert [x["id"] for x in listed] == list(ALL) and not any("error" in x for x in listed)
     for name in ALL:
         html = (out / f"{name}.html").read_text()
-        assert "max L/D" in html and "change of fit" in html and "How sure are these points?" in html
+        assert "max L/D" in html and "evidence: plausible fits" in html and "How sure are these points?" in html
         assert "could not be computed" not in html and "Traceback" not in html
         assert (out / name / f"{name}_fmi2.fmu").is_file() and (out / name / f"{name}_fmi3.fmu").is_file()
