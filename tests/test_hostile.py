@@ -848,7 +848,8 @@ def test_a_link_at_the_designs_staging_or_final_name_is_never_followed(link, ins
     if link == "too_flat":
         assert r.returncode == 2 and "is a symbolic link" in r.stderr
     else:
-        assert r.returncode == 1 and (out / "too_flat" / "too_flat_FAILED.json").is_file()
+        # 4: certified infeasible (the glide angle needs more L/D than the design allows; glide design's statuses)
+        assert r.returncode == 4 and (out / "too_flat" / "too_flat_FAILED.json").is_file()
     after = _tree(root)
     assert {k for k in after if k not in before and not k.startswith("work/out")} == set()
 
