@@ -54,10 +54,12 @@ def _is_real_sentinel(x: float) -> bool:
 class StrictMaster:
     """One FMU instance, every call recorded (see the module docstring)."""
 
-    def __init__(self, path: str, kind: str, h: float = 1e-3, lenient=()):
+    def __init__(self, path: str, kind: str, h: float = 1e-3, lenient=(), token: str | None = None):
         from fmpy import extract, read_model_description
 
         self.kind, self.h = kind, h
+        #: the GUID / instantiationToken passed to instantiate (None: the model description's)
+        self.token = token
         #: outputs known to be left unwritten (counted all the same), read as false instead of as C reads 42
         self.lenient = set(lenient)
         self.fmi = 2 if kind in ("py2", "nat2cs", "nat2me") else 3
@@ -74,6 +76,10 @@ class StrictMaster:
         self.log: list[tuple[int, str]] = []
         self.ended = ""
         self.t = 0.0
+        #: the last row the master recorded (:meth:`record`): what a host's result file ends with
+        self.row: dict | None = None
+        #: (time, state) at the point of a rollback (``rollback_at``), and how the rollback went
+        self.rollback: dict = {}
         self._load()
 
     # --- loading ---------------------------------------------------------------------------------------
@@ -83,8 +89,8 @@ class StrictMaster:
 
             info = self.md.modelExchange if self.me else self.md.coSimulation
             cls = f2.FMU2Model if self.me else f2.FMU2Slave
-            self.fmu = cls(guid=self.md.guid, unzipDirectory=self.dir, instanceName="strict",
-                           modelIdentifier=info.modelIdentifier)
+            guid = self.md.guid if self.token is None else self.token
+            self.fmu = cls(guid=guid, unzipDirectory=self.dir, instanceName="strict", modelIdentifier=info.modelIdentifier)
             cb = f2.fmi2CallbackFunctions()
             cb.logger = f2.fmi2CallbackLoggerTYPE(lambda env, n, s, c, m: self.log.append((s, m.decode())))
             cb.allocateMemory = f2.defaultCallbacks.allocateMemory
@@ -96,8 +102,8 @@ class StrictMaster:
 
             info = self.md.modelExchange if self.me else self.md.coSimulation
             cls = f3.FMU3Model if self.me else f3.FMU3Slave
-            self.fmu = cls(guid=self.md.guid, unzipDirectory=self.dir, instanceName="strict",
-                           modelIdentifier=info.modelIdentifier)
+            guid = self.md.guid if self.token is None else self.token
+            self.fmu = cls(guid=guid, unzipDirectory=self.dir, instanceName="strict", modelIdentifier=info.modelIdentifier)
             logger = lambda env, s, c, m: self.log.append((s, m.decode()))  # noqa: E731
             if self.me:
                 self.fmu.instantiate(loggingOn=True, logMessage=logger)
@@ -220,6 +226,47 @@ class StrictMaster:
             self.call(f"fmi{v}FreeFMU{suffix}", byref(back))
         self.call(f"fmi{v}FreeFMU{suffix}", byref(state))
 
+    def get_state(self) -> c_void_p:
+        """A new FMU state of the instance (fmi2GetFMUstate / fmi3GetFMUState with a NULL pointer)."""
+        v, suffix = ("2", "state") if self.fmi == 2 else ("3", "State")
+        state = c_void_p(None)
+        st = self.call(f"fmi{v}GetFMU{suffix}", byref(state))
+        if st != 0 or not state.value:
+            raise RuntimeError(f"fmi{v}GetFMU{suffix}: status {st}; log: {self.log[-3:]}")
+        return state
+
+    def set_state(self, state: c_void_p) -> None:
+        v, suffix = ("2", "state") if self.fmi == 2 else ("3", "State")
+        self._ok(f"fmi{v}SetFMU{suffix}", state)
+
+    def free_state(self, state: c_void_p) -> None:
+        v, suffix = ("2", "state") if self.fmi == 2 else ("3", "State")
+        self._ok(f"fmi{v}FreeFMU{suffix}", byref(state))
+
+    def serialize(self, state: c_void_p) -> bytes:
+        """The serialized bytes of ``state`` (a state file's content)."""
+        v, suffix = ("2", "state") if self.fmi == 2 else ("3", "State")
+        size = c_size_t(SIZE_SENTINEL)
+        self._ok(f"fmi{v}SerializedFMU{suffix}Size", state, byref(size))
+        n = self._check_size(f"fmi{v}SerializedFMU{suffix}Size.size", size.value)
+        blob = ((ctypes.c_char if self.fmi == 2 else c_uint8) * n)()
+        self._ok(f"fmi{v}SerializeFMU{suffix}", state, blob, n)
+        return bytes(blob)
+
+    def deserialize(self, data: bytes) -> c_void_p:
+        n = len(data)
+        blob = ((ctypes.c_char if self.fmi == 2 else c_uint8) * n).from_buffer_copy(data)
+        back = c_void_p(None)
+        name = "fmi2DeSerializeFMUstate" if self.fmi == 2 else "fmi3DeserializeFMUState"
+        self._ok(name, blob, n, byref(back))
+        if not back.value:
+            raise RuntimeError(f"{name} gave no state")
+        return back
+
+    def record(self) -> None:
+        """Record a row, as a host writes its result file: every output, read back (pre-set wrong)."""
+        self.row = dict(self.snapshot(), time=self.t)
+
     # --- initialization ----------------------------------------------------------------------------------
     def initialize(self, start: dict, stop: float) -> None:
         if self.fmi == 2:
@@ -282,61 +329,86 @@ class StrictMaster:
         return True
 
     # --- co-simulation ---------------------------------------------------------------------------------------
-    def run_cs(self, stop: float, step: float) -> None:
+    def run_cs(self, stop: float, step: float, start: float = 0.0, rollback_at=None, rollback_steps: int = 5) -> None:
+        """Steps of ``step`` from ``start`` to ``stop``. With ``rollback_at``: save the FMU state there, take
+        ``rollback_steps`` steps, restore it and go on from there (the result must not show it)."""
         n_steps = int(round(stop / step))
-        for i in range(n_steps):
-            t, h = i * step, step
-            if self.fmi == 2:
-                st = self.call("fmi2DoStep", t, h, True)
-                last = c_double(REAL_SENTINEL)
-                if self.call("fmi2GetRealStatus", 2, byref(last)) == 0:  # fmi2LastSuccessfulTime
-                    self._check_reals("fmi2GetRealStatus.fmi2LastSuccessfulTime", [last.value], [""])
-                    if st == 0 and last.value != t + h and not _is_real_sentinel(last.value):
-                        self.violations.append(f"fmi2LastSuccessfulTime {last.value!r} after a step to {t + h!r}")
-                if st == 0:
-                    self.t = t + h
-                    continue
-                if st == 2:  # discard: does the slave want to terminate?
-                    term = c_int(BOOL_SENTINEL)
-                    bst = self.call("fmi2GetBooleanStatus", 3, byref(term))  # fmi2Terminated
-                    if bst == 0:
-                        if self._check_bools("fmi2GetBooleanStatus.fmi2Terminated", [term.value], [""])[0]:
-                            self.ended = "fmi2DoStep discard, fmi2Terminated"
-                            return
-                        self.violations.append("fmi2DoStep discarded, and the slave does not want to terminate")
-                    else:
-                        self.notes.append(f"fmi2GetBooleanStatus(fmi2Terminated) returned status {bst}: the "
-                                          "slave cannot say why it discarded; the run ends")
-                    self.ended = "fmi2DoStep discard"
-                    return
-                self.ended = f"fmi2DoStep status {st}"
-                self.violations.append(self.ended)
+        i = int(round(start / step))
+        saved = None
+        while i < n_steps:
+            if rollback_at is not None and not self.rollback and i * step >= rollback_at - 1e-12:
+                saved = (i, self.get_state())
+                self.rollback = {"at": i * step}
+            elif saved is not None and i == saved[0] + rollback_steps:
+                self.set_state(saved[1])
+                self.free_state(saved[1])
+                self.rollback["went_to"] = i * step
+                i, saved = saved[0], None
+                self.t = i * step
+                self.rollback["restored"] = self.get_reals(STATES)
+                continue
+            if not self._cs_step(i * step, step):
                 return
-            store, _ = self._bools(3)
-            last = self._reals(1)
-            p = [ctypes.cast(ctypes.byref(store, k), POINTER(c_bool)) for k in range(3)]
-            st = self.call("fmi3DoStep", t, h, True, p[0], p[1], p[2], last)
-            event, terminate, early = self._check_bools("fmi3DoStep", store,
-                                                        ("eventHandlingNeeded", "terminateSimulation", "earlyReturn"))
-            (last_t,) = self._check_reals("fmi3DoStep", last, ["lastSuccessfulTime"])
-            if st != 0:
-                self.ended = f"fmi3DoStep status {st}"
-                self.violations.append(self.ended)
-                return
-            if event:
-                self.violations.append("fmi3DoStep: eventHandlingNeeded true although eventModeUsed is false")
-            if early:
-                # as fmusim: "The FMU returned early from fmi3DoStep() but early return is not allowed."
-                self.violations.append("fmi3DoStep: earlyReturn true although earlyReturnAllowed is false")
-                self.ended = "fmi3DoStep returned early without earlyReturnAllowed"
-                return
-            if last_t != t + h and not _is_real_sentinel(last_t):
-                self.violations.append(f"fmi3DoStep: lastSuccessfulTime {last_t!r} after a step to {t + h!r}")
-            self.t = t + h
-            if terminate:
-                self.ended = "fmi3DoStep terminateSimulation"
-                return
+            i += 1
         self.ended = "stop time"
+
+    def _cs_step(self, t: float, h: float) -> bool:
+        """One doStep from ``t`` by ``h`` with the standard's reading of its outcome; False ends the run."""
+        if self.fmi == 2:
+            st = self.call("fmi2DoStep", t, h, True)
+            last = c_double(REAL_SENTINEL)
+            if self.call("fmi2GetRealStatus", 2, byref(last)) == 0:  # fmi2LastSuccessfulTime
+                self._check_reals("fmi2GetRealStatus.fmi2LastSuccessfulTime", [last.value], [""])
+                if st == 0 and last.value != t + h and not _is_real_sentinel(last.value):
+                    self.violations.append(f"fmi2LastSuccessfulTime {last.value!r} after a step to {t + h!r}")
+            if st == 0:
+                self.t = t + h
+                self.record()
+                return True
+            if st == 2:  # discard: does the slave want to terminate?
+                term = c_int(BOOL_SENTINEL)
+                bst = self.call("fmi2GetBooleanStatus", 3, byref(term))  # fmi2Terminated
+                if bst == 0:
+                    if self._check_bools("fmi2GetBooleanStatus.fmi2Terminated", [term.value], [""])[0]:
+                        self.ended = "fmi2DoStep discard, fmi2Terminated"
+                        return False
+                    self.violations.append("fmi2DoStep discarded, and the slave does not want to terminate")
+                else:
+                    self.notes.append(f"fmi2GetBooleanStatus(fmi2Terminated) returned status {bst}: the "
+                                      "slave cannot say why it discarded; the run ends")
+                self.ended = "fmi2DoStep discard"
+                return False
+            self.ended = f"fmi2DoStep status {st}"
+            if st != 3:  # fmi2Error ends the run; warning (1), fatal (4) or pending (5) are not glide's answers
+                self.violations.append(self.ended)
+            return False
+        store, _ = self._bools(3)
+        last = self._reals(1)
+        p = [ctypes.cast(ctypes.byref(store, k), POINTER(c_bool)) for k in range(3)]
+        st = self.call("fmi3DoStep", t, h, True, p[0], p[1], p[2], last)
+        event, terminate, early = self._check_bools("fmi3DoStep", store,
+                                                    ("eventHandlingNeeded", "terminateSimulation", "earlyReturn"))
+        (last_t,) = self._check_reals("fmi3DoStep", last, ["lastSuccessfulTime"])
+        if st != 0:
+            self.ended = f"fmi3DoStep status {st}"
+            if st != 3:  # fmi3Error ends the run (a refused step); anything else is not glide's answer
+                self.violations.append(self.ended)
+            return False
+        if event:
+            self.violations.append("fmi3DoStep: eventHandlingNeeded true although eventModeUsed is false")
+        if early:
+            # as fmusim: "The FMU returned early from fmi3DoStep() but early return is not allowed."
+            self.violations.append("fmi3DoStep: earlyReturn true although earlyReturnAllowed is false")
+            self.ended = "fmi3DoStep returned early without earlyReturnAllowed"
+            return False
+        if last_t != t + h and not _is_real_sentinel(last_t):
+            self.violations.append(f"fmi3DoStep: lastSuccessfulTime {last_t!r} after a step to {t + h!r}")
+        self.t = t + h
+        self.record()
+        if terminate:
+            self.ended = "fmi3DoStep terminateSimulation"
+            return False
+        return True
 
     # --- model exchange ------------------------------------------------------------------------------------
     def _set_time_states(self, t: float, x) -> None:
@@ -388,8 +460,7 @@ class StrictMaster:
         self._ok(f"fmi{self.fmi}EnterContinuousTimeMode")
         return False
 
-    def run_me(self, stop: float) -> None:
-        # the FMU is in event mode after initialization (FMI 2 and 3 model exchange)
+    def _me_sizes(self) -> None:
         if self.fmi == 2:
             self.nx, self.nz = 4, self.md.numberOfEventIndicators
         else:
@@ -399,19 +470,47 @@ class StrictMaster:
             n = c_size_t(SIZE_SENTINEL)
             self._ok("fmi3GetNumberOfEventIndicators", byref(n))
             self.nz = self._check_size("fmi3GetNumberOfEventIndicators.nEventIndicators", n.value)
-        if self.event_iteration():
-            self.ended = "terminated at initialization"
-            return
-        self._ok(f"fmi{self.fmi}EnterContinuousTimeMode")
+
+    def run_me(self, stop: float, start: float = 0.0, rollback_at=None, rollback_steps: int = 50,
+               resumed: bool = False) -> None:
+        """Integrate from ``start`` (the FMU in event mode after initialization, or, ``resumed``, in the mode of
+        the FMU state just set) to ``stop``. A row is recorded after every completed integrator step and after
+        every event handled, as a host writes its result: terminateSimulation from
+        ``CompletedIntegratorStep`` ends the run before that step's row, from the event iteration after the
+        event's row. ``rollback_at``: as :meth:`run_cs`, ``rollback_steps`` integrator steps."""
+        self._me_sizes()
+        if not resumed:
+            if self.event_iteration():
+                self.ended = "terminated at initialization"
+                return
+            self._ok(f"fmi{self.fmi}EnterContinuousTimeMode")
         nominal = self._reals(self.nx)
         self._ok(f"fmi{self.fmi}GetNominalsOfContinuousStates", nominal, self.nx)
         self._check_reals(f"fmi{self.fmi}GetNominalsOfContinuousStates", nominal)
         x = self._states()
-        t = 0.0
+        t = start
+        self.t = t
         self._set_time_states(t, x)
         z = self._indicators()
+        self.record()
         n_steps = int(round(stop / self.h))
-        for i in range(n_steps):
+        i = int(round(start / self.h))
+        saved = None
+        while i < n_steps:
+            if rollback_at is not None and not self.rollback and t >= rollback_at - 1e-12:
+                saved = (i, t, list(x), list(z), self.get_state())
+                self.rollback = {"at": t}
+            elif saved is not None and i == saved[0] + rollback_steps:
+                self.rollback["went_to"] = t
+                i, t, x, z, state = saved
+                saved = None
+                self.set_state(state)
+                self.free_state(state)
+                self.t = t
+                self.rollback["restored"] = self._states()
+                x = self._states()
+                self._set_time_states(t, x)
+                continue
             h = (i + 1) * self.h - t
             x_new = self._rk4(t, x, h)
             self._set_time_states(t + h, x_new)
@@ -437,14 +536,19 @@ class StrictMaster:
             if terminate:
                 self.ended = f"fmi{self.fmi}CompletedIntegratorStep terminateSimulation"
                 return
-            if crossed or enter:
-                if self._enter_event_mode():
+            if not (crossed or enter):
+                self.record()
+            else:
+                stop_now = self._enter_event_mode()
+                self.record()
+                if stop_now:
                     self.ended = "event: terminateSimulation"
                     return
                 x = self._states()
                 self._set_time_states(t, x)
                 z_new = self._indicators()
             z = z_new
+            i += 1
         self.ended = "stop time"
 
     def finish(self) -> None:
@@ -452,26 +556,94 @@ class StrictMaster:
         self.fmu.freeInstance()
 
 
+def _run(m: StrictMaster, args: dict, stop: float, start: float = 0.0, resumed: bool = False) -> None:
+    if m.me:
+        m.run_me(stop, start=start, rollback_at=args.get("rollback_at"), resumed=resumed)
+    else:
+        m.run_cs(stop, args.get("step", 0.01), start=start, rollback_at=args.get("rollback_at"))
+
+
+def _big_step(m: StrictMaster, h: float) -> dict:
+    """One doStep of ``h`` right after initialization: its status (and fmi2Terminated after a discard)."""
+    out = {}
+    if m.fmi == 2:
+        out["status"] = m.call("fmi2DoStep", 0.0, h, True)
+        term = c_int(BOOL_SENTINEL)
+        out["terminated_status"] = m.call("fmi2GetBooleanStatus", 3, byref(term))
+        out["terminated"] = term.value
+    else:
+        store, _ = m._bools(3)
+        last = m._reals(1)
+        p = [ctypes.cast(ctypes.byref(store, k), POINTER(c_bool)) for k in range(3)]
+        out["status"] = m.call("fmi3DoStep", 0.0, h, True, p[0], p[1], p[2], last)
+    return out
+
+
 def main(argv) -> int:
+    """Run one FMU as the JSON argument says (see the module docstring); print ``RESULT {json}``.
+
+    Beyond ``fmu``, ``kind``, ``start``, ``stop`` (and ``h``, ``step``, ``lenient``):
+
+    * ``"token": "..."``: only instantiate, with this GUID / instantiationToken; ``instantiated`` says whether
+      the FMU accepted it;
+    * ``"big_step": h``: one doStep of ``h`` after initialization (co-simulation); its status;
+    * ``"rollback_at": t``: save the FMU state at ``t``, go on a few steps, restore it and run on;
+    * ``"resume_at": t``: run to ``t``, serialize the FMU state, free the instance; then a new instance,
+      right after instantiation, deserializes and sets that state and runs on to ``stop`` (a state file).
+    """
     args = json.loads(argv[1])
     started = _clock.perf_counter()
-    m = StrictMaster(args["fmu"], args["kind"], h=args.get("h", 1e-3), lenient=args.get("lenient", ()))
+    kw = dict(h=args.get("h", 1e-3), lenient=args.get("lenient", ()))
     result = {"kind": args["kind"]}
+    if "token" in args:
+        try:
+            m = StrictMaster(args["fmu"], args["kind"], token=args["token"], **kw)
+            result["instantiated"] = bool(m.c)
+            m.fmu.freeInstance()
+        except Exception as exc:  # noqa: BLE001 - fmpy raises when the FMU gives no instance
+            result.update(instantiated=False, refusal=f"{type(exc).__name__}: {exc}")
+        print("RESULT " + json.dumps(result), flush=True)
+        from glidecore.fmu.process_exit import exit_process
+
+        exit_process(0)
+    m = StrictMaster(args["fmu"], args["kind"], **kw)
+    masters = [m]
     try:
         m.initialize(args.get("start", {}), args["stop"])
-        m.state_round_trip()
-        if m.me:
-            m.run_me(args["stop"])
+        if "big_step" in args:
+            result["big_step"] = _big_step(m, float(args["big_step"]))
+            m.ended = "big step"
+        elif "resume_at" in args:
+            _run(m, args, args["resume_at"])
+            state = m.get_state()
+            data = m.serialize(state)
+            m.free_state(state)
+            result["paused"] = {"t": m.t, "ended": m.ended, "bytes": len(data)}
+            m.finish()
+            m = StrictMaster(args["fmu"], args["kind"], **kw)  # a new instance, right after instantiation
+            masters.append(m)
+            state = m.deserialize(data)
+            m.set_state(state)
+            m.free_state(state)
+            m.t = args["resume_at"]
+            _run(m, args, args["stop"], start=args["resume_at"], resumed=True)
         else:
-            m.run_cs(args["stop"], args.get("step", 0.01))
-        snap = m.snapshot()
-        m.state_round_trip()
-        result.update(t=m.t, state=[snap[k] for k in STATES], outputs={k: v for k, v in snap.items()})
+            m.state_round_trip()
+            _run(m, args, args["stop"])
+            m.state_round_trip()
+        row = m.row if m.row is not None else dict(m.snapshot(), time=m.t)
+        result.update(t=m.t, state=[row[k] for k in STATES], outputs={k: v for k, v in row.items() if k != "time"},
+                      row_time=row["time"], rollback=m.rollback)
         m.finish()
     except Exception as exc:  # noqa: BLE001 - reported to the test, which fails with it
         result["error"] = f"{type(exc).__name__}: {exc}"
-    result.update(ended=m.ended, iterations=m.iterations, unwritten=m.unwritten, violations=m.violations,
-                  notes=m.notes, calls=m.calls, errors=[msg for s, msg in m.log if s >= 3],
+    unwritten: dict = {}
+    for x in masters:
+        for k, n in x.unwritten.items():
+            unwritten[k] = unwritten.get(k, 0) + n
+    result.update(ended=m.ended, iterations=sum((x.iterations for x in masters), []), unwritten=unwritten,
+                  violations=sum((x.violations for x in masters), []), notes=sum((x.notes for x in masters), []),
+                  calls=m.calls, errors=[msg for x in masters for s, msg in x.log if s >= 3],
                   seconds=_clock.perf_counter() - started)
     print("RESULT " + json.dumps(result, allow_nan=True), flush=True)
     from glidecore.fmu.process_exit import exit_process

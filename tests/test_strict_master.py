@@ -45,8 +45,9 @@ KNOWN_UNWRITTEN = {"py3cs": {"fmi3DoStep.eventHandlingNeeded", "fmi3DoStep.early
 LANDING_END = {"py2": "fmi2DoStep discard, fmi2Terminated", "nat2cs": "fmi2DoStep discard, fmi2Terminated",
                "py3cs": "fmi3DoStep terminateSimulation", "nat3cs": "fmi3DoStep terminateSimulation",
                "py3me": "event: terminateSimulation", "nat3me": "event: terminateSimulation",
-               # the native FMI 2 FMU lands in fmi2CompletedIntegratorStep at the located crossing already
-               "nat2me": "fmi2CompletedIntegratorStep terminateSimulation"}
+               # touchdown is a state event in FMI 2 too (issue 32: asked from fmi2CompletedIntegratorStep, the
+               # host never recorded the touchdown row)
+               "nat2me": "event: terminateSimulation"}
 
 
 def _have_cc() -> bool:
@@ -63,10 +64,15 @@ def fmus():
     return paths
 
 
-def run_master(fmu, kind, start, stop=STOP, lenient=(), timeout=300) -> dict:
-    """The strict master on ``fmu`` in a child process: its RESULT (asserting it was not killed)."""
-    arg = json.dumps({"fmu": str(fmu), "kind": kind, "start": start, "stop": stop, "lenient": sorted(lenient)})
-    r = subprocess.run([sys.executable, str(MASTER), arg], capture_output=True, text=True, timeout=timeout)
+def run_master(fmu, kind, start, stop=STOP, lenient=(), timeout=300, **extra) -> dict:
+    """The strict master on ``fmu`` in a child process: its RESULT (asserting it was not killed); ``extra``
+    goes into the master's argument (``token``, ``big_step``, ``rollback_at``, ``resume_at``)."""
+    arg = json.dumps(dict({"fmu": str(fmu), "kind": kind, "start": start, "stop": stop, "lenient": sorted(lenient)},
+                          **extra))
+    try:
+        r = subprocess.run([sys.executable, str(MASTER), arg], capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"{kind}: the strict master did not finish in {timeout} s (a hang): {extra}")
     assert r.returncode >= 0, f"{kind}: the strict master was killed by signal {-r.returncode}\n{r.stderr[-3000:]}"
     lines = [ln for ln in r.stdout.splitlines() if ln.startswith("RESULT ")]
     assert r.returncode == 0 and lines, (kind, r.returncode, r.stdout[-2000:], r.stderr[-3000:])
@@ -109,7 +115,7 @@ def test_strict_master_runs_every_fmu_kind(fmus, kind, scenario):
     # the literal event iteration: one call per event (model exchange: after initialization, and touchdown)
     assert all(n == 1 for n in r["iterations"]), r["iterations"]
     if kind.endswith("me"):
-        want = 2 if scenario == "landing" and kind != "nat2me" else 1
+        want = 2 if scenario == "landing" else 1
         assert len(r["iterations"]) == want, r["iterations"]
     else:
         assert r["iterations"] == []
@@ -224,3 +230,118 @@ def test_native_fmus_write_their_outputs_on_errors_too(fmus, kind):
     assert d["int"] == [3, 0] and d["string"] == [3, ""] and d["directional"] == [3, "nan"], d
     if kind == "nat2cs":
         assert d["real_status"] == [2, "nan"] and d["status"] == [0, 0], d
+
+
+# --- issue 32: the second round of strict hosts -------------------------------------------------------------
+CS_KINDS = [k for k in KINDS if not k.endswith("me")]
+#: the snake launched slowly at 5 deg stalls past the data's 60 deg (tests/test_fmu.py); strict refuses it
+STALL = {"vx0": 0.3 * g.get_species("snake").physical_defaults().scales().velocity, "vz0": 0.0, "pitch": PITCH,
+         "strict": True}
+#: how a CS kind ends the strict glide that leaves the data range: FMI 2 discard with fmi2Terminated true
+#: (FMI 2 section 4.2.3: the slave wants to end; false lets a strict host retry the same step for ever), FMI 3
+#: error
+STALL_END = {"py2": "fmi2DoStep discard, fmi2Terminated", "nat2cs": "fmi2DoStep discard, fmi2Terminated",
+             "py3cs": "fmi3DoStep status 3", "nat3cs": "fmi3DoStep status 3"}
+
+
+def _kind_fmu(fmus, kind):
+    where = KINDS[kind]
+    if where not in fmus:
+        pytest.skip("no C compiler (apt-get install gcc)")
+    return fmus[where]
+
+
+@pytest.mark.parametrize("kind", CS_KINDS)
+def test_strict_and_out_of_range_ends_the_run(fmus, kind):
+    """Issue 32, a hang: the step that would leave the data range is refused, and the host is told to stop."""
+    r = run_master(_kind_fmu(fmus, kind), kind, STALL, stop=3.0, lenient=KNOWN_UNWRITTEN.get(kind, ()))
+    assert "error" not in r, r["error"]
+    assert r["violations"] == [], r["violations"]
+    assert r["ended"] == STALL_END[kind]
+    assert any("edge of the data range" in m for m in r["errors"]), r["errors"]
+    ref = g.simulate("snake", (STALL["vx0"], 0.0), PITCH, physical=True, t_max=3.0)
+    assert ref.status == "alpha_range"
+    # the last row is where the refused step began: the reference leaves the range inside that step
+    assert r["row_time"] < ref.t[-1] <= r["row_time"] + 0.01 + 1e-12
+    assert r["outputs"]["in_range"] is True
+
+
+#: a saved state's time, inside the glide that lands at 1.24 s
+PAUSE = 1.0
+
+
+@pytest.mark.parametrize("kind", list(KINDS))
+@pytest.mark.slow
+def test_a_state_file_resumes_in_a_new_instance(fmus, kind):
+    """Issue 32: the state saved at t = 1 s, serialized, deserialized and set in a new instance right after
+    instantiation (how a simulator resumes from a state file) runs on as the uninterrupted glide, to 1e-12."""
+    fmu = _kind_fmu(fmus, kind)
+    r = run_master(fmu, kind, SCENARIOS["landing"], lenient=KNOWN_UNWRITTEN.get(kind, ()), resume_at=PAUSE)
+    assert "error" not in r, (r["error"], r["errors"])
+    assert r["paused"]["t"] == pytest.approx(PAUSE, abs=1e-12) and r["paused"]["ended"] == "stop time"
+    assert r["violations"] == [] and r["errors"] == [], (r["violations"], r["errors"])
+    whole = result(fmus, kind, "landing")
+    assert r["ended"] == whole["ended"] == LANDING_END[kind]
+    assert _rel(r["state"], whole["state"]) < 1e-12, (r["state"], whole["state"])
+    assert r["outputs"]["landed"] is True
+    assert r["outputs"]["landing_time"] == pytest.approx(whole["outputs"]["landing_time"], abs=1e-12)
+
+
+@pytest.mark.parametrize("kind", list(KINDS))
+@pytest.mark.slow
+def test_rollback_leaves_no_trace(fmus, kind):
+    """Issue 32: save the FMU state at t = 0.5 s, step on (5 communication steps; 50 integrator steps in model
+    exchange), restore it and run to the end: the glide that lands equals the one without the rollback."""
+    fmu = _kind_fmu(fmus, kind)
+    r = run_master(fmu, kind, SCENARIOS["landing"], lenient=KNOWN_UNWRITTEN.get(kind, ()), rollback_at=0.5)
+    assert "error" not in r, (r["error"], r["errors"])
+    assert r["violations"] == [] and r["errors"] == [], (r["violations"], r["errors"])
+    rb = r["rollback"]
+    assert rb["at"] == pytest.approx(0.5, abs=1e-12) and rb["went_to"] > rb["at"], rb
+    ref = g.simulate("snake", (LAUNCH["vx0"], LAUNCH["vz0"]), PITCH, physical=True, height=HEIGHT, t_max=0.5)
+    assert _rel(rb["restored"], [ref.x[-1], ref.z[-1], ref.vx[-1], ref.vz[-1]]) < TOL  # the state at 0.5 s
+    whole = result(fmus, kind, "landing")
+    assert r["ended"] == whole["ended"]
+    assert _rel(r["state"], whole["state"]) < 1e-12, (r["state"], whole["state"])
+    assert r["outputs"]["landing_time"] == pytest.approx(whole["outputs"]["landing_time"], abs=1e-12)
+
+
+@pytest.mark.parametrize("kind", CS_KINDS)
+@pytest.mark.parametrize("h", [1e300, 2e4])
+def test_a_step_beyond_the_bound_is_refused_at_once(fmus, kind, h):
+    """Issue 30: doStep with h = 1e300 never returned; every CS kind refuses a step beyond the stated bound
+    (glidecore.runtime.core.MAX_STEP = 1e4 in the FMU's time unit) with FMI 2 discard and fmi2Terminated true
+    (pythonfmu can answer nothing else), FMI 3 error, and a logged reason."""
+    from glidecore.runtime.core import MAX_STEP
+
+    assert h > MAX_STEP == 1e4
+    r = run_master(_kind_fmu(fmus, kind), kind, LAUNCH, stop=1.0, timeout=120, big_step=h)
+    assert "error" not in r, r["error"]
+    b = r["big_step"]
+    if KINDS[kind][1] == 2:
+        assert b["status"] == 2 and b["terminated_status"] == 0 and b["terminated"] == 1, b
+    else:
+        assert b["status"] == 3, b
+    assert any("at most 10000" in m for m in r["errors"]), r["errors"]
+
+
+ZERO_GUID = "{00000000-0000-0000-0000-000000000000}"
+
+
+@pytest.mark.parametrize("kind", list(KINDS))
+def test_a_wrong_token_is_refused(fmus, kind, request):
+    """FMI: an FMU instantiated with a GUID / instantiationToken that is not its own returns NULL."""
+    fmu = _kind_fmu(fmus, kind)
+    if KINDS[kind][0] == "py":  # strict: the test fails when a pythonfmu release passes the token on
+        request.node.add_marker(pytest.mark.xfail(strict=True, reason="pythonfmu 0.7 / pythonfmu3 0.3.4 never pass the token to the Python slave (their "
+                     "CppfmuInstantiateSlave ignores it): see docs/guide/toolchains.md"))
+    r = run_master(fmu, kind, {}, token=ZERO_GUID)
+    assert r["instantiated"] is False, r
+    ok = run_master(fmu, kind, {}, token=_model_token(fmu))
+    assert ok["instantiated"] is True, ok
+
+
+def _model_token(fmu) -> str:
+    from fmpy import read_model_description
+
+    return read_model_description(str(fmu)).guid

@@ -211,8 +211,10 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component comp, const fmi2ValueRefer
     return glide_fail(comp, fmi2Error, "output derivatives are not provided");
 }
 
-/* a refused step is fmi2Discard (fmi2Error outside step mode); landing stops the master, and a step after it is
- * fmi2Discard */
+/* a refused step (strict and out of the data range, invalid parameters or input, a step size that is not finite,
+ * positive and at most GLIDE_MAX_STEP) is fmi2Discard with fmi2Terminated true: FMI 2 section 4.2.3, the slave
+ * wants to end the simulation (with false a strict master retries the same step for ever); the state stays where
+ * the step began. fmi2Error outside step mode. Landing stops the master, and a step after it is fmi2Discard. */
 fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint)
 {
@@ -221,9 +223,8 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fm
     (void)noSetFMUStatePriorToCurrentPoint;
     r = glide_step(c, currentCommunicationPoint, communicationStepSize, "the FMU was instantiated for model exchange");
     if (r < 0) return fmi2Error;
-    if (r == 1) return fmi2Discard;
-    if (r == 2 || r == 3) c->stop = 1;
-    return r == 3 ? fmi2Discard : fmi2OK;
+    if (r == 1 || r == 2 || r == 3) c->stop = 1;
+    return r == 1 || r == 3 ? fmi2Discard : fmi2OK;
 }
 
 fmi2Status fmi2CancelStep(fmi2Component comp)
@@ -297,18 +298,21 @@ fmi2Status fmi2EnterContinuousTimeMode(fmi2Component comp)
     return glide_enter_mode(comp, glide_running(comp), "fmi2EnterContinuousTimeMode", MODE_CONTINUOUS);
 }
 
+/* nothing happens at a completed step: touchdown and the data-range edges are state events (the event indicators),
+ * handled in fmi2NewDiscreteStates, which asks to terminate after touchdown, so that the host has recorded the
+ * touchdown state (as FMI 3); asking here ended the run before the host recorded the touchdown row (issue 32) */
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component comp, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
                                        fmi2Boolean *enterEventMode, fmi2Boolean *terminateSimulation)
 {
-    int failed, stop;
-    fmi2Status status;
+    glide_instance *c = (glide_instance *)comp;
     (void)noSetFMUStatePriorToCurrentPoint;
     *enterEventMode = fmi2False;
-    *terminateSimulation = fmi2True;
-    status = glide_event_update(comp, "fmi2CompletedIntegratorStep", &stop, &failed);
-    if (status != fmi2OK) return status;
-    *terminateSimulation = stop ? fmi2True : fmi2False;
-    return failed ? glide_fail(comp, fmi2Error, ((glide_instance *)comp)->msg) : fmi2OK;
+    *terminateSimulation = fmi2False;
+    if (!glide_running(c)) {
+        *terminateSimulation = fmi2True;
+        return glide_wrong_mode(c, "fmi2CompletedIntegratorStep");
+    }
+    return fmi2OK;
 }
 
 fmi2Status fmi2SetTime(fmi2Component comp, fmi2Real time) { return glide_set_time(comp, "fmi2SetTime", time); }

@@ -21,6 +21,10 @@
 #define GLIDE_RTOL 1e-10
 #define GLIDE_ATOL 1e-12
 #define GLIDE_PITCH_LIMIT 1.5707963267948966 /* pi / 2 */
+/* the largest communication step of one doStep (s, or rescaled time): the integrator's steps settle at a size
+ * set by rounding in a steady glide, so the work of a step grows with h (1e4: about 16,500 integrator steps);
+ * runtime/core.py's MAX_STEP says the same */
+#define GLIDE_MAX_STEP 1e4
 
 typedef struct {
     double time, x, z, vx, vz, pitch;
@@ -460,7 +464,11 @@ static int glide_do_step(glide_state *s, double t, double h, glide_log_fn log, v
     glide_event ev;
     int hit;
     if (s->landed) { s->time = t + h; return 3; }
-    if (!(h > 0.0 && h < HUGE_VAL)) { snprintf(msg, size, "communication step size %g must be finite and positive", h); return 1; }
+    if (!(h > 0.0 && h <= GLIDE_MAX_STEP)) {
+        snprintf(msg, size, "communication step size %g must be positive and at most %g (the FMU's bound on one step)",
+                 h, GLIDE_MAX_STEP);
+        return 1;
+    }
     if (!glide_valid(s)) { glide_problems(s, msg, size); return 1; }
     if (glide_note_range(s, log, ctx, msg, size)) return 1;
     ev.pitch = s->pitch;

@@ -24,6 +24,8 @@ Behaviour (documented in the docs' "Using the FMU", docs/guide/fmu.md):
   ``in_range`` false and holds CL and CD at the nearest end of the range;
   with ``strict`` true leaving the range is an error instead (the step is
   rejected and the state stays where the step began);
+* a communication step size that is not positive or beyond MAX_STEP (1e4 s, or rescaled time units) is
+  refused (the step fails, the state is not changed);
 * an invalid parameter or pitch (NaN, infinite, beyond +-90 deg, a mass,
   area, chord, rho or g that is not positive) makes the step fail with a
   message naming the variable; the state is not changed.
@@ -48,6 +50,10 @@ STATES = ("x", "z", "vx", "vz")
 DERIVED = ("v", "gamma", "alpha", "ax", "az", "lift", "drag", "cl", "cd", "landing_time")
 #: the FMUs' tolerances (glidecore.integrate.TOLERANCES['fmu'] says the same; the runtime imports nothing outside)
 RTOL, ATOL = 1e-10, 1e-12
+#: the largest communication step of one doStep (s, or rescaled time; fmu_src/native/glide_core.h's GLIDE_MAX_STEP):
+#: in a steady glide the integrator's steps settle at a size set by rounding, so a step's work grows with h (1e4:
+#: about 16,500 integrator steps, under a second here); a larger h (1e300 never returned) is refused
+MAX_STEP = 1e4
 #: the entries of an FMU state (:meth:`FmuModel.state_dict`): numbers and booleans
 STATE_NUMBERS = ("time", "x", "z", "vx", "vz", "pitch", "landing_time", "h") + PHYSICAL + INITIAL
 STATE_FLAGS = ("landed", "warned", "rescaled", "strict")
@@ -237,8 +243,9 @@ class FmuModel:
         if self.landed:
             self.time = t + h
             return "stop"
-        if not (math.isfinite(h) and h > 0.0):
-            raise StepFailed(f"communication step size {h:g} must be finite and positive")
+        if not (0.0 < h <= MAX_STEP):  # also NaN and infinities
+            raise StepFailed(f"communication step size {h:g} must be positive and at most {MAX_STEP:g} (the FMU's "
+                             "bound on one step)")
         self.check()
         self.note_range()  # strict: refuses a step that would begin outside the data range
         pitch = float(self.pitch)

@@ -37,7 +37,7 @@ INSTANTIATED, INITIALIZATION, RUNNING, TERMINATED = "instantiated", "initializat
 
 #: serialised FMU states: JSON with a signature (format, the FMU's model identifier, size and SHA-256 of the
 #: rest); the model identifier carries a hash of the species' model, the slave and glide's version
-STATE_FORMAT = 1
+STATE_FORMAT = 2  # 2: the state carries the FMI mode (issue 32)
 STATE_MAX_BYTES = 1 << 20
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,127}\Z")
 _NAN = float("nan")
@@ -381,7 +381,9 @@ class SlaveHooks:
     # --- FMU state ---------------------------------------------------------------------------------------
     def _get_fmu_state(self):
         try:
-            state = {"fmu": type(self).__name__}
+            # the mode too (as the native FMUs' states): a state set right after instantiation, as a simulator
+            # resumes from a state file, goes on in step mode (issue 32)
+            state = {"fmu": type(self).__name__, "mode": self._mode, "start_failure": self._start_failure}
             if self.model is not None:
                 state["model"] = self.model.state_dict()
             return state
@@ -392,8 +394,10 @@ class SlaveHooks:
     def _set_fmu_state(self, state):
         try:
             why = self._state_problem(state)
-            if why is None and self.model is not None:
-                self.model.load_state(state["model"])
+            if why is None:
+                if self.model is not None:
+                    self.model.load_state(state["model"])
+                self._mode, self._start_failure = state["mode"], state["start_failure"]
         except BaseException as exc:  # noqa: BLE001
             why = f"it cannot be loaded ({exc!r})"
         if why is not None:
@@ -408,6 +412,11 @@ class SlaveHooks:
             writer = state.get("fmu")
             who = writer if isinstance(writer, str) and _NAME.match(writer) else "another FMU"
             return f"it was made by {who}, not by this FMU ({type(self).__name__}): another species or build"
+        if state.get("mode") not in (INSTANTIATED, INITIALIZATION, RUNNING, TERMINATED):
+            return "it holds no FMI mode of this FMU"
+        failure = state.get("start_failure")
+        if failure is not None and not (isinstance(failure, str) and len(failure) <= 4000):
+            return "its initialization failure is not a message"
         if self.model is None:
             return None
         if "model" not in state:
