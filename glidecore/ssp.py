@@ -256,13 +256,14 @@ def _parameter_set(part: _Part) -> bytes:
     used_units = []
     for name, value in part.values.items():
         var = part.model.variables[name]
+        if var.type == "Boolean":
+            # not in the set: the FMU copy carries the value as its default (build_ssp); fmpy's SSP reader
+            # keeps an ssv:Boolean as its text, and its setter reads 'false' as true
+            continue
         p = _sub(params, "ssv", "Parameter", name=name,
                  description=None if var.description is None else xml_text(var.description))
-        if var.type == "Boolean":
-            _sub(p, "ssv", "Boolean", value="true" if value else "false")
-        else:
-            _sub(p, "ssv", "Real", value=_num(value), unit=var.unit)
-            used_units.append(var.unit)
+        _sub(p, "ssv", "Real", value=_num(value), unit=var.unit)
+        used_units.append(var.unit)
     _units_element(root, "ssv", "Units", used_units, part.model.units)
     return _xml_bytes(root)
 
@@ -427,12 +428,16 @@ def build_ssp(species, out=None, controller: bool = False, native: bool = False,
     what = f"{sp.name}, {sp.latin}; data: {sp.citation}" if sp.latin else f"{sp.name}; data: {sp.citation}"
     with tempfile.TemporaryDirectory(prefix="glide_ssp_") as tmp:
         tmp = Path(tmp)
+        # the package's glider carries the package's parameter values as its defaults (the .ssv and its
+        # ParameterBinding say the same): importers that do not apply the binding (fmpy.ssp, ecospy without a
+        # parameter set) run the same system as libcosim, which does (issue 32)
+        overrides = dict(values)
         if native:
-            from .fmu.native import cached_native_fmu
+            from .fmu.native import build_native_fmu
 
-            glider_fmu = cached_native_fmu(sp, 2, data_dir)  # built once per content hash, shared
+            glider_fmu = build_native_fmu(sp, 2, tmp, data_dir, overrides=overrides)
         else:
-            glider_fmu = build_fmu(sp, 2, tmp, data_dir)
+            glider_fmu = build_fmu(sp, 2, tmp, data_dir, overrides=overrides)
         parts = []
         glider_data = glider_fmu.read_bytes()
         gmodel = _fmu_model(glider_data, glider_fmu, glider_fmu.name)

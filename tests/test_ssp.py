@@ -11,6 +11,7 @@ warning.
 
 import argparse
 import importlib
+import importlib.util
 import io
 import json
 import math
@@ -609,3 +610,70 @@ def test_a_zip_member_that_lies_about_its_size_is_refused(snake_ssp, tmp_path):
     path.write_bytes(bytes(data))
     with pytest.raises(DataFileError, match=r"resources/big\.bin"):
         read_ssp(path)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# (c) the same closed loop in every SSP importer (issue 32): fmpy.ssp and ecospy with their defaults
+
+OTHER_IMPORTERS = r"""
+import json, sys
+job = json.loads(sys.argv[1])
+out = {}
+if job["tool"] == "fmpy":
+    from fmpy.ssp.simulation import simulate_ssp
+    r = simulate_ssp(job["ssp"], stop_time=job["stop"], step_size=job["step"])
+    out = {"gamma": [float(v) for v in r["glider.gamma"]], "pitch": [float(v) for v in r["glider.pitch"]]}
+else:
+    import ctypes, os
+    tbb = os.path.join(sys.prefix, "lib", "libtbb.so.12")  # ecospy's libecos needs TBB (pip install tbb)
+    if os.path.exists(tbb):
+        ctypes.CDLL(tbb, mode=ctypes.RTLD_GLOBAL)
+    from ecospy import EcosSimulation
+    sim = EcosSimulation(step_size=job["step"], ssp_path=job["ssp"])
+    sim.init()  # the default initialization: no parameter set named
+    gamma, pitch = [], []
+    for _ in range(job["steps"]):
+        sim.step()
+        gamma.append(sim.get_real("glider::gamma"))
+        pitch.append(sim.get_real("glider::pitch"))
+    out = {"gamma": gamma, "pitch": pitch}
+    sim.terminate()
+print("RESULT " + json.dumps(out), flush=True)
+from glidecore.fmu.process_exit import exit_process
+exit_process(0)
+"""
+
+
+#: fmpy 0.3.32's simulate_ssp sets every connector to 0.0 and applies the connections only after the first
+#: step: the controller's first step sees gamma = 0 instead of the launch's 33.15 deg, its integral winds up by
+#: ki e h (0.53 rad) and the glider leaves the saddle for 44.77 deg. No package content changes that (SSP 1.0
+#: connectors have no start values, and fmpy overwrites the inputs' start); strict: fails when fmpy changes
+FMPY_FIRST_STEP = pytest.mark.xfail(strict=True, reason="fmpy.ssp feeds 0.0 to every input in the first step")
+
+
+@pytest.mark.parametrize("tool", [pytest.param("fmpy", marks=FMPY_FIRST_STEP), "ecospy"])
+@pytest.mark.slow
+def test_the_closed_loop_is_the_same_in_fmpy_and_ecospy(loop_ssp, tool):
+    """fmpy's SSP simulator ignores ParameterBindings and ecospy applies a parameter set only when named: the
+    package's FMU copies carry its values as their defaults, so both hold the saddle as libcosim does (issue
+    32: fmpy ended at 44.77 deg instead of the saddle's 33.15 deg)."""
+    if importlib.util.find_spec(tool) is None:  # not imported here: ecospy loads its native library at import
+        pytest.skip(f"{tool} is not installed (pip install {tool})")
+    sc, path = loop_ssp
+    from glidecore.fmu.controller import design_pi
+
+    design = design_pi(sc.species, sc.pitch.final_rad(), sc.expect["equilibrium"], sc.units, sc.step)
+    n = int(round(sc.stop_time / sc.step))
+    job = {"tool": tool, "ssp": str(path), "stop": sc.stop_time, "step": sc.step, "steps": n}
+    r = subprocess.run([sys.executable, "-c", OTHER_IMPORTERS, json.dumps(job)], capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    out = json.loads(next(ln for ln in r.stdout.splitlines() if ln.startswith("RESULT "))[7:])
+    assert math.degrees(design.gamma_ref) == pytest.approx(33.148, abs=1e-3)  # the saddle (issue 32)
+    assert abs(out["gamma"][-1] - design.gamma_ref) < 2e-4, (math.degrees(out["gamma"][-1]), tool)
+    assert max(abs(p) for p in out["pitch"]) > 0  # the controller acts: it is the closed loop
+    # and the same run as libcosim's, step for step (the same FMUs, the same fixed step)
+    ref = run_ssp(path, n)
+    m = min(len(ref["gamma"]), len(out["gamma"]))
+    assert m >= n - 1
+    assert abs(out["gamma"][m - 1] - ref["gamma"][m - 1]) < 2e-4
