@@ -235,6 +235,22 @@ def test_the_package_validates_against_the_ssp_1_0_schemas(loop_ssp, snake_ssp, 
         read_ssd(str(bad), validate=True)
 
 
+def _fmu_start(ssp, member: str, name: str) -> str:
+    """The start value of ``name`` in the model description of the FMU ``member`` of the package."""
+    from xml.etree import ElementTree as ET
+
+    with zipfile.ZipFile(ssp) as z, zipfile.ZipFile(io.BytesIO(z.read(member))) as f:
+        root = ET.fromstring(f.read("modelDescription.xml"))
+    var = next(v for v in root.iter("ScalarVariable") if v.get("name") == name)
+    return next(iter(var)).get("start")
+
+
+def _add_rescaled(ssv: str, value: str) -> str:
+    """A glider.ssv with a hand-written parameter 'rescaled' of value element ``value``."""
+    return ssv.replace("</ssv:Parameters>", f'<ssv:Parameter name="rescaled">{value}</ssv:Parameter>'
+                                            "</ssv:Parameters>", 1)
+
+
 def test_what_the_package_holds(loop_ssp):
     sc, path = loop_ssp
     with zipfile.ZipFile(path) as z:
@@ -248,8 +264,11 @@ def test_what_the_package_holds(loop_ssp):
     glider = read_ssp(path).component("glider")
     assert glider.connectors["pitch"] == ("input", "Real", "rad") and glider.connectors["landed"][:2] == (
         "output", "Boolean")
-    assert set(glider.parameters) == {"mass", "area", "chord", "rho", "g", "x0", "z0", "vx0", "vz0", "rescaled",
-                                      "strict"}  # no pitch: it comes from the controller
+    # no pitch: it comes from the controller; no Booleans (rescaled, strict): the FMU copy carries them as its
+    # defaults, since fmpy reads an ssv:Boolean's text as true (issue 32)
+    assert set(glider.parameters) == {"mass", "area", "chord", "rho", "g", "x0", "z0", "vx0", "vz0"}
+    assert _fmu_start(path, "resources/squirrel_fmi2.fmu", "rescaled") == "false"
+    assert _fmu_start(path, "resources/squirrel_fmi2.fmu", "vx0") == repr(sc.initial["vx"])
 
 
 def test_user_text_stays_text_in_the_xml(tmp_path):
@@ -267,7 +286,8 @@ def test_user_text_stays_text_in_the_xml(tmp_path):
     assert 'a</ssd:System><x a="1">&amp; \ufffd \u00e4' in comp.get("description")
     assert '"quoted" ]]> <!-- -->' in comp.get("description")
     info = read_ssp(path)
-    assert info.component("glider").parameters["rescaled"] is True  # a species without sizes: rescaled
+    assert "rescaled" not in info.component("glider").parameters
+    assert _fmu_start(path, info.component("glider").source, "rescaled") == "true"  # no sizes: rescaled
     r = run_ssp(path, 10, names=("vx", "vz"))  # libcosim's XML reader takes it as well
     assert len(r["vx"]) == 10
 
@@ -329,7 +349,7 @@ def test_cli_writes_the_package_where_out_says(glide, tmp_path, monkeypatch):
     code, out, err = glide("ssp", "build", "snake")
     assert code == 0, err
     assert Path(out.splitlines()[0]) == (tmp_path / "snake.ssp").resolve() and err == ""
-    assert "glider (resources/snake_fmi2.fmu, FMI 2.0 for linux64/win64, 12 parameters in resources/glider.ssv)" in out
+    assert "glider (resources/snake_fmi2.fmu, FMI 2.0 for linux64/win64, 10 parameters in resources/glider.ssv)" in out
     assert sorted(p.name for p in tmp_path.iterdir()) == ["snake.ssp"]
     # a folder (created), a file name in a new folder, JSON
     code, out, err = glide("ssp", "build", "snake", "--out", "runs/", "--pitch", "-1.5", "--json")
@@ -441,10 +461,9 @@ EDITS = [
     ("an output as parameter", GSSV, lambda t: t.replace('name="mass"', 'name="gamma"').replace('unit="kg"',
                                                                                                'unit="rad"'),
      r"ssv:Parameter 'gamma': gamma is an output of the FMU, not a parameter or input"),
-    ("wrong type", GSSV, lambda t: t.replace('<ssv:Boolean value="false" />', '<ssv:Real value="0.0" />', 1),
+    ("wrong type", GSSV, lambda t: _add_rescaled(t, '<ssv:Real value="0.0" />'),
      r"ssv:Parameter 'rescaled': ssv:Real for rescaled, a Boolean variable"),
-    ("enumeration value", GSSV, lambda t: t.replace('<ssv:Boolean value="false" />',
-                                                    '<ssv:Enumeration value="a" />', 1),
+    ("enumeration value", GSSV, lambda t: _add_rescaled(t, '<ssv:Enumeration value="a" />'),
      r"ssv:Parameter 'rescaled': ssv:Enumeration values are not read by libcosim \(it aborts on them\)"),
     ("NaN", GSSV, lambda t: re.sub(r'(name="mass".*?value=)"[^"]*"', r'\1"nan"', t, flags=re.S),
      r"ssv:Parameter 'mass'/ssv:Real: value 'nan' is not finite"),
@@ -452,7 +471,7 @@ EDITS = [
      r"ssv:Parameter 'mass'/ssv:Real: value 'heavy' is not a number"),
     ("unit", GSSV, lambda t: t.replace('unit="kg"', 'unit="g"'),
      r"ssv:Parameter 'mass'/ssv:Real: unit 'g', but the FMU's mass is in kg \(libcosim does not convert"),
-    ("boolean", GSSV, lambda t: t.replace('<ssv:Boolean value="false" />', '<ssv:Boolean value="no" />', 1),
+    ("boolean", GSSV, lambda t: _add_rescaled(t, '<ssv:Boolean value="no" />'),
      r"ssv:Parameter 'rescaled'/ssv:Boolean: value 'no' is not true, false, 1 or 0"),
     ("set twice", GSSV, lambda t: t.replace("<ssv:Parameters>", '<ssv:Parameters><ssv:Parameter name="g">'
                                             '<ssv:Real value="9.8" /></ssv:Parameter>'),
@@ -502,9 +521,8 @@ def test_what_libcosim_does_with_packages_glide_refuses(snake_ssp, tmp_path):
     """Why `glide ssp check` exists: libcosim skips a parameter it cannot apply with only a warning, aborts the
     process on an enumeration value, and refuses an SSD without the ssd: prefix with no reason given."""
     cases = {
-        "wrong type": (GSSV, lambda t: t.replace('<ssv:Boolean value="false" />', '<ssv:Real value="0.0" />', 1)),
-        "enumeration": (GSSV, lambda t: t.replace('<ssv:Boolean value="false" />', '<ssv:Enumeration value="a" />',
-                                                  1)),
+        "wrong type": (GSSV, lambda t: _add_rescaled(t, '<ssv:Real value="0.0" />')),
+        "enumeration": (GSSV, lambda t: _add_rescaled(t, '<ssv:Enumeration value="a" />')),
         "default namespace": (SSD, lambda t: t.replace("ssd:", "").replace("xmlns:ssd=", "xmlns=")),
     }
     runs = {}
