@@ -133,12 +133,12 @@ class GlideSlave(common.SlaveHooks, Fmi3SlaveBase, ModelExchange, CoSimulation):
 
     def set_time(self, time):
         if self._mode == common.TERMINATED:
-            self._error("setTime refused: the FMU has been terminated (reset it first)")
+            self._refuse("setTime refused: the FMU has been terminated (reset it first)")
             return
         try:
             self.time = float(time)
         except BaseException as exc:  # noqa: BLE001 - never raise (slave_common)
-            self._error(f"setTime refused: {exc!r}")
+            self._refuse(f"setTime refused: {exc!r}")
 
     def _log(self, level, message):
         self.log(message, Fmi3Status.warning if level == "warning" else Fmi3Status.error)

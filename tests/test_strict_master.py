@@ -332,9 +332,13 @@ ZERO_GUID = "{00000000-0000-0000-0000-000000000000}"
 def test_a_wrong_token_is_refused(fmus, kind, request):
     """FMI: an FMU instantiated with a GUID / instantiationToken that is not its own returns NULL."""
     fmu = _kind_fmu(fmus, kind)
-    if KINDS[kind][0] == "py":  # strict: the test fails when a pythonfmu release passes the token on
-        request.node.add_marker(pytest.mark.xfail(strict=True, reason="pythonfmu 0.7 / pythonfmu3 0.3.4 never pass the token to the Python slave (their "
-                     "CppfmuInstantiateSlave ignores it): see docs/guide/toolchains.md"))
+    from glidecore.fmu import shim
+
+    if KINDS[kind][0] == "py" and not shim.available():  # strict: fails when the check is there after all
+        request.node.add_marker(pytest.mark.xfail(strict=True, reason=(
+            "pythonfmu 0.7 / pythonfmu3 0.3.4 never pass the token to the Python slave (their "
+            "CppfmuInstantiateSlave ignores it); the C shim in front of their binary checks it, and it needs "
+            "Linux x86-64 and a C compiler: see glidecore/fmu/shim.py")))
     r = run_master(fmu, kind, {}, token=ZERO_GUID)
     assert r["instantiated"] is False, r
     ok = run_master(fmu, kind, {}, token=_model_token(fmu))
@@ -345,3 +349,53 @@ def _model_token(fmu) -> str:
     from fmpy import read_model_description
 
     return read_model_description(str(fmu)).guid
+
+
+PY_ERRORS = r'''
+import json, sys
+from ctypes import c_double, c_uint
+sys.path.insert(0, sys.argv[3])
+from strict_master import REAL_SENTINEL, StrictMaster, _is_real_sentinel
+from glidecore.fmu.process_exit import exit_process
+
+m = StrictMaster(sys.argv[1], sys.argv[2])
+m.initialize({"vx0": 4.0, "vz0": -1.0}, 1.0)
+v = m.fmi
+get = "fmi2GetReal" if v == 2 else "fmi3GetFloat64"
+setr = "fmi2SetReal" if v == 2 else "fmi3SetFloat64"
+def get3(vrs):
+    buf = (c_double * 3)(REAL_SENTINEL, REAL_SENTINEL, REAL_SENTINEL)
+    ids = (c_uint * 3)(*vrs)
+    st = m.call(get, ids, 3, buf) if v == 2 else m.call(get, ids, 3, buf, 3)
+    return [st, [("unwritten" if _is_real_sentinel(x) else repr(x)) for x in buf]]
+out = {"bad_get": get3([m.vr["x"], 999, m.vr["z"]]), "good_get": get3([m.vr["x"], m.vr["vx"], m.vr["z"]])}
+one, val = (c_uint * 1)(999), (c_double * 1)(1.0)
+out["bad_set"] = m.call(setr, one, 1, val) if v == 2 else m.call(setr, one, 1, val, 1)
+known = (c_uint * 1)(m.vr["pitch"])
+out["good_set"] = m.call(setr, known, 1, val) if v == 2 else m.call(setr, known, 1, val, 1)
+out["errors"] = [msg for s, msg in m.log if s >= 3]
+m.finish()
+print("RESULT " + json.dumps(out), flush=True)
+exit_process(0)
+'''
+
+
+@pytest.mark.parametrize("kind", ["py2", "py3cs", "py3me"])
+def test_python_fmus_answer_error_for_an_unknown_value_reference(fmus, kind):
+    """Issue 30: pythonfmu's getters and setters return OK whatever the slave does (or fatal on a Python
+    exception, after which freeing the instance crashes the host); the shim in front of its binary turns the
+    slave's refusal into fmiError. The known values are still written, the next valid call is OK, and the
+    instance frees cleanly (the child exits 0)."""
+    from glidecore.fmu import shim
+
+    if not shim.available():
+        pytest.skip("the shim needs Linux x86-64 and a C compiler")
+    r = subprocess.run([sys.executable, "-c", PY_ERRORS, str(_kind_fmu(fmus, kind)), kind, str(MASTER.parent)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, (r.stdout[-2000:], r.stderr[-2000:])
+    d = json.loads(next(ln for ln in r.stdout.splitlines() if ln.startswith("RESULT "))[7:])
+    st, values = d["bad_get"]
+    assert st == 3 and values[0] == "0.0" and values[1] == "nan" and values[2] == "0.0", d
+    assert d["good_get"][0] == 0 and "nan" not in d["good_get"][1], d
+    assert d["bad_set"] == 3 and d["good_set"] == 0, d
+    assert any("value reference 999" in m for m in d["errors"]), d["errors"]

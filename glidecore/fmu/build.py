@@ -34,6 +34,7 @@ from ..io.names import c_name
 from ..io.output import output_folder
 from ..species import get_species
 from .builder_imports import installed_builder
+from .shim import shim_key, wrap_binary
 from .spec import model_spec
 from .xml import complete_model_description
 
@@ -105,7 +106,7 @@ def plan_fmu(species, fmi: int = 2, data_dir=None, overrides: dict | None = None
         spec_text = dumps(spec, indent=1, nonfinite="error")
     except ValueError as exc:  # an override that is not a finite number
         raise ParameterError(f"the FMU of {sp.id}: {exc}") from None
-    tag = content_hash(rt, template, spec_text)
+    tag = content_hash(rt, template, spec_text, shim_key())
     model_id = f"glide_{c_name(sp.id)}{'_fmi3' if fmi == 3 else ''}_{tag}"
     script = template.replace("GLIDE_RUNTIME", rt).replace("GlideSlave", model_id)
     return BuildPlan(sp.id, fmi, spec, spec_text, rt, model_id, script)
@@ -159,6 +160,7 @@ def _build(plan: BuildPlan, target: Path) -> Path:
                                      canGetAndSetFMUState=True, canSerializeFMUState=True,
                                      canHandleVariableCommunicationStepSize=True, needsExecutionTool=True)
         complete_model_description(built, spec, fmi)
+        wrap_binary(built, fmi)  # the token check and error statuses in C (glidecore/fmu/shim.py)
         with zipfile.ZipFile(built) as z:
             if not any(n.startswith("binaries/") for n in z.namelist()):
                 raise OutputError(f"the FMU built for {plan.species_id} has no binaries: pythonfmu's builder did "

@@ -132,6 +132,38 @@ def _decode_state(fmu_id, blob):
     return body
 
 
+_SHIMS: dict = {}
+
+
+def _shim_refuse(resources):
+    """The shim's ``glide_shim_refuse`` of the FMU whose resources folder is ``resources`` (None without one):
+    the FMU's Linux binary that exports it, opened by the path the host loaded it from (the same library, so
+    the same thread-local flag)."""
+    if not resources:
+        return None
+    if resources not in _SHIMS:
+        found = None
+        try:
+            import ctypes
+
+            root = os.path.join(os.path.dirname(os.path.abspath(resources)), "binaries")
+            for sub in ("linux64", "x86_64-linux"):
+                folder = os.path.join(root, sub)
+                if not os.path.isdir(folder):
+                    continue
+                for name in sorted(os.listdir(folder)):
+                    if name.endswith(".so") and not name.endswith(".pythonfmu.so"):
+                        lib = ctypes.CDLL(os.path.join(folder, name))
+                        if hasattr(lib, "glide_shim_refuse"):
+                            found = lib.glide_shim_refuse
+                            found.restype = None
+                            found.argtypes = []
+        except BaseException:  # noqa: BLE001
+            found = None
+        _SHIMS[resources] = found
+    return _SHIMS[resources]
+
+
 class SlaveHooks:
     """The FMI calls of both slaves that pythonfmu(3) make; ``self.model`` is the core model or None.
 
@@ -166,7 +198,7 @@ class SlaveHooks:
         try:
             vrs = list(vrs)
         except BaseException:  # noqa: BLE001
-            self._error(f"get {label}: the value references are not a list")
+            self._refuse(f"get {label}: the value references are not a list")
             return []
         out, bad = [], None
         for vr in vrs:
@@ -181,7 +213,7 @@ class SlaveHooks:
                 bad = bad or f"{e[1]} cannot be read: {exc}"
                 out.append(fallback)
         if bad:
-            self._error(bad)
+            self._refuse(bad)
         return out
 
     def _set_values(self, vrs, values, kind: str, label: str) -> None:
@@ -190,13 +222,13 @@ class SlaveHooks:
         try:
             vrs, values = list(vrs), list(values)
         except BaseException:  # noqa: BLE001
-            self._error(f"set {label}: the value references or values are not lists")
+            self._refuse(f"set {label}: the value references or values are not lists")
             return
         if self._mode == TERMINATED:
-            self._error(f"set {label} refused: the FMU has been terminated (reset it first)")
+            self._refuse(f"set {label} refused: the FMU has been terminated (reset it first)")
             return
         if len(values) != len(vrs):
-            self._error(f"set {label} refused: {len(vrs)} value references but {len(values)} values")
+            self._refuse(f"set {label} refused: {len(vrs)} value references but {len(values)} values")
             return
         for vr, value in zip(vrs, values):
             e = self._entry(vr)
@@ -213,7 +245,7 @@ class SlaveHooks:
                     continue
                 except BaseException as exc:  # noqa: BLE001
                     why = f"value reference {vr_text(vr)}: {e[1]} cannot be set to {value!r}: {exc}"
-            self._error(why)
+            self._refuse(why)
             return
 
     def _refuse_all(self, vrs, label: str) -> None:
@@ -223,7 +255,7 @@ class SlaveHooks:
         except BaseException:  # noqa: BLE001
             first = None
         if first is not None:
-            self._error(f"no {label} variable has value reference {vr_text(first)} (the glide FMU has "
+            self._refuse(f"no {label} variable has value reference {vr_text(first)} (the glide FMU has "
                         "Real/Float64 and Boolean variables)")
 
     @staticmethod
@@ -245,13 +277,13 @@ class SlaveHooks:
 
     def enter_initialization_mode(self):
         if self._mode != INSTANTIATED:
-            self._error(f"enterInitializationMode refused: {self._where()}")
+            self._refuse(f"enterInitializationMode refused: {self._where()}")
             return
         self._mode = INITIALIZATION
 
     def exit_initialization_mode(self):
         if self._mode != INITIALIZATION:
-            self._error(f"exitInitializationMode refused: {self._where()}")
+            self._refuse(f"exitInitializationMode refused: {self._where()}")
             return
         self._mode = RUNNING
         if self.model is None:
@@ -277,6 +309,18 @@ class SlaveHooks:
         try:
             self._log("error", str(message))
         except BaseException:  # noqa: BLE001 - nothing may escape, not even from logging
+            pass
+
+    def _refuse(self, message):
+        """Log ``message`` as an error and make the call in progress return fmiError: through the shim in
+        front of pythonfmu's binary (glidecore/fmu/shim.py), where the FMU has one; else the call returns OK
+        (pythonfmu's C++ gives get, set and state calls no other status)."""
+        self._error(message)
+        try:
+            refuse = _shim_refuse(getattr(self, "resources", None))
+            if refuse is not None:
+                refuse()
+        except BaseException:  # noqa: BLE001 - never raise (see the module docstring)
             pass
 
     # --- co-simulation, model exchange -------------------------------------------------------------------
@@ -325,7 +369,7 @@ class SlaveHooks:
     def _update_discrete(self) -> bool:
         """Model exchange, after an event: True asks the master to stop (touchdown, or strict and out of range)."""
         if self._mode == TERMINATED:
-            self._error(f"updateDiscreteStates refused: {self._where()}")
+            self._refuse(f"updateDiscreteStates refused: {self._where()}")
             return True
         if self.problem() is not None:
             self._error(self.problem())
@@ -351,13 +395,13 @@ class SlaveHooks:
         try:
             values = [float(v) for v in values]
         except BaseException:  # noqa: BLE001
-            self._error("setContinuousStates refused: the values are not numbers")
+            self._refuse("setContinuousStates refused: the values are not numbers")
             return
         if self._mode == TERMINATED:
-            self._error(f"setContinuousStates refused: {self._where()}")
+            self._refuse(f"setContinuousStates refused: {self._where()}")
             return
         if len(values) != len(STATES):
-            self._error(f"setContinuousStates refused: the glide model has {len(STATES)} continuous states "
+            self._refuse(f"setContinuousStates refused: the glide model has {len(STATES)} continuous states "
                         f"(x, z, vx, vz), not {len(values)}")
             return
         if self.model is None:
@@ -367,7 +411,7 @@ class SlaveHooks:
                 setattr(self.model, name, value)
             self.model.changed()
         except BaseException as exc:  # noqa: BLE001
-            self._error(f"setContinuousStates failed: {exc!r}")
+            self._refuse(f"setContinuousStates failed: {exc!r}")
 
     def _get_states(self) -> list:
         if self.model is None:
@@ -375,7 +419,7 @@ class SlaveHooks:
         try:
             return [float(getattr(self.model, name)) for name in STATES]
         except BaseException as exc:  # noqa: BLE001
-            self._error(f"getContinuousStates failed: {exc!r}")
+            self._refuse(f"getContinuousStates failed: {exc!r}")
             return [_NAN] * len(STATES)
 
     # --- FMU state ---------------------------------------------------------------------------------------
@@ -388,7 +432,7 @@ class SlaveHooks:
                 state["model"] = self.model.state_dict()
             return state
         except BaseException as exc:  # noqa: BLE001
-            self._error(f"getFMUState failed: {exc!r}")
+            self._refuse(f"getFMUState failed: {exc!r}")
             return {"glide_refused": f"the state could not be taken ({type(exc).__name__})"}
 
     def _set_fmu_state(self, state):
@@ -401,7 +445,7 @@ class SlaveHooks:
         except BaseException as exc:  # noqa: BLE001
             why = f"it cannot be loaded ({exc!r})"
         if why is not None:
-            self._error(f"FMU state refused: {why}; the FMU's state is unchanged")
+            self._refuse(f"FMU state refused: {why}; the FMU's state is unchanged")
 
     def _state_problem(self, state):
         if not isinstance(state, dict):
