@@ -4,7 +4,8 @@ and must answer with an orderly status and a logged message, never a signal.
 
 pythonfmu and pythonfmu3 return fmiOK for every get, set and FMU-state call that does not raise (a Python
 exception there is fmiFatal, after which their C++ uses freed Python objects): the Python FMUs log the
-error (status error in the logger callback) and return NaN / change nothing; the native FMUs return fmiError
+error (status error in the logger callback), return NaN / change nothing, and the C shim in front of
+pythonfmu's binary (glidecore/fmu/shim.py) makes the call return fmiError; the native FMUs return fmiError
 with the message. doStep can say more: Python FMI 2 discard, every other kind error.
 """
 
@@ -29,8 +30,12 @@ def _native(kind):
 
 
 def _refused(kind):
-    """The status of a refused get/set/state call: pythonfmu(3) can only return OK there."""
-    return ERROR if _native(kind) else OK
+    """The status of a refused get/set/state call: fmiError; pythonfmu(3) alone can only return OK there, and
+    the Python FMUs answer fmiError through the C shim in front of its binary (glidecore/fmu/shim.py: Linux
+    x86-64 with a C compiler at build time)."""
+    from glidecore.fmu import shim
+
+    return ERROR if _native(kind) or shim.available() else OK
 
 
 def _refused_step(kind):
@@ -435,8 +440,8 @@ def test_bad_serialized_states_are_refused_without_a_crash(fmu_paths, kind):
                 assert run["set"] == _refused(kind)
             elif _native(kind):
                 assert run["deserialize"] == ERROR and run["set"] is None, (label, run)
-            else:  # pythonfmu: deserialize and set return OK; the refusal is logged and nothing changes
-                assert run["deserialize"] == OK and run["set"] == OK, (label, run)
+            else:  # pythonfmu: deserialize returns OK; the set is refused (logged), and nothing changes
+                assert run["deserialize"] == OK and run["set"] == _refused(kind), (label, run)
             assert len(run["errors"]) == 1 and why[label] in run["errors"][0], (label, run["errors"])
             assert "refused" in run["errors"][0]
             assert run["unchanged"], label
