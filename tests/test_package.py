@@ -142,9 +142,10 @@ def test_system_module_runs_without_glidecore(tmp_path):
     assert json.loads(lines[0]) == [1.0, 0.0, -0.1, -0.5]  # x' = vx, z' = vz, vx' = -v (CL vz + CD vx), vz' = v (CL vx - CD vz) - 1
     assert lines[1].startswith("ParameterError pitch = 171.887 deg is beyond +-90 deg")
     # what each module of the runtime package may import besides itself: stepping and the errors nothing, and
-    # slave_common no numpy (a slave reports a missing numpy through it)
+    # slave_common no numpy (a slave reports a missing numpy through it); ctypes: the shim's refusal flag
+    # (glidecore/fmu/shim.py)
     allowed_by_module = {"__init__.py": set(), "errors.py": set(), "stepping.py": set(),
-                         "slave_common.py": {"hashlib", "json", "os", "re", "sys"}, "system.py": {"numpy"},
+                         "slave_common.py": {"ctypes", "hashlib", "json", "os", "re", "sys"}, "system.py": {"numpy"},
                          "tables.py": {"numpy"}, "core.py": {"json", "os"}}
     found = sorted(p.name for p in (PKG / "runtime").glob("*.py"))
     assert found == sorted(allowed_by_module), "a new runtime module: give it its allow-list here"
