@@ -25,6 +25,14 @@ Model exchange is integrated by the master: classical Runge-Kutta 4 with a fixed
 states and time set before every derivative evaluation, ``completedIntegratorStep`` after each accepted step,
 state events located by bisection on the step (to 1e-13 s) from the sign changes of the event indicators.
 
+Like a host writing its result file, the master records a row (every output, read back) after every
+co-simulation step that returned OK, after every completed integrator step and after every handled event;
+terminateSimulation from ``CompletedIntegratorStep`` ends the run before that step's row. The end state
+reported is the last row's. fmi2Discard must come with ``fmi2Terminated`` true (else a violation: a host
+would retry the step for ever); fmi2Error / fmi3Error end the run. :func:`main` also saves and restores
+states (``rollback_at``), resumes from a serialized state in a new instance (``resume_at``), takes one huge
+step (``big_step``) and instantiates with a given token (``token``).
+
 The last line printed is ``RESULT {json}``: end time and state, the event-iteration count of every event,
 unwritten outputs, violations, notes and how the run ended.
 """
