@@ -25,7 +25,12 @@ FMI status mapping (pythonfmu can return only OK, Discard or Fatal):
   fmi2SetXXX, setting an output, or a fixed parameter (x0, z0, vx0, vz0,
   rescaled) after initialization: logged as an error; a get returns NaN
   (false) there, a set changes nothing from that value reference on. The
-  call itself returns fmi2OK: pythonfmu reports only fatal errors there;
+  call returns fmi2Error through the C shim in front of pythonfmu's binary
+  (glidecore/fmu/shim.py, which also refuses a wrong GUID); without it,
+  fmi2OK: pythonfmu reports only fatal errors there;
+* an FMU state holds the FMI mode too: set right after instantiation (a
+  state file), the FMU goes on in step mode;
+* a communication step beyond 1e4 (core.MAX_STEP) is refused (fmi2Discard);
 * fmi2DeSerializeFMUstate checks the blob's signature (the FMU's model
   identifier, size, SHA-256): a state of another species or build, a
   truncated blob or garbage deserialises to a refused state, and

@@ -29,8 +29,11 @@ after fmi3Terminate returns fmi3Error (logged); a second initialization,
 any set after fmi3Terminate, an unknown value reference or one of another
 type, setting an output, the time or a fixed parameter after
 initialization are logged as errors (a get returns NaN / false there, a
-set changes nothing from there on; the call returns fmi3OK, as pythonfmu3
-reports only fatal errors there); a serialized state of another species
+set changes nothing from there on; the call returns fmi3Error through the C
+shim in front of pythonfmu3's binary, glidecore/fmu/shim.py, which also
+refuses a wrong instantiationToken; without it fmi3OK, as pythonfmu3 reports
+only fatal errors there); an FMU state holds the FMI mode too (a state file
+set right after instantiation goes on in step mode); a serialized state of another species
 or build, truncated or garbage, is refused when set (logged, the state
 unchanged).
 """
