@@ -399,3 +399,27 @@ def test_python_fmus_answer_error_for_an_unknown_value_reference(fmus, kind):
     assert d["good_get"][0] == 0 and "nan" not in d["good_get"][1], d
     assert d["bad_set"] == 3 and d["good_set"] == 0, d
     assert any("value reference 999" in m for m in d["errors"]), d["errors"]
+
+
+EXIT_RUN = r'''
+import sys
+from fmpy import simulate_fmu
+simulate_fmu(sys.argv[1], stop_time=0.1, output_interval=0.01)
+'''
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("v", [2, 3])
+def test_the_shim_runs_pythonfmus_finalizer_before_the_static_destructors(fmus, v):
+    """pythonfmu's ELF destructor writes into its freed static state at exit (glidecore/fmu/process_exit.py);
+    the shim runs it from an atexit handler first. valgrind sees no access of finalizePythonInterpreter to
+    freed memory in a process that exits normally after running the Python FMU (it did before the shim)."""
+    from glidecore.fmu import shim
+
+    if shutil.which("valgrind") is None or not shim.available():
+        pytest.skip("needs valgrind (apt-get install valgrind) and the shim (Linux x86-64, a C compiler)")
+    r = subprocess.run(["valgrind", "--error-limit=no", sys.executable, "-c", EXIT_RUN, str(fmus["py", v])],
+                       capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "ERROR SUMMARY" in r.stderr
+    assert "finalizePythonInterpreter" not in r.stderr, r.stderr[-3000:]

@@ -16,6 +16,9 @@ header forwards to pythonfmu's (loaded with ``dlopen`` from the shim's own folde
 
 * ``fmi2Instantiate`` / ``fmi3Instantiate*`` compare the token with the FMU's and return NULL, with the
   reason logged, when it is not the FMU's;
+* at exit, pythonfmu's ``finalizePythonInterpreter`` runs before its library's static destructors (an
+  ``atexit`` handler registered after the load), so that its own ELF destructor, which runs after them,
+  finds the shared pointer already empty (the exit-time heap corruption of glidecore/fmu/process_exit.py);
 * the slave refuses a call by calling the shim's ``glide_shim_refuse`` (through ctypes, on the thread of the
   call: ``slave_common.SlaveHooks._refuse``); a call that pythonfmu answered with OK then returns fmiError.
 
@@ -88,6 +91,7 @@ def shim_source(fmi: int, token: str, real_name: str, header: str) -> str:
         "#define _GNU_SOURCE",
         "#include <dlfcn.h>",
         "#include <stdio.h>",
+        "#include <stdlib.h>",
         "#include <string.h>",
         f'#include "fmi{fmi}Functions.h"',
         "",
@@ -98,6 +102,12 @@ def shim_source(fmi: int, token: str, real_name: str, header: str) -> str:
         "",
         "/* called by the slave (ctypes) when it refuses the call in progress on this thread */",
         "__attribute__((visibility(\"default\"))) void glide_shim_refuse(void) { glide_refused = 1; }",
+        "",
+        "/* pythonfmu's exit-time bug (glidecore/fmu/process_exit.py): exit() runs its library's static destructors",
+        " * (registered when it was loaded), then its ELF destructor finalizePythonInterpreter assigns to the destroyed",
+        " * shared_ptr: heap corruption. Registered after the load, this runs first: the pointer is empty by then. */",
+        "static void (*glide_finalize)(void);",
+        "static void glide_at_exit(void) { if (glide_finalize) glide_finalize(); }",
         "",
         "static void *glide_sym(const char *name)",
         "{",
@@ -114,6 +124,8 @@ def shim_source(fmi: int, token: str, real_name: str, header: str) -> str:
         "        memcpy(path + n, GLIDE_REAL, sizeof GLIDE_REAL);",
         "        glide_real = dlopen(path, RTLD_NOW | RTLD_LOCAL);",
         "        if (!glide_real) return NULL;",
+        "        *(void **)&glide_finalize = dlsym(glide_real, \"finalizePythonInterpreter\");",
+        "        if (glide_finalize) atexit(glide_at_exit);",
         "    }",
         "    return dlsym(glide_real, name);",
         "}",
