@@ -29,8 +29,11 @@ after fmi3Terminate returns fmi3Error (logged); a second initialization,
 any set after fmi3Terminate, an unknown value reference or one of another
 type, setting an output, the time or a fixed parameter after
 initialization are logged as errors (a get returns NaN / false there, a
-set changes nothing from there on; the call returns fmi3OK, as pythonfmu3
-reports only fatal errors there); a serialized state of another species
+set changes nothing from there on; the call returns fmi3Error through the C
+shim in front of pythonfmu3's binary, glidecore/fmu/shim.py, which also
+refuses a wrong instantiationToken; without it fmi3OK, as pythonfmu3 reports
+only fatal errors there); an FMU state holds the FMI mode too (a state file
+set right after instantiation goes on in step mode); a serialized state of another species
 or build, truncated or garbage, is refused when set (logged, the state
 unchanged).
 """
@@ -133,12 +136,12 @@ class GlideSlave(common.SlaveHooks, Fmi3SlaveBase, ModelExchange, CoSimulation):
 
     def set_time(self, time):
         if self._mode == common.TERMINATED:
-            self._error("setTime refused: the FMU has been terminated (reset it first)")
+            self._refuse("setTime refused: the FMU has been terminated (reset it first)")
             return
         try:
             self.time = float(time)
         except BaseException as exc:  # noqa: BLE001 - never raise (slave_common)
-            self._error(f"setTime refused: {exc!r}")
+            self._refuse(f"setTime refused: {exc!r}")
 
     def _log(self, level, message):
         self.log(message, Fmi3Status.warning if level == "warning" else Fmi3Status.error)

@@ -11,6 +11,7 @@ warning.
 
 import argparse
 import importlib
+import importlib.util
 import io
 import json
 import math
@@ -234,6 +235,22 @@ def test_the_package_validates_against_the_ssp_1_0_schemas(loop_ssp, snake_ssp, 
         read_ssd(str(bad), validate=True)
 
 
+def _fmu_start(ssp, member: str, name: str) -> str:
+    """The start value of ``name`` in the model description of the FMU ``member`` of the package."""
+    from xml.etree import ElementTree as ET
+
+    with zipfile.ZipFile(ssp) as z, zipfile.ZipFile(io.BytesIO(z.read(member))) as f:
+        root = ET.fromstring(f.read("modelDescription.xml"))
+    var = next(v for v in root.iter("ScalarVariable") if v.get("name") == name)
+    return next(iter(var)).get("start")
+
+
+def _add_rescaled(ssv: str, value: str) -> str:
+    """A glider.ssv with a hand-written parameter 'rescaled' of value element ``value``."""
+    return ssv.replace("</ssv:Parameters>", f'<ssv:Parameter name="rescaled">{value}</ssv:Parameter>'
+                                            "</ssv:Parameters>", 1)
+
+
 def test_what_the_package_holds(loop_ssp):
     sc, path = loop_ssp
     with zipfile.ZipFile(path) as z:
@@ -247,8 +264,11 @@ def test_what_the_package_holds(loop_ssp):
     glider = read_ssp(path).component("glider")
     assert glider.connectors["pitch"] == ("input", "Real", "rad") and glider.connectors["landed"][:2] == (
         "output", "Boolean")
-    assert set(glider.parameters) == {"mass", "area", "chord", "rho", "g", "x0", "z0", "vx0", "vz0", "rescaled",
-                                      "strict"}  # no pitch: it comes from the controller
+    # no pitch: it comes from the controller; no Booleans (rescaled, strict): the FMU copy carries them as its
+    # defaults, since fmpy reads an ssv:Boolean's text as true (issue 32)
+    assert set(glider.parameters) == {"mass", "area", "chord", "rho", "g", "x0", "z0", "vx0", "vz0"}
+    assert _fmu_start(path, "resources/squirrel_fmi2.fmu", "rescaled") == "false"
+    assert _fmu_start(path, "resources/squirrel_fmi2.fmu", "vx0") == repr(sc.initial["vx"])
 
 
 def test_user_text_stays_text_in_the_xml(tmp_path):
@@ -266,7 +286,8 @@ def test_user_text_stays_text_in_the_xml(tmp_path):
     assert 'a</ssd:System><x a="1">&amp; \ufffd \u00e4' in comp.get("description")
     assert '"quoted" ]]> <!-- -->' in comp.get("description")
     info = read_ssp(path)
-    assert info.component("glider").parameters["rescaled"] is True  # a species without sizes: rescaled
+    assert "rescaled" not in info.component("glider").parameters
+    assert _fmu_start(path, info.component("glider").source, "rescaled") == "true"  # no sizes: rescaled
     r = run_ssp(path, 10, names=("vx", "vz"))  # libcosim's XML reader takes it as well
     assert len(r["vx"]) == 10
 
@@ -328,7 +349,7 @@ def test_cli_writes_the_package_where_out_says(glide, tmp_path, monkeypatch):
     code, out, err = glide("ssp", "build", "snake")
     assert code == 0, err
     assert Path(out.splitlines()[0]) == (tmp_path / "snake.ssp").resolve() and err == ""
-    assert "glider (resources/snake_fmi2.fmu, FMI 2.0 for linux64/win64, 12 parameters in resources/glider.ssv)" in out
+    assert "glider (resources/snake_fmi2.fmu, FMI 2.0 for linux64/win64, 10 parameters in resources/glider.ssv)" in out
     assert sorted(p.name for p in tmp_path.iterdir()) == ["snake.ssp"]
     # a folder (created), a file name in a new folder, JSON
     code, out, err = glide("ssp", "build", "snake", "--out", "runs/", "--pitch", "-1.5", "--json")
@@ -440,10 +461,9 @@ EDITS = [
     ("an output as parameter", GSSV, lambda t: t.replace('name="mass"', 'name="gamma"').replace('unit="kg"',
                                                                                                'unit="rad"'),
      r"ssv:Parameter 'gamma': gamma is an output of the FMU, not a parameter or input"),
-    ("wrong type", GSSV, lambda t: t.replace('<ssv:Boolean value="false" />', '<ssv:Real value="0.0" />', 1),
+    ("wrong type", GSSV, lambda t: _add_rescaled(t, '<ssv:Real value="0.0" />'),
      r"ssv:Parameter 'rescaled': ssv:Real for rescaled, a Boolean variable"),
-    ("enumeration value", GSSV, lambda t: t.replace('<ssv:Boolean value="false" />',
-                                                    '<ssv:Enumeration value="a" />', 1),
+    ("enumeration value", GSSV, lambda t: _add_rescaled(t, '<ssv:Enumeration value="a" />'),
      r"ssv:Parameter 'rescaled': ssv:Enumeration values are not read by libcosim \(it aborts on them\)"),
     ("NaN", GSSV, lambda t: re.sub(r'(name="mass".*?value=)"[^"]*"', r'\1"nan"', t, flags=re.S),
      r"ssv:Parameter 'mass'/ssv:Real: value 'nan' is not finite"),
@@ -451,7 +471,7 @@ EDITS = [
      r"ssv:Parameter 'mass'/ssv:Real: value 'heavy' is not a number"),
     ("unit", GSSV, lambda t: t.replace('unit="kg"', 'unit="g"'),
      r"ssv:Parameter 'mass'/ssv:Real: unit 'g', but the FMU's mass is in kg \(libcosim does not convert"),
-    ("boolean", GSSV, lambda t: t.replace('<ssv:Boolean value="false" />', '<ssv:Boolean value="no" />', 1),
+    ("boolean", GSSV, lambda t: _add_rescaled(t, '<ssv:Boolean value="no" />'),
      r"ssv:Parameter 'rescaled'/ssv:Boolean: value 'no' is not true, false, 1 or 0"),
     ("set twice", GSSV, lambda t: t.replace("<ssv:Parameters>", '<ssv:Parameters><ssv:Parameter name="g">'
                                             '<ssv:Real value="9.8" /></ssv:Parameter>'),
@@ -501,9 +521,8 @@ def test_what_libcosim_does_with_packages_glide_refuses(snake_ssp, tmp_path):
     """Why `glide ssp check` exists: libcosim skips a parameter it cannot apply with only a warning, aborts the
     process on an enumeration value, and refuses an SSD without the ssd: prefix with no reason given."""
     cases = {
-        "wrong type": (GSSV, lambda t: t.replace('<ssv:Boolean value="false" />', '<ssv:Real value="0.0" />', 1)),
-        "enumeration": (GSSV, lambda t: t.replace('<ssv:Boolean value="false" />', '<ssv:Enumeration value="a" />',
-                                                  1)),
+        "wrong type": (GSSV, lambda t: _add_rescaled(t, '<ssv:Real value="0.0" />')),
+        "enumeration": (GSSV, lambda t: _add_rescaled(t, '<ssv:Enumeration value="a" />')),
         "default namespace": (SSD, lambda t: t.replace("ssd:", "").replace("xmlns:ssd=", "xmlns=")),
     }
     runs = {}
@@ -609,3 +628,70 @@ def test_a_zip_member_that_lies_about_its_size_is_refused(snake_ssp, tmp_path):
     path.write_bytes(bytes(data))
     with pytest.raises(DataFileError, match=r"resources/big\.bin"):
         read_ssp(path)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# (c) the same closed loop in every SSP importer (issue 32): fmpy.ssp and ecospy with their defaults
+
+OTHER_IMPORTERS = r"""
+import json, sys
+job = json.loads(sys.argv[1])
+out = {}
+if job["tool"] == "fmpy":
+    from fmpy.ssp.simulation import simulate_ssp
+    r = simulate_ssp(job["ssp"], stop_time=job["stop"], step_size=job["step"])
+    out = {"gamma": [float(v) for v in r["glider.gamma"]], "pitch": [float(v) for v in r["glider.pitch"]]}
+else:
+    import ctypes, os
+    tbb = os.path.join(sys.prefix, "lib", "libtbb.so.12")  # ecospy's libecos needs TBB (pip install tbb)
+    if os.path.exists(tbb):
+        ctypes.CDLL(tbb, mode=ctypes.RTLD_GLOBAL)
+    from ecospy import EcosSimulation
+    sim = EcosSimulation(step_size=job["step"], ssp_path=job["ssp"])
+    sim.init()  # the default initialization: no parameter set named
+    gamma, pitch = [], []
+    for _ in range(job["steps"]):
+        sim.step()
+        gamma.append(sim.get_real("glider::gamma"))
+        pitch.append(sim.get_real("glider::pitch"))
+    out = {"gamma": gamma, "pitch": pitch}
+    sim.terminate()
+print("RESULT " + json.dumps(out), flush=True)
+from glidecore.fmu.process_exit import exit_process
+exit_process(0)
+"""
+
+
+#: fmpy 0.3.32's simulate_ssp sets every connector to 0.0 and applies the connections only after the first
+#: step: the controller's first step sees gamma = 0 instead of the launch's 33.15 deg, its integral winds up by
+#: ki e h (0.53 rad) and the glider leaves the saddle for 44.77 deg. No package content changes that (SSP 1.0
+#: connectors have no start values, and fmpy overwrites the inputs' start); strict: fails when fmpy changes
+FMPY_FIRST_STEP = pytest.mark.xfail(strict=True, reason="fmpy.ssp feeds 0.0 to every input in the first step")
+
+
+@pytest.mark.parametrize("tool", [pytest.param("fmpy", marks=FMPY_FIRST_STEP), "ecospy"])
+@pytest.mark.slow
+def test_the_closed_loop_is_the_same_in_fmpy_and_ecospy(loop_ssp, tool):
+    """fmpy's SSP simulator ignores ParameterBindings and ecospy applies a parameter set only when named: the
+    package's FMU copies carry its values as their defaults, so both hold the saddle as libcosim does (issue
+    32: fmpy ended at 44.77 deg instead of the saddle's 33.15 deg)."""
+    if importlib.util.find_spec(tool) is None:  # not imported here: ecospy loads its native library at import
+        pytest.skip(f"{tool} is not installed (pip install {tool})")
+    sc, path = loop_ssp
+    from glidecore.fmu.controller import design_pi
+
+    design = design_pi(sc.species, sc.pitch.final_rad(), sc.expect["equilibrium"], sc.units, sc.step)
+    n = int(round(sc.stop_time / sc.step))
+    job = {"tool": tool, "ssp": str(path), "stop": sc.stop_time, "step": sc.step, "steps": n}
+    r = subprocess.run([sys.executable, "-c", OTHER_IMPORTERS, json.dumps(job)], capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    out = json.loads(next(ln for ln in r.stdout.splitlines() if ln.startswith("RESULT "))[7:])
+    assert math.degrees(design.gamma_ref) == pytest.approx(33.148, abs=1e-3)  # the saddle (issue 32)
+    assert abs(out["gamma"][-1] - design.gamma_ref) < 2e-4, (math.degrees(out["gamma"][-1]), tool)
+    assert max(abs(p) for p in out["pitch"]) > 0  # the controller acts: it is the closed loop
+    # and the same run as libcosim's, step for step (the same FMUs, the same fixed step)
+    ref = run_ssp(path, n)
+    m = min(len(ref["gamma"]), len(out["gamma"]))
+    assert m >= n - 1
+    assert abs(out["gamma"][m - 1] - ref["gamma"][m - 1]) < 2e-4
