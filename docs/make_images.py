@@ -2,6 +2,7 @@
 
 from pathlib import Path
 
+from glidecore.io.legends import settle_legends
 from glidecore.report import paper_figures as pf
 from glidecore.report.figure_set import composed_figure, panel_figure
 
@@ -16,5 +17,6 @@ for number, panel, name, dpi in IMAGES:
         f = panel_figure(next(p for p in fig.panels if p.panel == panel))
     else:
         f = composed_figure(fig, title=False)
+    settle_legends(f)  # as every saver of glide's figures does: no legend over data
     f.savefig(OUT / name, dpi=dpi, bbox_inches="tight")
     print(OUT / name)
