@@ -14,6 +14,7 @@ import math
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import pytest
 
@@ -613,3 +614,26 @@ def test_the_controller_fmu_refuses_misuse_without_a_crash(tmp_path):
     assert sum(m.startswith("FMU state refused") for m in errors) == 9
     assert sum("not by this controller" in m for m in errors) == 3
     assert "terminated" in errors[-1] and len(errors) == 1 + 20 + 1 + 10 + 9 + 1
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_the_shim_compiles_without_a_warning(tmp_path, fmi):
+    """The shim is built on the user's machine without -Werror (a new compiler's warning must not break every
+    Python FMU build); here it must compile without a warning, with a hostile token escaped into C."""
+    import shutil
+    import subprocess
+
+    from glidecore.fmu import shim
+    from glidecore.fmu.native import fmi_headers
+
+    if not shim.available():
+        pytest.skip("no C compiler on Linux x86-64: the Python FMUs run without the shim here")
+    include, _ = fmi_headers(fmi)
+    header = (Path(include) / f"fmi{fmi}FunctionTypes.h").read_text(encoding="utf-8")
+    src = tmp_path / "shim.c"
+    src.write_text(shim.shim_source(fmi, '{"quote" \\ and */ /* ??=}', "m.pythonfmu.so", header), encoding="utf-8")
+    cc = shutil.which("cc") or shutil.which("gcc")
+    r = subprocess.run([cc, "-std=c99", "-O2", "-shared", "-fPIC", "-Wall", "-Wextra", "-Werror", "-Wno-unused-parameter",
+                        "-I", str(include), str(src), "-o", str(tmp_path / "shim.so"), "-ldl"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-3000:]

@@ -113,6 +113,10 @@ def test_families_of_mixed_airfoils_or_one_reynolds_number_twice_are_refused(tmp
     shutil.copy(XFOIL, tmp_path / "c.pol")
     with pytest.raises(DataFileError, match="different airfoils"):
         read_polar_family(tmp_path)
+    (tmp_path / "c.pol").unlink()
+    shutil.copy(T2, tmp_path / "t2.txt")  # its 'Re' is Re sqrt(CL): no chord Reynolds number to order by
+    with pytest.raises(DataFileError, match="type 2 polar .* a Reynolds family takes type 1"):
+        read_polar_family(tmp_path)
 
 
 @pytest.mark.parametrize("suffix", [".pol", ".txt", ".dat", ".csv", ""])
@@ -198,6 +202,9 @@ def _damage(lines):
     neg = list(lines)
     neg[13] = neg[13][:17] + "  -0.00100" + neg[13][27:]
     out["negative drag"] = (neg, "line 14: the drag coefficient is not positive")
+    huge = list(lines)  # 10 ** 999 overflowed float() with a traceback (review of issue 33)
+    huge[8] = " Mach =   0.000     Re =     0.200 e 999     Ncrit =   9.000"
+    out["an exponent of 999"] = (huge, "line 9: the Reynolds number's exponent has more than 2 digits")
     return out
 
 

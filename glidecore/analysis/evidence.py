@@ -95,11 +95,14 @@ class PointEvidence:
     criticality_agreement: float | None = None
     absent_in: dict = field(default_factory=dict)
     artefact: str = ""
+    n_members: int | None = None  # the ensemble's size, refits that failed included
 
     @property
     def verdict(self) -> str:
-        """'robust' when the point exists in at least :data:`ROBUST` of the ensemble, else 'uncertain'."""
-        return "robust" if self.probability >= ROBUST and not self.artefact else "uncertain"
+        """'robust' when the point exists in at least :data:`ROBUST` of the ensemble, and at least half of the
+        ensemble's refits succeeded (a share of a few survivors earns nothing), else 'uncertain'."""
+        enough = self.n_members is None or self.n_ok >= 0.5 * self.n_members
+        return "robust" if self.probability >= ROBUST and enough and not self.artefact else "uncertain"
 
     @property
     def criticality_verdict(self) -> str | None:
@@ -113,7 +116,7 @@ class PointEvidence:
     def as_dict(self) -> dict:
         return {"kind": self.kind, "pitch_deg": self.pitch_deg, "alpha_deg": self.alpha_deg,
                 "gamma_deg": self.gamma_deg, "detail": self.detail, "probability": self.probability,
-                "n": self.n, "n_ok": self.n_ok, "pitch_interval_deg": self.pitch_interval_deg,
+                "n": self.n, "n_ok": self.n_ok, "n_members": self.n_members, "pitch_interval_deg": self.pitch_interval_deg,
                 "gamma_interval_deg": self.gamma_interval_deg, "alpha_interval_deg": self.alpha_interval_deg,
                 "criticality_agreement": self.criticality_agreement, "verdict": self.verdict,
                 "criticality_verdict": self.criticality_verdict, "absent_in": self.absent_in,
@@ -196,11 +199,13 @@ class _Curves:
 
 
 def _curves_of(species, model, data_dir=None) -> _Curves:
-    from ..aero.fitting import Recipe, read_raw
+    from ..aero.fitting import Recipe, read_raw, wing_curves
 
     sp = species
     if sp is not None and getattr(sp, "recipe", None) is not None:
         raw = read_raw(sp.recipe, sp._base(data_dir))
+        if getattr(sp.recipe, "wing", None):  # a finite wing: the members are fits of the wing's curves, as the model
+            raw = wing_curves(sp.recipe, raw)[0]
         return _Curves(sp.recipe, raw.lift_alpha_deg, raw.lift, raw.drag_alpha_deg, raw.drag,
                        (sp.recipe.smoothing, sp.recipe.smoothing), model.alpha_range, model.name)
     rec = Recipe("table", ("fitted points",), degree=int(model.lift.degree))
@@ -416,7 +421,7 @@ def summarise(reference: list, members: list) -> list[PointEvidence]:
     for i, r in enumerate(reference):
         hits = [(m, f[i]) for m, f in zip(ok, found) if f[i] is not None]
         pe = PointEvidence(r[0], r[1] * DEG, r[2] * DEG, r[3] * DEG, r[4],
-                           len(hits) / len(ok) if ok else math.nan, len(hits), len(ok))
+                           len(hits) / len(ok) if ok else math.nan, len(hits), len(ok), n_members=len(members))
         if hits:
             pe.pitch_interval_deg = _interval([q[1] * DEG for _, q in hits])
             pe.alpha_interval_deg = _interval([q[2] * DEG for _, q in hits])
@@ -526,7 +531,7 @@ def _mark_artefacts(curves, model, own, reference, points, jumps):
     try:
         refit = _features(critical_points(_member_model(curves, curves.lift, curves.drag, keep_l, keep_d, own),
                                           n_branch=2))
-    except GlideError:
+    except (GlideError, ValueError, np.linalg.LinAlgError):  # as a member's refit: then nothing is marked
         refit = None
     found = match(reference, refit) if refit is not None else [None] * len(reference)
     names = ", ".join(j.text() for j in jumps if j.kind == "jump")

@@ -217,7 +217,7 @@ def _minimax(P, Ae, be, Ai, bi):
 
 def _shift_sets(spec):
     """The glide-angle shifts (deg) the proof covers: each target with a tolerance at SHIFT_POINTS points
-    across it (fewer when there are many such targets), every combination, at most MAX_SHIFT_SETS."""
+    across it (fewer when there are many such targets), every combination; (None, {}) when they are more than MAX_SHIFT_SETS (then no proof)."""
     import itertools
 
     tol = _tolerant(spec)
@@ -228,7 +228,8 @@ def _shift_sets(spec):
     sets = [dict(zip(names, c)) for c in itertools.product(*grids)] if names else [{}]
     if len(sets) > MAX_SHIFT_SETS:
         sets = [dict(zip(names, c)) for c in itertools.product(*[[-tol[nm][2], 0.0, tol[nm][2]] for nm in names])]
-        sets = sets[:MAX_SHIFT_SETS]
+    if len(sets) > MAX_SHIFT_SETS:
+        return None, {}  # too many combinations to check every one: no proof is offered
     return sets, {nm: tol[nm][2] for nm in names}
 
 
@@ -240,6 +241,8 @@ def linear_certificate(P) -> Certificate | None:
     if t is None or t <= CERTIFICATE_TOL:
         return None
     sets, tols = _shift_sets(P.spec)
+    if sets is None:
+        return None  # not every combination of the glide angles' shifts could be checked: "not found", no proof
     t_min = t
     for sh in sets:
         if not any(sh.values()):

@@ -225,7 +225,7 @@ def wrap_binary(fmu: Path, fmi: int) -> bool:
     with tempfile.TemporaryDirectory(prefix="glide_shim_") as tmp:
         src, lib = Path(tmp) / "shim.c", Path(tmp) / "shim.so"
         src.write_text(shim_source(fmi, token, Path(real_member).name, header), encoding="utf-8")
-        cmd = [cc, "-std=c99", "-O2", "-shared", "-fPIC", "-fvisibility=default", "-Wall", "-Wextra", "-Werror",
+        cmd = [cc, "-std=c99", "-O2", "-shared", "-fPIC", "-fvisibility=default", "-Wall", "-Wextra",
                "-Wno-unused-parameter", "-I", str(include), str(src), "-o", str(lib), "-ldl"]
         r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
         if r.returncode != 0:

@@ -211,8 +211,11 @@ def _key() -> bytes:
                     os.link(tmp, path)  # atomic: the key is complete when it appears; a racing writer's wins
                 except FileExistsError:
                     pass
+                except OSError:  # a file system without hard links: a rename, complete when it appears too
+                    os.replace(tmp, path)
             finally:
-                os.unlink(tmp)
+                if os.path.lexists(tmp):
+                    os.unlink(tmp)
             continue
         except OSError as exc:
             _refuse(path, f"its seal key cannot be opened ({exc.strerror or exc})")
@@ -240,8 +243,29 @@ def seal(path) -> Path:
     seal key (call after the file is complete; only glide, which holds the key, can make a seal)."""
     path = Path(path)
     digest = file_sha256(path)
-    write_atomic(path.with_name(path.name + SEAL_SUFFIX), f"{digest} {_mac(path.name, digest)}\n")
+    mark = write_atomic(path.with_name(path.name + SEAL_SUFFIX), f"{digest} {_mac(path.name, digest)}\n")
+    _only_yours(path, mark)
     return path
+
+
+def _only_yours(*paths) -> None:
+    """Take group and other write off ``paths`` and off the folders between them and the cache's root: files and
+    folders are made with the process's umask, and under umask 002 the trust check would refuse glide's own
+    entries as writable by the group."""
+    root = Path(os.path.realpath(cache_dir()))
+    todo = list(paths)
+    for p in paths:
+        q = Path(os.path.realpath(Path(p).parent))
+        while q != root and root in q.parents:
+            todo.append(q)
+            q = q.parent
+    for p in todo:
+        try:
+            st = os.lstat(p)
+            if st.st_uid == os.getuid() and not stat.S_ISLNK(st.st_mode) and st.st_mode & 0o022:
+                os.chmod(p, stat.S_IMODE(st.st_mode) & ~0o022)
+        except OSError:
+            pass  # the trust check that reads the entry says what is wrong with it
 
 
 def _unlink(p: Path) -> None:

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 import os
 import re
 from dataclasses import dataclass, field
@@ -255,9 +256,14 @@ def _read_xfoil(p: Path) -> SolverPolar:
             if m is None:
                 raise DataFileError(p, f"line {i + 1}: the conditions line does not read as 'Mach = M  Re = R e E  "
                                        "Ncrit = N' (a damaged header?)")
+            exponent = m.group(3) or "0"
+            if len(exponent.lstrip("+-")) > 2:
+                raise DataFileError(p, f"line {i + 1}: the Reynolds number's exponent has more than 2 digits")
             mach = float(m.group(1))
-            re_ = float(m.group(2)) * 10.0 ** int(m.group(3) or 0)
+            re_ = float(m.group(2)) * 10.0 ** int(exponent)
             ncrit = float(m.group(4))
+            if not all(math.isfinite(v) for v in (mach, re_, ncrit)) or re_ <= 0:
+                raise DataFileError(p, f"line {i + 1}: Mach, Re and Ncrit must be finite numbers, Re > 0")
         words = line.split()
         if words and words[0].lower() == "alpha":
             header = i
@@ -481,6 +487,9 @@ def read_polar_family(source) -> tuple[SolverPolar, ...]:
         if m.reynolds is None:
             raise DataFileError(m.path, "states no Reynolds number: each polar of a family needs one (the 'Re =' "
                                         "of the header, or a Re column)")
+        if m.polar_type not in (None, 1):  # its 'Re' is Re sqrt(CL) or Re CL: no chord Reynolds number to order by
+            raise DataFileError(m.path, f"is a type {m.polar_type} polar (fixed lift, not fixed speed): a Reynolds "
+                                        "family takes type 1 polars (fixed Re)")
     members.sort(key=lambda m: m.reynolds)
     for a, b in zip(members[:-1], members[1:]):
         if a.reynolds == b.reynolds:

@@ -57,7 +57,11 @@ def write_modelica(species, out_dir, data_dir=None) -> Path:
     mine = next(ln for ln in text.splitlines() if ln.startswith(ID_LINE))[len(ID_LINE):]
     other = _written_for(target, ID_LINE)
     if other is not None and other != mine:
-        raise OutputError(f"{str(target)!r} is the package of species {other!r}, and species {mine!r} maps to the "
+        import re
+
+        # the file's own line is shown only when it reads as a species id: never another file's content
+        shown = repr(other) if re.fullmatch(r"[A-Za-z0-9_\-]{1,64}", other) else "another species"
+        raise OutputError(f"{str(target)!r} is the package of species {shown}, and species {mine!r} maps to the "
                           f"same Modelica name {name}: give one of them another id, or use another --out")
     return write_atomic(target, text)
 
