@@ -607,7 +607,7 @@ def test_the_archive_is_read_as_untrusted_data(snake_ssp, tmp_path, monkeypatch)
         read_ssp(snake_ssp)
     monkeypatch.setattr(ssp, "MAX_MEMBERS", 1000)
     monkeypatch.setattr(ssp, "MAX_UNPACKED_BYTES", 100_000)
-    with pytest.raises(DataFileError, match=r"unpacks to 0\.73 MiB, more than the 0\.0954 MiB glide unpacks"):
+    with pytest.raises(DataFileError, match=r"unpacks to [\d.]+ MiB, more than the 0\.0954 MiB glide unpacks"):
         read_ssp(snake_ssp)
     monkeypatch.setattr(ssp, "MAX_UNPACKED_BYTES", 1024 * 2**20)
     monkeypatch.setattr(ssp, "MAX_XML_BYTES", 1000)

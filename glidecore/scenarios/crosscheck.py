@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
+from ..io.limits import MAX_POINTS
 from ..io.output import output_folder, write_atomic
 
 REF_OUTPUTS = ("x", "z", "vx", "vz", "gamma", "v")
@@ -72,7 +73,7 @@ def reference(scenario) -> dict:
     if init.get("z", 0.0) > 0:
         kw["height"] = init["z"]
     res = simulate(scenario.species, (init["vx"], init["vz"]), lambda t: pitch.rad_at(t), t_max=scenario.stop_time,
-                   dt=h, x0=init.get("x", 0.0), max_steps=10_000_000, **kw)
+                   dt=h, x0=init.get("x", 0.0), max_steps=MAX_POINTS, **kw)  # the largest bound simulate takes
     out = {"time": res.t, "x": res.x, "z": res.z, "vx": res.vx, "vz": res.vz, "gamma": res.gamma, "v": res.v}
     if res.status == "ground":  # the FMU's last output is at the communication point after touchdown
         keep = res.t < res.t[-1]
