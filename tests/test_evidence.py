@@ -51,9 +51,9 @@ def test_a_point_the_fine_data_lack_is_never_called_robust(path):
 
 
 def test_the_intervals_hold_the_fine_data_s_points():
-    """Every point that both fits have: the 0.1-deg pitch inside the 1-deg 5-95 % interval. Over the whole
-    study (about 55 such points) at most one misses, and by less than 0.05 deg (measured: one, the post-stall
-    minimum of naca2412 at Re 7e4, by 0.011 deg; docs: Uncertainty, the planted-truth table)."""
+    """Every point that both fits have: the 0.1-deg pitch inside the 1-deg 5-95 % interval, for all of the
+    study's 52 such points (docs: Uncertainty, the planted-truth table). Before the intervals were widened for
+    the ensemble's size, one missed: the post-stall minimum of naca2412 at Re 7e4, by 0.011 deg."""
     misses, n = [], 0
     for path in COARSE:
         ev, truth = _study(path)
@@ -66,7 +66,35 @@ def test_the_intervals_hold_the_fine_data_s_points():
             if not lo <= p <= hi:
                 misses.append((Path(path).stem, pe.kind, pe.pitch_deg, max(lo - p, p - hi)))
     assert n >= 40
-    assert len(misses) <= 1 and all(m[3] < 0.05 for m in misses), misses
+    assert misses == []
+
+
+@pytest.mark.parametrize("n", [2, 20, 59, 60, 138, 160, 1000])
+def test_an_interval_holds_the_ensemble_quantiles_as_often_as_it_says(n):
+    """Planted truth for :func:`_interval`: members drawn from a normal distribution whose 5 % and 95 %
+    quantiles are known. Each end lies beyond its quantile in at least QUANTILE_CONFIDENCE of 4000 draws
+    (a binomial 4-sigma allowance of 1.4 %), and not far more often once n allows it (at most 99.5 % for
+    n >= 138), so the widening is the finite size's and no more. Below 59 members no order statistic can
+    promise that: the interval is the members' range, beyond a quantile with probability 1 - 0.95^n."""
+    from scipy.stats import norm
+
+    from glidecore.analysis.evidence import QUANTILE_CONFIDENCE, _interval
+
+    rng = np.random.default_rng(n)
+    q05, q95 = norm.ppf(0.05), norm.ppf(0.95)
+    draws = 4000
+    lo_ok = hi_ok = 0
+    for _ in range(draws):
+        lo, hi = _interval(rng.standard_normal(n))
+        lo_ok += lo <= q05
+        hi_ok += hi >= q95
+    allowance = 4 * math.sqrt(QUANTILE_CONFIDENCE * (1 - QUANTILE_CONFIDENCE) / draws)
+    promised = min(QUANTILE_CONFIDENCE, 1 - 0.95 ** n)
+    for share in (lo_ok / draws, hi_ok / draws):
+        assert share >= promised - allowance
+        if n >= 138:
+            assert share <= 0.995
+    assert _interval([1.0]) is None
 
 
 def test_a_feature_made_by_one_point_is_not_robust(tmp_path):
@@ -315,3 +343,23 @@ def test_a_user_page_shows_a_refused_edge_only_with_its_reason(user_pages):
     for e in edges:
         if abs(e["pitch_deg"]) <= 90:
             assert re.search(rf"edge {e['pitch_deg']:.4f} {e['gamma_deg']:.4f} branch ends: {e['reason']}", table)
+
+
+def test_the_evidence_reads_the_same_under_every_hash_seed():
+    """The warnings name the fits a point is missing in, most first; ties were ordered by a set of strings,
+    so the chukar's text changed with PYTHONHASHSEED (found by tests/golden_dump.py). Two interpreters with
+    different hash seeds now print the same JSON."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import json; from glidecore.analysis.evidence import evidence; from glidecore import get_species\n"
+            "ev = evidence(get_species('chukar'))\n"
+            "print(json.dumps([ev.warnings(), [p.as_dict() for p in ev.points]], sort_keys=True))")
+    outs = []
+    for seed in ("1", "2"):
+        env = dict(os.environ, PYTHONHASHSEED=seed)
+        outs.append(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                                   check=True).stdout)
+    assert "missing most in" in outs[0]
+    assert outs[0] == outs[1]

@@ -25,8 +25,9 @@ For each fold (of the same kind, maximum or minimum of pitch) and Hopf point of 
 *has* it when one of its points of the same kind lies within :data:`PITCH_WINDOW_DEG` in pitch and
 :data:`ALPHA_WINDOW_DEG` in angle of attack (each member's points are matched one to one, nearest first).
 The result gives the probability that the point exists (the fraction of the members that succeeded which
-have it), the 5-95 % interval of its pitch, glide angle and angle of attack over those members, and for a Hopf
-point the fraction of them with the same criticality. A point is called *robust* only when it exists in at
+have it), the 5-95 % interval of its pitch, glide angle and angle of attack over those members (widened for
+the ensemble's finite size, :func:`_interval`), and for a Hopf point the fraction of them with the same
+criticality. A point is called *robust* only when it exists in at
 least :data:`ROBUST` of the ensemble, and a Hopf point's criticality *confirmed* only when at least
 :data:`ROBUST` of the members that have it agree.
 
@@ -164,7 +165,7 @@ class Evidence:
             if p.artefact:
                 out.append(f"{name} {p.artefact}")
             elif p.verdict != "robust":
-                where = ", ".join(f"{k} {100 * v:.0f} %" for k, v in sorted(p.absent_in.items(), key=lambda kv: -kv[1])[:3])
+                where = ", ".join(f"{k} {100 * v:.0f} %" for k, v in sorted(p.absent_in.items(), key=lambda kv: (-kv[1], kv[0]))[:3])
                 out.append(f"{name} exists in only {100 * p.probability:.0f} % of the plausible fits of the same "
                            f"data (missing most in: {where}): it may not be in the data")
             else:
@@ -408,9 +409,31 @@ def _run_members(curves: _Curves, errors: PointErrors, choices, n: int, seed: in
     return members
 
 
+#: confidence with which a reported interval holds the ensemble's 5 % and 95 % quantiles (see :func:`_interval`)
+QUANTILE_CONFIDENCE = 0.95
+
+
 def _interval(values) -> list | None:
-    v = np.asarray(values, float)
-    return None if v.size < 2 else [float(np.percentile(v, 5)), float(np.percentile(v, 95))]
+    """The 5-95 % interval of ``values``, widened for the ensemble's finite size.
+
+    The ends are the order statistics that lie beyond the ensemble distribution's 5 % and 95 % quantiles with
+    probability :data:`QUANTILE_CONFIDENCE` each (distribution-free: the number of members below a quantile
+    ``q`` is Binomial(n, q)). The plain sample percentiles of ``n`` members fall inside the quantiles about
+    half the time; these ends approach them as ``n`` grows (about the 2.5 % and 97.5 % sample points at
+    n = 150). Below n = 59 no order statistic can promise that: the interval is then the members' range,
+    beyond each quantile with probability 1 - 0.95**n only. None when fewer than 2 members have the point.
+    """
+    v = np.sort(np.asarray(values, float))
+    n = v.size
+    if n < 2:
+        return None
+    from scipy.stats import binom
+
+    # the j-th smallest (1-based) lies below the 5 % quantile with probability P(Binomial(n, 0.05) >= j)
+    j = np.arange(1, n + 1)
+    below = binom.sf(j - 1, n, 0.05) >= QUANTILE_CONFIDENCE
+    lo = int(j[below][-1]) if below.any() else 1
+    return [float(v[lo - 1]), float(v[n - lo])]
 
 
 def summarise(reference: list, members: list) -> list[PointEvidence]:
@@ -429,7 +452,7 @@ def summarise(reference: list, members: list) -> list[PointEvidence]:
             if r[0] == "hopf":
                 pe.criticality_agreement = float(np.mean([q[4] == r[4] for _, q in hits]))
         absent = {}
-        for key in {m.fit for m in ok} | {m.subset for m in ok}:
+        for key in sorted({m.fit for m in ok} | {m.subset for m in ok}):
             group = [f[i] for m, f in zip(ok, found) if key in (m.fit, m.subset)]
             miss = sum(1 for q in group if q is None)
             if miss:
