@@ -45,6 +45,9 @@ SCENARIO = textwrap.dedent("""\
     """)
 
 #: (name, files to write {relative name: text}, command (with {w} = work folder), exit status, regex of stderr)
+#: the refusal of a species file's data path that leaves its folder, with the reason in brackets
+OUTSIDE = r"lies outside the species file's folder \(%s\)"
+
 CASES = [
     ("id traversal", {"s.toml": 'id = "../../victim"\n[data]\nconstant = [0.5, 0.3]\n'},
      "coefficients {w}/s.toml", 2, r"id '\.\./\.\./victim' is not a valid name"),
@@ -62,24 +65,36 @@ CASES = [
      "coefficients {w}/s.toml", 2, r"id 7 is not a valid name"),
     ("text too long", {"s.toml": f'name = "{"n" * 5000}"\n[data]\nconstant = [0.5, 0.3]\n'},
      "coefficients {w}/s.toml", 2, r"name has 5000 characters, more than the 4000"),
+    # a species file's data stay in its folder (DESIGN.md, trust boundaries): refused before anything is read
     ("table /etc/passwd", {"s.toml": '[data]\ntable = "/etc/passwd"\n'},
-     "coefficients {w}/s.toml", 2, r"/etc/passwd: missing column 'alpha_deg'"),
+     "coefficients {w}/s.toml", 2, OUTSIDE % "an absolute path"),
     ("table outside by ..", {"s.toml": '[data]\ntable = "../secret.csv"\n'},
-     "coefficients {w}/s.toml", 2, r"secret\.csv: missing column 'alpha_deg'"),
+     "coefficients {w}/s.toml", 2, OUTSIDE % "'..'"),
     ("cell outside by ..", {"s.toml": '[data]\ntable = "../secret_cells.csv"\n'},
-     "coefficients {w}/s.toml", 2, r"row 2, column 'cl': not a number$"),
+     "coefficients {w}/s.toml", 2, OUTSIDE % "'..'"),
+    ("table outside by a link", {"s.toml": '[data]\ntable = "in.csv"\n'},
+     "coefficients {w}/s.toml", 2, OUTSIDE % "a link"),
     ("table /proc environ", {"s.toml": '[data]\ntable = "/proc/self/environ"\n'},
-     "coefficients {w}/s.toml", 2, r"system pseudo-file"),
+     "coefficients {w}/s.toml", 2, OUTSIDE % "an absolute path"),
     ("table /dev/zero", {"s.toml": '[data]\ntable = "/dev/zero"\n'},
-     "coefficients {w}/s.toml", 2, r"not a regular file"),
+     "coefficients {w}/s.toml", 2, OUTSIDE % "an absolute path"),
+    # files named on the command line are read (the user gave them), by the guarded readers
+    ("argument /etc/passwd", {}, "coefficients /etc/passwd", 2, r"/etc/passwd: a species file must be a \.csv"),
+    ("CSV argument with a bad cell", {}, "coefficients {w}/../secret_cells.csv", 2,
+     r"row 2, column 'cl': not a number$"),
+    ("CSV argument /proc environ", {}, "coefficients /proc/self/environ", 2, r"system pseudo-file"),
+    ("CSV argument /dev/zero", {}, "coefficients /dev/zero", 2, r"not a regular file"),
     ("table FIFO", {"s.toml": '[data]\ntable = "fifo.csv"\n'},
      "coefficients {w}/s.toml", 2, r"not a regular file"),
     ("table folder", {"s.toml": '[data]\ntable = "sub"\n', "sub/x": "x"},
      "coefficients {w}/s.toml", 2, r"is a folder, not a file"),
     ("mat outside", {"s.toml": '[data]\nmat = "../secret.csv"\n'},
-     "coefficients {w}/s.toml", 2, r"not a readable MATLAB \.mat file \(\w+\)$"),
+     "coefficients {w}/s.toml", 2, OUTSIDE % "'..'"),
     ("lift/drag outside", {"s.toml": '[data]\nlift = "../secret.csv"\ndrag = "../secret.csv"\n'},
-     "coefficients {w}/s.toml", 2, r"row 1 is not numeric$"),
+     "coefficients {w}/s.toml", 2, OUTSIDE % "'..'"),
+    ("kinematics outside", {"s.toml": '[data]\nkinematics = "../secret.csv"\n'},
+     "coefficients {w}/s.toml", 2, OUTSIDE % "'..'"),
+    ("CSV argument without a header", {}, "coefficients {w}/../secret.csv", 2, r"secret\.csv: missing column 'alpha_deg'"),
     ("species a folder", {"sub/x": "x"}, "coefficients {w}/sub", 2, r"species file is a folder"),
     ("species symlink loop", {}, "coefficients {w}/loop1.toml", 2, r"cannot be opened \(Too many levels"),
     ("TOML deeply nested", {"s.toml": "a = " + "[" * 100000 + "\n"},
@@ -251,6 +266,8 @@ def test_hostile_case(case, sandbox, cli):
             p.write_bytes(text)
         else:
             p.write_text(text, encoding="utf-8")
+    if name == "table outside by a link":
+        os.symlink(root / "secret_cells.csv", work / "in.csv")
     if name == "table FIFO":
         os.mkfifo(work / "fifo.csv")
     if name == "pitch-history 1e7-row file (sparse)":  # 200 MB of a 1e7-row file's size, refused before it is read
@@ -286,7 +303,7 @@ def test_report_of_a_broken_species_never_stores_a_file_it_read(sandbox, cli):
     os.environ["GLIDE_CANARY_ENV"] = CANARY
     try:
         (work / "a.toml").write_text('[data]\ntable = "/proc/self/environ"\n')
-        (work / "b.toml").write_text('[data]\ntable = "../secret.csv"\n')
+        (work / "b.toml").write_text('[data]\ntable = "../secret.csv"\n')  # refused: outside its folder
         r = cli("report", "--species", work / "a.toml", work / "b.toml", "--out", work / "out", "--jobs", "1")
     finally:
         os.environ.pop("GLIDE_CANARY_ENV")
@@ -294,7 +311,7 @@ def test_report_of_a_broken_species_never_stores_a_file_it_read(sandbox, cli):
     index = (work / "out" / "index.html").read_text()
     listed = json.loads((work / "out" / "species.json").read_text())
     assert [x["id"] for x in listed] == ["a", "b"] and all("error" in x for x in listed)
-    assert "pseudo-file" in listed[0]["error"] and "missing column" in listed[1]["error"]
+    assert all("lies outside the species file's folder" in x["error"] for x in listed)
     for text in (index, json.dumps(listed), r.stderr, r.stdout):
         assert CANARY not in text
 

@@ -36,7 +36,8 @@ or the top level of a user's ``.toml`` file) has these keys::
     chord_cm = 10.0             #   or epsilon_table = { common_name = "...", notes = "..." } (a row of
     epsilon = 0.02              #   scaling/epsilon.csv in the data folder)
 
-Relative file names are relative to the TOML file for a user species and to
+Relative file names are relative to the TOML file for a user species (and must stay in its folder or
+below: a user species file is untrusted data, :func:`_inside`) and to
 the data folder for a built-in one. A CSV file alone (header ``alpha_deg,cl,cd``)
 is a species too: spline degree 3, smoothing "auto" over the span of its data. The built-in species keep
 the paper's absolute s (their recipes in ``builtin.toml``); users' files choose it from the data
@@ -56,7 +57,7 @@ from ..aero.digitisation import digitisation_error
 from ..aero.fitting import SMOOTHING_RULES, Recipe
 from ..errors import DataFileError, ParameterError
 from ..io.names import check_identifier, safe_identifier
-from ..io.paths import regular_input_file
+from ..io.paths import regular_input_file, shown_path
 from ..io.tomlfile import read_toml
 from ..scaling import RHO_AIR, Scales
 from .species import DATA_KINDS, POINT_KINDS, PhysicalDefaults, Species, TableRow
@@ -279,7 +280,28 @@ def species_from_table(t: dict, where, base_dir: Path | None, default_id: str | 
     if "physical" in t:
         fields["physical"], fields["size_row"] = _physical(where, _check_keys(where, "[physical]", t["physical"],
                                                                                _PHYSICAL_KEYS))
+    if base_dir is not None:
+        named = fields["recipe"].files if "recipe" in fields else (fields.get("kinematics"),)
+        for name in filter(None, named):
+            _inside(where, base_dir, name)
     return Species(**fields)
+
+
+def _inside(where, base_dir: Path, name: str) -> None:
+    """DataFileError unless the data file ``name`` of a user's species file lies in the file's folder or below.
+
+    A species file is data from someone else (docs/guide/security.md): it names data files, never paths out
+    of its folder, so it cannot make glide read ``/etc/passwd``, ``../secret.csv`` or, through a link, a file
+    elsewhere. Absolute names are accepted only when they lie under the folder too.
+    """
+    base = Path(base_dir).resolve()
+    p = Path(name)
+    target = (p if p.is_absolute() else base / p).resolve()
+    if target != base and base not in target.parents:
+        how = "an absolute path" if p.is_absolute() else "a link" if ".." not in p.parts else "'..'"
+        raise DataFileError(where, f"data file {shown_path(name)!r} lies outside the species file's folder ({how}): "
+                                   "a species file reads data only from its own folder and below; move or copy the "
+                                   "data file there, or the species file beside it")
 
 
 def load_species_file(path) -> Species:
