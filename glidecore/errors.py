@@ -22,7 +22,14 @@ class DataDirectoryError(GlideError, FileNotFoundError):
 class DataFileError(GlideError, ValueError):
     """A data file is missing, unreadable or malformed.
 
-    The message names the file and what is wrong with it.
+    The message, ``"<path>: <problem>"``, names the file and what is wrong with it (never its content).
+
+    Parameters
+    ----------
+    path : path-like
+        The file (kept as text in ``self.path``).
+    problem : str
+        What is wrong and, where one exists, the fix (kept in ``self.problem``).
     """
 
     def __init__(self, path, problem: str):

@@ -47,9 +47,9 @@ BYTES_PER_STEP = 400.0
 SECONDS_PER_STEP = 2e-4
 @dataclass
 class GlideResult:
-    """A simulated glide.
+    """A simulated glide (made by :func:`simulate`).
 
-    Attributes
+    Parameters
     ----------
     t : ndarray
         Time (rescaled, or s when ``units == 'physical'``).
@@ -67,8 +67,14 @@ class GlideResult:
     units : str
         'rescaled' or 'physical'.
     species : str
+        The species' display name.
     scales : Scales or None
         The unit conversions used in physical mode.
+
+    Attributes
+    ----------
+    v : ndarray
+        Airspeed sqrt(vx^2 + vz^2) (rescaled, or m/s).
     """
 
     t: np.ndarray
@@ -148,16 +154,29 @@ def simulate(
     dt : float, optional
         Output on a uniform time grid with this spacing (plus the final
         point); default the integrator's own steps.
+    data_dir : path-like, optional
+        The data folder of the species' files.
     rtol, atol : float
         Integrator tolerances.
     max_steps : int
         Stop (status 'step_limit') after this many integrator steps.
     progress : bool
         Show a progress bar (on stderr, after half a second) over the time span.
+    force : bool
+        Run a job larger than the size limits (:mod:`glidecore.io.limits`) allow.
 
     Returns
     -------
     GlideResult
+        The glide up to its stop (eq 2.5-2.6 rescaled, eq 2.3-2.4 physical), with why it stopped.
+
+    Raises
+    ------
+    ParameterError
+        Physical units without sizes, a non-finite or zero-speed ``v0``, a non-positive ``t_max``,
+        tolerance, height or ``dt``, a bad ``max_steps``, a job beyond the size limits without ``force``.
+    OutOfRangeError
+        An initial angle of attack (glide angle of ``v0`` + pitch) outside the data range.
     """
     coeffs = coefficients_of(species, data_dir)
     if physical and scales is None and isinstance(species, GlideSystem):

@@ -44,12 +44,27 @@ class Ensemble(ManyGlides):
     """Result of :func:`integrate_many` (rescaled units): a :class:`~glidecore.integrate.results.ManyGlides`
     on one common time grid.
 
-    Attributes: t (output times), vx, vz (shape (n_out, n_traj); NaN after a trajectory stopped),
-    stop_time (per trajectory; inf if it ran to t_max), status (per trajectory, a :class:`Stop`:
-    'time_limit' if it reached t_max, 'alpha_range' if its angle of attack left the data range, 'captured' if
-    it reached a target),
-    target (index of the captured target, -1 otherwise), vx_end, vz_end (last state); and as every
-    ManyGlides, ``t_end`` (the stop time, or t_max), :meth:`path`, :meth:`counts`, :meth:`ended`.
+    Parameters
+    ----------
+    t : ndarray, shape (n_out,)
+        The output times (rescaled).
+    vx, vz : ndarray, shape (n_out, n_traj)
+        Rescaled velocities at the output times; NaN after a trajectory stopped.
+    stop_time : ndarray, shape (n_traj,)
+        When each trajectory stopped (rescaled time; inf if it ran to t_max).
+    status : ndarray of Stop, shape (n_traj,)
+        Why each ended: 'time_limit' if it reached t_max, 'alpha_range' if its angle of attack left the
+        data range, 'captured' if it reached a target.
+    target : ndarray of int, shape (n_traj,)
+        Index of the captured target, -1 otherwise.
+    vx_end, vz_end : ndarray, shape (n_traj,)
+        The last state (rescaled velocity), also between two output times.
+
+    Attributes
+    ----------
+    t_end : ndarray
+        As every ManyGlides: the stop time, or t_max (rescaled); and :meth:`path`, :meth:`counts`,
+        :meth:`ended`.
     """
 
     t: np.ndarray
@@ -78,12 +93,29 @@ class Paths(ManyGlides):
     """Result of :func:`integrate_paths` (rescaled units; angles in rad): a
     :class:`~glidecore.integrate.results.ManyGlides` stored as each path's own steps.
 
-    Attributes: pitch, box ((vx_min, vx_max, vz_min, vz_max) or None), rtol, atol, t, vx, vz (per path:
-    the accepted integrator steps, from the launch to the end), ax, az (the accelerations there), status
-    (per path, a :class:`~glidecore.integrate.Stop`: 'time_limit', 'velocity_box' (left the box), 'alpha_range'
-    (the angle of attack left the data range) or 'step_limit'), steps (accepted steps per path); and as every
-    ManyGlides, ``t_end``, ``vx_end``, ``vz_end`` (each path's last step: its exact end), :meth:`path`,
-    :meth:`counts`, :meth:`ended`.
+    Parameters
+    ----------
+    pitch : float
+        Pitch angle theta in radians.
+    box : (float, float, float, float) or None
+        The velocity box (vx_min, vx_max, vz_min, vz_max), rescaled; None for none.
+    rtol, atol : float
+        The integrator's tolerances.
+    t, vx, vz : list of ndarray
+        Per path: the accepted integrator steps, from the launch to the end (rescaled time and velocity).
+    ax, az : list of ndarray
+        Per path: the accelerations vx', vz' of eq 2.5-2.6 at those steps (rescaled, in g).
+    status : ndarray of Stop
+        Per path: 'time_limit', 'velocity_box' (left the box), 'alpha_range' (the angle of attack left the
+        data range) or 'step_limit'.
+    steps : ndarray of int
+        Accepted steps per path.
+
+    Attributes
+    ----------
+    t_end, vx_end, vz_end : ndarray
+        As every ManyGlides: each path's last step, its exact end (rescaled); and :meth:`path`,
+        :meth:`counts`, :meth:`ended`.
     """
 
     pitch: float
@@ -136,6 +168,7 @@ def integrate_paths(species, vx0, vz0, pitch: float, t_max: float = 30.0, box=No
     Parameters
     ----------
     species : str, Species, CoefficientModel or GlideSystem
+        What :func:`~glidecore.system_of` resolves.
     vx0, vz0 : array_like
         Launch velocities (rescaled), the same size.
     pitch : float
@@ -145,12 +178,20 @@ def integrate_paths(species, vx0, vz0, pitch: float, t_max: float = 30.0, box=No
     box : tuple of 4 floats, optional
         The velocity box; paths stop on its edge.
     rtol, atol : float
+        Relative and absolute tolerances of the step control.
     max_steps : int
         Accepted steps per path before it stops ('step_limit').
 
     Returns
     -------
     Paths
+        Each path's accepted steps and why it ended.
+
+    Raises
+    ------
+    ParameterError
+        A pitch beyond +-90 deg, launches of different sizes, not finite or of zero speed, more than
+        :data:`MAX_TRAJECTORIES`, a non-positive ``t_max``, tolerances out of range, a malformed box.
     """
     pitch = check_pitch(pitch)
     system = system_of(species)
@@ -199,6 +240,42 @@ def integrate_many(species, vx0, vz0, pitch, t_max: float = 30.0, dt: float = 0.
     as an array (n_launches, k, 2) padded with NaN; a trajectory within ``capture`` of one stops there.
     ``n_out`` output times are spread evenly over [0, t_max]. One pitch for all launches and a per-launch
     array of that same pitch give bit-identical results.
+
+    Parameters
+    ----------
+    species : str, Species, CoefficientModel or GlideSystem
+        What :func:`~glidecore.system_of` resolves.
+    vx0, vz0 : array_like
+        Launch velocities (rescaled), the same size.
+    pitch : float or array_like
+        Pitch angle theta in radians: one, or one per launch.
+    t_max : float
+        Integration time (rescaled).
+    dt : float
+        The RK4 step (rescaled time; the step used is t_max / ceil(t_max / dt)).
+    targets : array_like
+        Points (vx, vz) (rescaled) a trajectory is captured by: shape (k, 2), or (n_launches, k, 2) padded
+        with NaN.
+    capture : float
+        Capture distance (rescaled velocity).
+    n_out : int
+        Number of output times.
+    chunk : int
+        Launches integrated together (bounds the memory of the temporaries).
+    progress : bool
+        Show a progress bar on stderr.
+
+    Returns
+    -------
+    Ensemble
+        The samples at the output times, the stop times, why each ended and which target caught it.
+
+    Raises
+    ------
+    ParameterError
+        A pitch beyond +-90 deg or a pitch array of the wrong size, bad launches (as in
+        :func:`integrate_paths`), a non-positive ``dt`` or ``t_max``, a bad ``chunk``, more than
+        :data:`MAX_OUTPUT_VALUES` stored samples, targets of the wrong shape.
     """
     system = system_of(species)
     vx_all, vz_all = _launches(vx0, vz0)

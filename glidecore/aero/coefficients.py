@@ -29,7 +29,21 @@ RANGE_TOL = 1e-12
 
 
 class CoefficientModel:
-    """Base class: subclasses implement :meth:`_eval` (CL and CD derivative ``nu``)."""
+    """Base class of the lift and drag models CL(alpha), CD(alpha): subclasses implement :meth:`_eval` (CL and
+    CD derivative ``nu``).
+
+    The coefficients enter the equations of motion through the forces of eq 2.2; every method takes alpha
+    in radians and an ``outside`` mode ('raise', 'nan' or 'extend', see the module docstring) and raises
+    :class:`~glidecore.errors.OutOfRangeError` for an angle outside the range when ``outside='raise'``,
+    :class:`~glidecore.errors.ParameterError` for an unknown mode.
+
+    Attributes
+    ----------
+    alpha_min, alpha_max : float
+        The valid angle-of-attack range in radians (infinite for a model valid everywhere).
+    name : str
+        The model's name, used in error messages.
+    """
 
     #: valid angle-of-attack range (radians)
     alpha_min: float = -np.inf
@@ -113,7 +127,14 @@ class ConstantCoefficients(CoefficientModel):
     Parameters
     ----------
     cl, cd : float
-        The lift and drag coefficients; CD must be positive.
+        The lift and drag coefficients (dimensionless); both finite, CD positive.
+    name : str
+        The model's name, used in error messages.
+
+    Raises
+    ------
+    ParameterError
+        A coefficient that is not finite, or CD <= 0.
     """
 
     def __init__(self, cl: float, cd: float, name: str = "constant coefficients"):
@@ -151,12 +172,17 @@ class SplineFit:
 class SplineCoefficients(CoefficientModel):
     """Smoothing-spline CL(alpha), CD(alpha) fitted to measured data.
 
-    Attributes
+    Made by the species' recipe (:class:`~glidecore.Recipe`, :func:`~glidecore.coefficients_of`); the
+    derivatives the stability formulas need (eq 2.11-2.12) are the splines' own, per radian.
+
+    Parameters
     ----------
     lift, drag : SplineFit
         The two fits, with their data (alpha in radians).
     alpha_min, alpha_max : float
         Valid range in radians.
+    name : str
+        The model's name, used in error messages.
     """
 
     lift: SplineFit

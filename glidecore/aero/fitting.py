@@ -44,7 +44,7 @@ ALPHA_NAMES = ("alpha_deg", "aoa", "alpha")
 class Recipe:
     """How to turn data files into CL(alpha), CD(alpha).
 
-    Attributes
+    Parameters
     ----------
     kind : {'xy', 'table', 'mat', 'polar'}
         'xy': two header-less CSVs ``files = (lift, drag)`` of alpha_deg, value.
@@ -75,6 +75,12 @@ class Recipe:
         (whose angles are the wing's).
     reynolds : float or None
         For a 'polar' file holding several Reynolds numbers (a solver CSV): the one to read.
+
+    Raises
+    ------
+    ParameterError
+        An unknown kind, a degree outside 1-5, a negative or unknown smoothing, a range or cut that is not
+        two finite angles lo < hi, a resampling grid that is not increasing, an impossible wing.
     """
 
     kind: str

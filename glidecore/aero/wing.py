@@ -44,6 +44,11 @@ class FiniteWing:
         AR = b^2 / S, positive (animal gliders: 1-10).
     oswald : float
         e in (0, 1]: 1 for an elliptic loading, about 0.7-0.95 for real wings.
+
+    Raises
+    ------
+    ParameterError
+        An aspect ratio that is not a finite positive number, or e outside (0, 1].
     """
 
     aspect_ratio: float

@@ -23,7 +23,27 @@ import numpy as np
 
 class Stop(enum.StrEnum):
     """Why an integration ended. Each member is its own string (``Stop.GROUND == "ground"``), so results
-    compare and print as plain words and go into JSON unchanged."""
+    compare and print as plain words and go into JSON unchanged.
+
+    Attributes
+    ----------
+    TIME_LIMIT : str
+        ``'time_limit'``: the time limit t_max (rescaled, or s) was reached.
+    DATA_RANGE : str
+        ``'alpha_range'``: the angle of attack left the data range of the coefficients.
+    GROUND : str
+        ``'ground'``: z reached 0 (a glide launched from a height).
+    BOX : str
+        ``'velocity_box'``: the velocity left the box (of a velocity polar diagram).
+    CAPTURED : str
+        ``'captured'``: the glide came within the capture distance of a target (a stable equilibrium).
+    STEP_LIMIT : str
+        ``'step_limit'``: the integrator took its largest number of steps (or its step fell below the
+        rounding of t).
+    DIVERGED : str
+        ``'diverged'``: a guard against a meaningless trajectory fired (a Newton iterate of the orbit
+        solver straying far).
+    """
 
     #: the time limit (t_max) was reached
     TIME_LIMIT = "time_limit"

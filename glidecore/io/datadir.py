@@ -34,6 +34,18 @@ def resolve_data_dir(data_dir: str | os.PathLike | None = None) -> Path:
     data_dir : path-like, optional
         Explicit folder. When given it must exist: an explicit choice never
         falls back silently to another folder.
+
+    Returns
+    -------
+    pathlib.Path
+        In this order: ``data_dir`` when given, else the folder of the ``GLIDE_DATA`` environment variable
+        when set, else the data installed with the package.
+
+    Raises
+    ------
+    DataDirectoryError
+        When ``data_dir`` or ``GLIDE_DATA`` names a folder that does not exist, or when neither is given
+        and the installed data are missing.
     """
     if data_dir is not None:
         p = Path(data_dir).expanduser()

@@ -97,9 +97,12 @@ class PolarGap:
 class SolverPolar:
     """One solver polar: its points (angles in degrees, sorted) and the conditions of its header.
 
-    Attributes
+    Made by :func:`read_polar` and :func:`read_polar_family`, not by hand.
+
+    Parameters
     ----------
     path : Path
+        The file read.
     tool : str
         'XFOIL', 'XFLR5', 'XFOIL format' (the layout without the program line) or 'CSV'.
     version : str or None
@@ -119,6 +122,8 @@ class SolverPolar:
         The non-converged stretches inside the polar.
     duplicates_dropped : int
         Rows repeated with the same numbers (a sweep run twice through one angle), dropped.
+    extra : dict
+        Further header facts the reader kept (merged into :meth:`metadata`).
     """
 
     path: Path
@@ -208,6 +213,16 @@ def read_polar(path) -> SolverPolar:
     """Read one solver polar (XFOIL, XFLR5 or a solver CSV; see the module docstring).
 
     A CSV holding several Reynolds numbers is a family: read it with :func:`read_polar_family`.
+
+    Parameters
+    ----------
+    path : path-like
+        The polar file (a regular file; its content is never echoed in an error).
+
+    Returns
+    -------
+    SolverPolar
+        The converged points (angles in degrees, strictly increasing) and the header's conditions.
 
     Raises
     ------
@@ -455,10 +470,15 @@ def read_polar_family(source) -> tuple[SolverPolar, ...]:
         A folder (its files that are solver polars are read; other files, such as an airfoil's coordinates,
         are skipped), a list of polar files, or one CSV with a ``Re`` column taking several values.
 
+    Returns
+    -------
+    tuple of SolverPolar
+        The members in increasing Reynolds number (all type-1 polars, one per Re).
+
     Raises
     ------
     DataFileError
-        A member without a Reynolds number, two members at the same Re, members of different airfoils or
+        A member without a Reynolds number, a type-2 or type-3 polar, two members at the same Re, members of different airfoils or
         at different Ncrit, no polar at all, more than :data:`MAX_FAMILY_FILES` files.
     """
     if isinstance(source, (str, os.PathLike)):

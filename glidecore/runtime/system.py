@@ -69,24 +69,77 @@ def _floats(a, b) -> bool:
 
 
 def glide_angle(vx, vz):
-    """Glide angle gamma = -atan2(vz, vx) in radians (positive when descending)."""
+    """Glide angle gamma = -atan2(vz, vx) in radians (positive when descending; paper section 2.1).
+
+    Parameters
+    ----------
+    vx, vz : float or array_like
+        Velocity components (rescaled, or m/s: the angle does not depend on the units); z up, so a
+        descending glider has vz < 0.
+
+    Returns
+    -------
+    float or ndarray
+        gamma in radians, in (-pi, pi]; a float for two floats.
+    """
     if _floats(vx, vz):
         return -math.atan2(vz, vx) + 0.0
     return -np.arctan2(vz, vx) + 0.0  # + 0.0 turns -0.0 into 0.0
 
 
 def angle_of_attack(vx, vz, pitch):
-    """Angle of attack alpha = gamma + theta in radians (pitch in radians), eq 2.2."""
+    """Angle of attack alpha = gamma + theta in radians (pitch in radians), defined with eq 2.2.
+
+    Parameters
+    ----------
+    vx, vz : float or array_like
+        Velocity components (rescaled, or m/s: the angle does not depend on the units); z up, so a
+        descending glider has vz < 0.
+    pitch : float or array_like
+        Pitch angle theta in radians.
+
+    Returns
+    -------
+    float or ndarray
+        alpha in radians.
+    """
     return glide_angle(vx, vz) + pitch
 
 
 def to_polar(vx, vz):
-    """(vx, vz) -> (gamma [rad], v)."""
+    """(vx, vz) -> (gamma [rad], v): the polar coordinates of eq 2.7-2.8.
+
+    Parameters
+    ----------
+    vx, vz : float or array_like
+        Velocity components (rescaled, or m/s: the angle does not depend on the units); z up, so a
+        descending glider has vz < 0.
+
+    Returns
+    -------
+    gamma : float or ndarray
+        Glide angle in radians (:func:`glide_angle`).
+    v : float or ndarray
+        Speed sqrt(vx^2 + vz^2), in the units of the velocity.
+    """
     return glide_angle(vx, vz), np.hypot(vx, vz)
 
 
 def to_cartesian(gamma, v):
-    """(gamma [rad], v) -> (vx, vz) = (v cos gamma, -v sin gamma)."""
+    """(gamma [rad], v) -> (vx, vz) = (v cos gamma, -v sin gamma) (paper section 2.3).
+
+    Parameters
+    ----------
+    gamma : float or array_like
+        Glide angle in radians (positive when descending).
+    v : float or array_like
+        Speed (rescaled, or m/s).
+
+    Returns
+    -------
+    vx, vz : float or ndarray
+        Velocity components in the units of ``v``.
+    """
     return v * np.cos(gamma), -v * np.sin(gamma)
 
 
@@ -123,6 +176,11 @@ def cartesian_rhs(vx, vz, pitch, coeffs, outside: str = "raise"):
     -------
     ax, az : ndarray
         vx' and vz' in rescaled units (g).
+
+    Raises
+    ------
+    OutOfRangeError
+        With ``outside='raise'``, for an angle of attack outside the model's range.
     """
     if _floats(vx, vz):
         v = math.hypot(vx, vz)
@@ -154,7 +212,31 @@ def physical_rhs(vx, vz, pitch, coeffs, k: float, g: float, outside: str = "rais
 
 
 def polar_rhs(gamma, v, pitch, coeffs, outside: str = "raise"):
-    """Rescaled (gamma', v') of eq 2.7-2.8; gamma and pitch in radians, v rescaled."""
+    """Rescaled (gamma', v') of eq 2.7-2.8; gamma and pitch in radians, v rescaled.
+
+    Parameters
+    ----------
+    gamma : array_like
+        Glide angle in radians.
+    v : array_like
+        Rescaled speed.
+    pitch : float or array_like
+        Pitch angle theta in radians.
+    coeffs : CoefficientModel
+        CL(alpha), CD(alpha), evaluated at alpha = gamma + pitch.
+    outside : str
+        What to do where alpha leaves the valid range (see :mod:`glidecore.aero.coefficients`).
+
+    Returns
+    -------
+    dgamma, dv : ndarray
+        gamma' (rad per rescaled time) and v' (rescaled acceleration).
+
+    Raises
+    ------
+    OutOfRangeError
+        With ``outside='raise'``, for an angle of attack outside the model's range.
+    """
     gamma = np.asarray(gamma, dtype=float)
     v = np.asarray(v, dtype=float)
     cl, cd = coeffs.clcd(gamma + pitch, outside=outside)
@@ -162,7 +244,31 @@ def polar_rhs(gamma, v, pitch, coeffs, outside: str = "raise"):
 
 
 def acceleration_magnitude(vx, vz, pitch, coeffs, outside: str = "raise"):
-    """|a| = sqrt(vx'^2 + vz'^2) in units of g (rescaled acceleration equals non-dimensional)."""
+    """|a| = sqrt(vx'^2 + vz'^2) in units of g (rescaled acceleration equals non-dimensional, SI eq 2.3).
+
+    The paper's low-acceleration regions are where it is at most 0.1 (section 3.1).
+
+    Parameters
+    ----------
+    vx, vz : array_like
+        Rescaled velocity components.
+    pitch : float or array_like
+        Pitch angle theta in radians.
+    coeffs : CoefficientModel
+        CL(alpha), CD(alpha).
+    outside : str
+        What to do where alpha leaves the valid range (see :mod:`glidecore.aero.coefficients`).
+
+    Returns
+    -------
+    ndarray
+        The magnitude of the accelerations of eq 2.5-2.6, in g.
+
+    Raises
+    ------
+    OutOfRangeError
+        With ``outside='raise'``, for an angle of attack outside the model's range.
+    """
     ax, az = cartesian_rhs(vx, vz, pitch, coeffs, outside)
     return np.hypot(ax, az)
 
@@ -241,6 +347,19 @@ class GlideSystem:
     pitch : float or callable
         The pitch input theta (rad): a constant, or a function of time (in the system's units). Change
         it between steps with :meth:`set_pitch`.
+
+    Attributes
+    ----------
+    alpha_range : (float, float)
+        The model's valid angle-of-attack range in radians.
+    k, g : float
+        rho S / (2 m) = epsilon / c in 1/m and g in m/s^2 (physical units); both 1 in rescaled units.
+
+    Raises
+    ------
+    ParameterError
+        Unknown units, physical units without scales, a mass that is not finite and positive, or a
+        constant pitch beyond +-90 deg.
 
     Notes
     -----

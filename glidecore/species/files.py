@@ -298,6 +298,23 @@ def load_species_file(path) -> Species:
 
     The coefficients are fitted at once, so that a bad file fails here, with the file named. A folder of
     polars (a Reynolds family) is refused with the Reynolds numbers it holds and how to choose one.
+
+    Parameters
+    ----------
+    path : path-like
+        The species file (a regular file; no code in it runs, and its content is never echoed in an error).
+
+    Returns
+    -------
+    Species
+        The species, with its coefficient model already fitted and ``file`` set to the resolved path.
+
+    Raises
+    ------
+    DataFileError
+        A folder of polars, a file that cannot be opened, a suffix that is none of the three kinds, a TOML
+        without ``[data]`` or with keys glide does not know, data files that do not fit (one line naming
+        the file and what is wrong).
     """
     from ..io.polars import polar_files, read_polar_family, sniff_polar
 

@@ -51,7 +51,13 @@ SELECTED_TRIALS = tuple(sp.trial for sp in REGISTRY.values() if sp.trial is not 
 
 
 def species_ids() -> list[str]:
-    """The registered species ids, in the order of ``builtin.toml``."""
+    """The registered species ids, in the order of ``builtin.toml``.
+
+    Returns
+    -------
+    list of str
+        The built-in species and one ``squirrel_trial_NN`` per selected filmed trial.
+    """
     return list(REGISTRY)
 
 
@@ -62,10 +68,23 @@ def _looks_like_path(name: str) -> bool:
 def get_species(name) -> Species:
     """Look up a species by id, or load it from a ``.csv`` / ``.toml`` path or a solver's polar (XFOIL, XFLR5).
 
+    Parameters
+    ----------
+    name : str, path-like or Species
+        A registered id (:func:`species_ids`), a path to a species file (:func:`load_species_file`), or a
+        Species, returned as it is.
+
+    Returns
+    -------
+    Species
+        The registered species, or the one the file describes.
+
     Raises
     ------
     UnknownSpeciesError
-        Naming the valid ids and the closest match.
+        Naming the valid ids and the closest match (also for a ``name`` that is neither text nor a path).
+    DataFileError
+        From :func:`load_species_file`, for a path whose file is unreadable or malformed.
     """
     if isinstance(name, Species):
         return name
@@ -86,7 +105,27 @@ def get_species(name) -> Species:
 
 def coefficients_of(species, data_dir=None) -> CoefficientModel:
     """The coefficient model of ``species``: an id, a species file path, a :class:`Species`, a model or a
-    :class:`~glidecore.runtime.system.GlideSystem` (its model)."""
+    :class:`~glidecore.runtime.system.GlideSystem` (its model).
+
+    Parameters
+    ----------
+    species : str, path-like, Species, CoefficientModel or GlideSystem
+        What to resolve; anything with ``clcd`` or ``derivatives`` counts as a model and is returned as it is.
+    data_dir : path-like, optional
+        The data folder of the species' files (:func:`~glidecore.resolve_data_dir`).
+
+    Returns
+    -------
+    CoefficientModel
+        CL(alpha), CD(alpha) with alpha in radians (built once per species and kept).
+
+    Raises
+    ------
+    UnknownSpeciesError
+        An unknown id (see :func:`get_species`).
+    DataDirectoryError, DataFileError
+        A missing data folder, or a data file that is missing or malformed.
+    """
     if isinstance(species, GlideSystem):
         return species.coefficients
     if isinstance(species, CoefficientModel) or _duck_model(species):
@@ -112,6 +151,23 @@ def system_of(species, data_dir=None) -> GlideSystem:
     points, the orbit branches) are shared by every analysis of that model and go with the model when
     it is garbage. A rescaled system is returned as it is; a physical one gives its model's rescaled
     system (the analyses are in rescaled units).
+
+    Parameters
+    ----------
+    species : str, path-like, Species, CoefficientModel or GlideSystem
+        What to resolve (see :func:`coefficients_of`).
+    data_dir : path-like, optional
+        The data folder of the species' files.
+
+    Returns
+    -------
+    GlideSystem
+        The rescaled system (``units == 'rescaled'``) of the species' coefficient model.
+
+    Raises
+    ------
+    UnknownSpeciesError, DataDirectoryError, DataFileError
+        As :func:`coefficients_of`.
     """
     if isinstance(species, GlideSystem) and species.units == "rescaled":
         return species

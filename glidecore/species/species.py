@@ -38,7 +38,21 @@ DATA_KINDS = ("airfoil", "whole animal", "kinematics", "constant", "user data")
 class PhysicalDefaults:
     """Physical size of a glider. SI units: kg, m, m^2, N/m^2; epsilon dimensionless.
 
-    ``source`` says where the numbers come from (a row of scaling/epsilon.csv, a species file, a recipe).
+    Parameters
+    ----------
+    epsilon : float
+        The glide scaling parameter epsilon = rho c S / (2 m) = rho g c / (2 W_S) (paper section 2.2; SI
+        eq 2.4), dimensionless.
+    chord : float
+        The chord c in m.
+    mass : float or None
+        Mass in kg (None: not known).
+    area : float or None
+        Projected surface area S in m^2 (None: not known).
+    wing_loading : float or None
+        W_S = m g / S in N/m^2 (None: not known).
+    source : str
+        Where the numbers come from (a row of scaling/epsilon.csv, a species file, a recipe).
     """
 
     epsilon: float
@@ -88,9 +102,12 @@ class TableRow:
 class Species:
     """One glider: its data, fitting recipe and physical defaults.
 
-    Attributes
+    Exactly one of ``recipe``, ``constant`` and ``kinematics`` is the source of its coefficients.
+
+    Parameters
     ----------
     id, name, latin, citation : str
+        The species id (as in ``glide --species``), its common and Latin names, and the source of its curves.
     kind : str
         What the curves were measured on, one of :data:`DATA_KINDS`.
     recipe : Recipe or None
@@ -108,6 +125,7 @@ class Species:
     base_dir : Path or None
         Where the relative files of a user species live (None: the data folder).
     note : str
+        Free text shown in reports.
     file : Path or None
         The species file a user species was read from (None for a built-in).
     digitisation : tuple or None
@@ -124,6 +142,11 @@ class Species:
     point_sd : tuple or None
         For measured points: (sd of CL, sd of CD), each a number for the whole curve, or ``'columns'``: the
         table's columns ``cl_sd`` and ``cd_sd``, one per point.
+
+    Raises
+    ------
+    ParameterError
+        Not exactly one source, an unknown ``kind`` or ``points``, or measured points without ``point_sd``.
     """
 
     id: str
