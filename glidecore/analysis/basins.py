@@ -34,10 +34,19 @@ DEFAULT_VZ = (-0.3, 0.1, 9)
 class Basins:
     """Result of :func:`basins`: launch grid, outcome per launch, and fractions.
 
-    Attributes: pitch (rad), vx0, vz0 (launch velocities, rescaled, 1-d), outcome (per launch: index
-    into ``attractors``, -1 fell (left the data range), -2 undecided at t_max, -3 outside the data range at
-    launch), attractors (the stable
-    equilibria), t_max.
+    Parameters
+    ----------
+    pitch : float
+        Pitch angle theta (rad).
+    vx0, vz0 : ndarray
+        The launch velocities (rescaled, 1-d).
+    outcome : ndarray of int
+        Per launch: the index into ``attractors`` of the equilibrium it reached, -1 fell (left the data
+        range), -2 undecided at t_max, -3 outside the data range at launch.
+    attractors : list of Equilibrium
+        The stable equilibria at this pitch.
+    t_max : float
+        Integration time (rescaled).
     """
 
     pitch: float
@@ -108,7 +117,36 @@ def basins(species, pitch: float, vx0=None, vz0=None, t_max: float = 60.0, dt: f
     ``species`` is a glide system, or a species id, Species or coefficient model; the launches default to the typical
     take-off region (:data:`DEFAULT_VX`, :data:`DEFAULT_VZ`). Memory stays bounded for any grid (the
     launches are integrated in chunks); more than
-    :data:`glidecore.trajectories.MAX_TRAJECTORIES` launches are refused.
+    :data:`glidecore.trajectories.MAX_TRAJECTORIES` launches are refused. Each launch is integrated by
+    fixed-step RK4 on eq 2.5-2.6 (:func:`~glidecore.integrate_many`) until it comes within ``capture`` of a
+    stable equilibrium or leaves the data range.
+
+    Parameters
+    ----------
+    species : str, Species, CoefficientModel or GlideSystem
+        What :func:`~glidecore.system_of` resolves.
+    pitch : float
+        Pitch angle theta in radians.
+    vx0, vz0 : array_like, optional
+        Launch velocities (rescaled); default the grid of :func:`launch_grid`.
+    t_max : float
+        Integration time (rescaled).
+    dt : float
+        RK4 step (rescaled time).
+    capture : float
+        Distance (rescaled velocity) from a stable equilibrium at which a launch counts as reaching it.
+    progress : bool
+        Show a progress bar on stderr.
+
+    Returns
+    -------
+    Basins
+        The outcome of every launch and the attractors.
+
+    Raises
+    ------
+    ParameterError
+        A pitch that is not finite or beyond +-90 deg, bad launches, too many launches.
     """
     pitch = float(finite("pitch", pitch))
     return basins_at_pitches(species, [pitch], vx0, vz0, t_max, dt, capture, progress)[0]

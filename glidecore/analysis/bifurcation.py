@@ -50,7 +50,22 @@ class Edge:
 
 @dataclass
 class BifurcationDiagram:
-    """Result of :func:`critical_points`: folds, Hopf points, edges and the sampled branch."""
+    """Result of :func:`critical_points`: folds, Hopf points, edges and the sampled branch.
+
+    The pitch bifurcation diagram (paper section 3.2, figure 6): the equilibrium branch over pitch, with
+    its folds (Delta = 0, eq 2.12) and Hopf points (tau = 0 with Delta > 0, eq 2.11).
+
+    Parameters
+    ----------
+    folds : list of Fold
+        Saddle-node points ('max pitch' or 'min pitch'), angles in rad, speed rescaled.
+    hopf : list of HopfPoint
+        Hopf points with their first Lyapunov coefficient and criticality.
+    edges : list of Edge
+        The ends of the branch: where it leaves the data range or CL reaches 0 (angles in rad).
+    branch : EquilibriumBranch
+        The sampled branch, for drawing.
+    """
 
     folds: list[Fold]
     hopf: list[HopfPoint]
@@ -97,9 +112,28 @@ def _roots(fun, a, f):
 def critical_points(species, n_grid: int = 8001, n_branch: int = 2001) -> BifurcationDiagram:
     """Folds, Hopf points and edges of the equilibrium branch, each located to ~1e-13 rad in alpha.
 
-    ``species`` is a glide system, or a species id, Species or coefficient model; ``n_branch`` branch
-    samples are kept for drawing (:func:`glidecore.analysis.equilibria.branch`). Computed once per system
+    Folds are the roots of Delta (eq 2.12), Hopf points the roots of tau (eq 2.11) where Delta > 0, both
+    bracketed on a grid of alpha and refined by brentq. Computed once per system
     (:meth:`~glidecore.runtime.system.GlideSystem.memo`): every analysis of the same model shares it.
+
+    Parameters
+    ----------
+    species : str, Species, CoefficientModel or GlideSystem
+        What :func:`~glidecore.system_of` resolves.
+    n_grid : int
+        Bracketing angles per CL > 0 interval.
+    n_branch : int
+        Branch samples kept for drawing (:func:`glidecore.analysis.equilibria.branch`).
+
+    Returns
+    -------
+    BifurcationDiagram
+        The folds, Hopf points and edges in increasing alpha per interval, and the branch.
+
+    Raises
+    ------
+    ParameterError
+        ``n_branch < 2`` (from :func:`~glidecore.branch`).
     """
     system = system_of(species)
     return system.memo(("critical_points", int(n_grid), int(n_branch)),

@@ -156,9 +156,31 @@ def _branch_intervals(coeffs, n_grid: int) -> list[tuple[float, float, str, str]
 
 @dataclass
 class EquilibriumBranch:
-    """Samples of the equilibrium branch (angles in radians, velocities rescaled).
+    """Samples of the equilibrium branch (angles in radians, velocities rescaled), made by :func:`branch`.
 
-    ``segment`` numbers the CL > 0 intervals; do not draw lines across segments.
+    Every equilibrium of every pitch lies on this one curve of alpha: CL/CD = cot(gamma*) (eq 2.9), so
+    gamma* = atan2(CD, CL), theta = alpha - gamma* and v* = (CL^2 + CD^2)^(-1/4).
+
+    Parameters
+    ----------
+    alpha : ndarray
+        The angles of attack alpha* sampled (rad).
+    gamma : ndarray
+        Equilibrium glide angle gamma* (rad).
+    theta : ndarray
+        The pitch at which that alpha* is an equilibrium (rad).
+    v, vx, vz : ndarray
+        Equilibrium speed and velocity components (rescaled).
+    tau, delta : ndarray
+        tau (eq 2.11) and Delta (eq 2.12), dimensionless.
+    eigenvalues : ndarray of complex, shape (n, 2)
+        The eigenvalues of eq 2.10 (1 / rescaled time).
+    type : ndarray of str
+        'stable node', 'stable focus', 'unstable node', 'unstable focus', 'saddle' (or a degenerate case).
+    sensitivity : ndarray
+        d gamma*/d theta, the pitch sensitivity (dimensionless).
+    segment : ndarray of int
+        Numbers the CL > 0 intervals; do not draw lines across segments.
     """
 
     alpha: np.ndarray
@@ -182,9 +204,27 @@ class EquilibriumBranch:
 
 
 def branch(species, n: int = 2001) -> EquilibriumBranch:
-    """The equilibrium branch sampled at ``n`` angles of attack spread over its CL > 0 intervals.
+    """The equilibrium branch sampled at ``n`` angles of attack spread over its CL > 0 intervals (eq 2.9-2.12).
 
-    ``species``: a glide system, or a species id, Species or coefficient model. Computed once per system.
+    Computed once per system (:meth:`~glidecore.GlideSystem.memo`).
+
+    Parameters
+    ----------
+    species : str, Species, CoefficientModel or GlideSystem
+        What :func:`~glidecore.system_of` resolves.
+    n : int
+        The number of samples (at least 2), shared among the intervals by their length (each gets at
+        least 2).
+
+    Returns
+    -------
+    EquilibriumBranch
+        The samples, in increasing alpha within each segment.
+
+    Raises
+    ------
+    ParameterError
+        ``n < 2``.
     """
     system = system_of(species)
     if n < 2:
@@ -209,9 +249,28 @@ def _branch(system: GlideSystem, n: int) -> EquilibriumBranch:
 
 @dataclass
 class Equilibrium:
-    """One equilibrium glide (angles in radians, velocities rescaled).
+    """One equilibrium glide (angles in radians, velocities rescaled), made by :func:`equilibria`.
 
-    ``residual`` is max |(vx', vz')| of eq 2.5-2.6 evaluated at the state.
+    Parameters
+    ----------
+    pitch : float
+        Pitch angle theta (rad).
+    alpha : float
+        Angle of attack alpha* = gamma* + theta (rad).
+    gamma : float
+        Glide angle gamma* (rad), with CL(alpha*)/CD(alpha*) = cot(gamma*) (eq 2.9).
+    v, vx, vz : float
+        Speed v* = (CL^2 + CD^2)^(-1/4) and its components v* cos gamma*, -v* sin gamma* (rescaled).
+    tau, delta : float
+        tau (eq 2.11) and Delta (eq 2.12), dimensionless.
+    eigenvalues : ndarray of complex, shape (2,)
+        The eigenvalues of eq 2.10 (1 / rescaled time), + root first.
+    type : str
+        'stable node', 'stable focus', 'unstable node', 'unstable focus' or 'saddle' (or a degenerate case).
+    sensitivity : float
+        d gamma*/d theta, the pitch sensitivity (dimensionless; infinite at a fold).
+    residual : float
+        max |(vx', vz')| of eq 2.5-2.6 evaluated at the state (rescaled, in g).
     """
 
     pitch: float
@@ -276,6 +335,25 @@ def equilibria(species, pitch: float, n_grid: int = 4001) -> list[Equilibrium]:
     together than the grid spacing (about 0.02 deg for a 80 deg range) at a
     near-tangency can be missed, so folds are located separately
     (:func:`glidecore.analysis.bifurcation.critical_points`).
+
+    Parameters
+    ----------
+    species : str, Species, CoefficientModel or GlideSystem
+        What :func:`~glidecore.system_of` resolves.
+    pitch : float
+        Pitch angle theta in radians.
+    n_grid : int
+        Bracketing angles per CL > 0 interval.
+
+    Returns
+    -------
+    list of Equilibrium
+        Ordered by glide angle; empty when there is none at this pitch.
+
+    Raises
+    ------
+    ParameterError
+        A pitch that is not a finite number.
     """
     system = system_of(species)
     pitch = float(finite("pitch", pitch))
@@ -299,8 +377,20 @@ class EquilibriumTable:
     """Every equilibrium at each of many pitches (:func:`equilibria_at_pitches`); flat arrays, one entry per
     equilibrium, sorted by pitch and then glide angle. Angles in rad, velocities rescaled.
 
-    Attributes: pitch, alpha, gamma, v, vx, vz, tau, delta, type, index (position of the pitch in the
-    request), count (equilibria per requested pitch).
+    Parameters
+    ----------
+    pitch, alpha, gamma : ndarray
+        Pitch theta, angle of attack alpha* and glide angle gamma* of each equilibrium (rad).
+    v, vx, vz : ndarray
+        Equilibrium speed and velocity components (rescaled).
+    tau, delta : ndarray
+        tau (eq 2.11) and Delta (eq 2.12), dimensionless.
+    type : ndarray of str
+        The type from tau and Delta (as :attr:`Equilibrium.type`).
+    index : ndarray of int
+        Position of the equilibrium's pitch in the request.
+    count : ndarray of int
+        Equilibria per requested pitch (length of the request).
     """
 
     pitch: np.ndarray
@@ -329,6 +419,25 @@ def equilibria_at_pitches(species, pitches, n_grid: int = 4001) -> EquilibriumTa
     found by a binary search in the sorted pitches, and every (interval, pitch) root is refined together by
     the Illinois method to 1e-14 rad in alpha. The result equals :func:`equilibria` at each pitch (the same
     brackets), at a cost of a few evaluations of the coefficients for all roots together.
+
+    Parameters
+    ----------
+    species : str, Species, CoefficientModel or GlideSystem
+        What :func:`~glidecore.system_of` resolves.
+    pitches : array_like
+        Pitch angles theta in radians, in any order.
+    n_grid : int
+        Bracketing angles per CL > 0 interval.
+
+    Returns
+    -------
+    EquilibriumTable
+        One entry per equilibrium, with ``index`` pointing back into ``pitches``.
+
+    Raises
+    ------
+    ParameterError
+        A pitch that is not finite.
     """
     system = system_of(species)
     P = np.asarray(pitches, float).ravel()

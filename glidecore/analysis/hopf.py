@@ -192,13 +192,39 @@ def lyapunov_kuznetsov(system, alpha: float, h: float = 2e-3) -> float:
 
 @dataclass
 class HopfPoint:
-    """A Hopf point of the branch (angles in rad, rescaled units).
+    """A Hopf point of the branch (angles in rad, rescaled units): tau = 0 (eq 2.11, SI eq 6.28) with Delta > 0.
 
-    Attributes: alpha, pitch, gamma, v, omega (rad per rescaled time), lyapunov (a of eq 6.39, verified),
-    lyapunov_independent (Kuznetsov), lyapunov_printed (eq 6.40 as printed), d (d Re lambda / d theta),
-    direction ('stable to unstable' or 'unstable to stable' as pitch increases), criticality
-    ('subcritical': unstable cycle, a > 0; 'supercritical': stable cycle, a < 0), cycle_side
-    (+1 if the cycle exists for pitch > pitch_H, else -1).
+    Parameters
+    ----------
+    alpha, pitch, gamma : float
+        Angle of attack, pitch theta_H and glide angle of the Hopf point (rad).
+    v : float
+        Equilibrium speed v* (rescaled).
+    omega : float
+        Frequency at the Hopf point (rad per rescaled time), SI eq 6.33.
+    lyapunov : float
+        The first Lyapunov coefficient a of SI eq 6.39, with re-derived partial derivatives (verified
+        against ``lyapunov_independent``; see the paper notes).
+    lyapunov_independent : float
+        The same coefficient by Kuznetsov's formula, an independent computation.
+    lyapunov_printed : float
+        a with the partial derivatives of SI eq 6.40 as printed (kept to show the slip).
+    d : float
+        d Re(lambda) / d theta (per rad): SI eq 6.30, divided by d theta/d alpha (SI eq 6.30 is the derivative
+        with respect to alpha).
+    direction : str
+        'stable to unstable' or 'unstable to stable' as pitch increases.
+    criticality : str
+        'subcritical' (unstable cycle, a > 0) or 'supercritical' (stable cycle, a < 0).
+    cycle_side : int
+        +1 if the cycle exists for pitch > theta_H, -1 if below (0 if a or d is 0).
+    cl : float
+        CL at the Hopf point (the amplitude of SI eq 6.43 scales with it).
+
+    Attributes
+    ----------
+    period : float
+        Predicted period 2 pi / omega of the cycle near the Hopf point (rescaled time).
     """
 
     alpha: float

@@ -73,7 +73,36 @@ def _knots(coeffs) -> np.ndarray:
 
 @dataclass
 class LinearizationCheck:
-    """python-control poles and gains against the formulas at each verified equilibrium (angles in rad)."""
+    """python-control poles and gains against the formulas at each verified equilibrium (angles in rad).
+
+    Made by :func:`verify_linearization`; one entry per equilibrium checked.
+
+    Parameters
+    ----------
+    alpha, pitch : ndarray
+        Angle of attack and pitch of each equilibrium (rad).
+    poles : ndarray of complex, shape (n, 2)
+        Eigenvalues of python-control's A matrix of the Cartesian system (eq 2.5-2.6), 1 / rescaled time.
+    eigenvalues : ndarray of complex, shape (n, 2)
+        The formula's eigenvalues, eq 2.10.
+    pole_rel_error : ndarray
+        max |pole - eigenvalue| of the closer pairing over max |eigenvalue|.
+    gain : ndarray
+        Static gain D - C A^-1 B of the transfer function pitch -> glide angle (rad per rad).
+    sensitivity : ndarray
+        d gamma*/d theta read off the branch (dimensionless).
+    gain_rel_error : ndarray
+        |gain - sensitivity| / max(|sensitivity|, 1).
+    types : ndarray of str
+        The equilibrium types.
+
+    Attributes
+    ----------
+    n_equilibria : int
+        The number of equilibria checked.
+    max_pole_rel_error, max_gain_rel_error : float
+        The largest errors.
+    """
 
     alpha: np.ndarray
     pitch: np.ndarray
@@ -127,8 +156,25 @@ def verify_linearization(species, n: int = 600, h: float = H_DEFAULT,
     Gain relative error is |G - S| / max(|S|, 1): relative for sensitivities of
     order one and larger, absolute where the sensitivity is near zero.
     Equilibria within 1e-6 (relative) of a fold (Delta = 0), where the gain
-    is infinite and A singular, are skipped. ``species``: a glide system, or an id, a Species or a
-    coefficient model.
+    is infinite and A singular, are skipped. Samples within 8 h of a knot of the coefficient splines are
+    moved off it, so that the finite-difference stencil stays inside one spline piece.
+
+    Parameters
+    ----------
+    species : str, Species, CoefficientModel or GlideSystem
+        What :func:`~glidecore.system_of` resolves.
+    n : int
+        About how many equilibria, spread along the CL > 0 intervals by their length.
+    h : float
+        Finite-difference step of the linearisation (rescaled velocity; scaled by min(1, v*)), combined at
+        h and h/2 to O(h^4).
+    progress : bool
+        Show a progress bar on stderr.
+
+    Returns
+    -------
+    LinearizationCheck
+        Poles against eq 2.10 and static gains against the pitch sensitivity, per equilibrium.
     """
     system = system_of(species)
     sys = glide_iosys(system)

@@ -202,7 +202,22 @@ def integrate_manifold(system, eq: Equilibrium, which: str = "unstable", sign: i
 
 @dataclass
 class SaddleManifolds:
-    """Both branches of the unstable and stable manifolds of one saddle, with the approximation."""
+    """Both branches of the unstable and stable manifolds of one saddle, with the approximation.
+
+    Made by :func:`saddle_manifolds` (SI section 5; the unstable branches approximate the terminal velocity
+    manifold, SI section 6.4).
+
+    Parameters
+    ----------
+    saddle : Equilibrium
+        The saddle (angles in rad, velocities rescaled).
+    approximation : ManifoldApproximation
+        The Taylor approximation y = a x^2 + b x^3 of the unstable manifold (SI eq 6.67).
+    unstable : list of ManifoldBranch
+        The two unstable branches (sign +1 and -1), integrated forward in time.
+    stable : list of ManifoldBranch
+        The two stable branches, integrated backward in time (negative ``t``).
+    """
 
     saddle: Equilibrium
     approximation: ManifoldApproximation
@@ -227,6 +242,38 @@ def saddle_manifolds(species, pitch: float, t_max: float = 40.0, n: int = 400, b
     (the same DOP853 at rtol 1e-12, each branch with its own steps) and also stop at the box edge; their
     samples are the integrator's steps with cubic Hermite points between, at most 0.005 apart (for
     drawing a velocity polar diagram).
+
+    Each branch starts ``delta`` from the saddle on the third-order approximation of its manifold; the
+    unstable branches run forward in time and the stable ones backward (see the paper notes: the SI
+    swaps the two), until |t| = ``t_max``, the edge of the data range, a stable equilibrium (forward only)
+    or the box.
+
+    Parameters
+    ----------
+    species : str, Species, CoefficientModel or GlideSystem
+        What :func:`~glidecore.system_of` resolves.
+    pitch : float
+        Pitch angle theta in radians.
+    t_max : float
+        Longest integration time per branch (rescaled).
+    n : int
+        Samples per branch without ``box``.
+    box : (float, float, float, float), optional
+        The velocity box (vx_min, vx_max, vz_min, vz_max), rescaled.
+    delta : float
+        Offset of each start from the saddle (manifold coordinate, rescaled); positive.
+    capture : float
+        Distance (rescaled velocity) from a stable equilibrium at which an unstable branch stops.
+
+    Returns
+    -------
+    list of SaddleManifolds
+        One per saddle at this pitch, in order of glide angle; empty without a saddle.
+
+    Raises
+    ------
+    ParameterError
+        A non-positive ``delta``, a pitch that is not finite.
     """
     system = system_of(species)
     eqs = equilibria(system, pitch)
@@ -313,7 +360,25 @@ def slow_directions(species, pitch: float, t_max: float = 1.0, n: int = 200) -> 
 
     Backward in time the fast direction grows faster than the slow one, so the continued curve is one
     of the many trajectories tangent to the slow direction; ``t_max`` is kept short (1 rescaled time
-    unit) so that the curve stays a faithful picture of where trajectories collapse.
+    unit) so that the curve stays a faithful picture of where trajectories collapse (the less-stable
+    direction of a stable node approximates the terminal velocity manifold, paper section 3.1, SI section
+    6.3).
+
+    Parameters
+    ----------
+    species : str, Species, CoefficientModel or GlideSystem
+        What :func:`~glidecore.system_of` resolves.
+    pitch : float
+        Pitch angle theta in radians.
+    t_max : float
+        Backward integration time (rescaled).
+    n : int
+        Samples per branch.
+
+    Returns
+    -------
+    list of ManifoldBranch
+        Two branches (sign +1, -1) of kind 'slow' per stable node with distinct eigenvalues; empty without one.
     """
     system = system_of(species)
     out = []

@@ -127,12 +127,31 @@ def _residual(system, s, T, alpha_e):
 
 @dataclass
 class PeriodicOrbit:
-    """One periodic orbit (angles in rad, rescaled time).
+    """One periodic orbit (angles in rad, rescaled time), found by Newton shooting on eq 2.5-2.6.
 
-    Attributes: pitch, alpha_e (angle of attack of the enclosed focus), s (offset from the focus on the
-    section), period, gamma_min, gamma_max, alpha_min, alpha_max (along the orbit), multipliers (Floquet),
-    stable, x0 (the orbit's point on the section, (vx, vz) rescaled), outside_data (True when the orbit
-    reaches angles of attack outside the data range; only with ``continue_orbits(extrapolate=True)``).
+    Parameters
+    ----------
+    pitch : float
+        Pitch angle theta (rad).
+    alpha_e : float
+        Angle of attack of the enclosed focus (rad).
+    s : float
+        Offset of the orbit's point from the focus on the section (rescaled speed).
+    period : float
+        The period (rescaled time).
+    gamma_min, gamma_max : float
+        Smallest and largest glide angle along the orbit (rad).
+    alpha_min, alpha_max : float
+        Smallest and largest angle of attack along the orbit (rad).
+    multipliers : ndarray of complex, shape (2,)
+        The Floquet multipliers (one is 1).
+    stable : bool
+        Whether the other multiplier lies inside the unit circle.
+    x0 : ndarray, shape (2,)
+        The orbit's point on the section, (vx, vz) rescaled.
+    outside_data : bool
+        True when the orbit reaches angles of attack outside the data range; only with
+        ``continue_orbits(extrapolate=True)``.
     """
 
     pitch: float
@@ -212,7 +231,22 @@ def shoot(system, alpha_e: float, s0: float, T0: float, tol: float = 1e-10,
 
 @dataclass
 class OrbitBranch:
-    """Periodic orbits continued from one Hopf point, in continuation order, and why it ended."""
+    """Periodic orbits continued from one Hopf point, in continuation order, and why it ended.
+
+    Made by :func:`continue_orbits`; beside each orbit :meth:`as_dict` gives the prediction of SI eq
+    6.42-6.43.
+
+    Parameters
+    ----------
+    hopf : HopfPoint
+        Where the branch starts.
+    orbits : list of PeriodicOrbit
+        The orbits in continuation order.
+    end : str
+        Why the branch ended, in words.
+    other_hopf : HopfPoint or None
+        The Hopf point at the other end, when the branch runs from one Hopf point to another.
+    """
 
     hopf: HopfPoint
     orbits: list[PeriodicOrbit] = field(default_factory=list)
@@ -237,9 +271,16 @@ def continue_orbits(species, hopf: HopfPoint, ds: float = 0.01, max_steps: int =
                     extrapolate: bool = False) -> OrbitBranch:
     """Continue the periodic orbits from a Hopf point by pseudo-arclength in (s, T, alpha_e).
 
+    The first orbit is shot from the Hopf prediction (period 2 pi/omega, radius
+    of eq 6.42) on the side where the cycle exists. The branch ends when the
+    amplitude falls back below that of the first orbit (another Hopf point),
+    when an orbit leaves the data range, when the period exceeds ``t_max``, or
+    when Newton fails at the smallest step.
+
     Parameters
     ----------
-    species : str, Species or CoefficientModel
+    species : str, Species, CoefficientModel or GlideSystem
+        What :func:`~glidecore.system_of` resolves.
     hopf : HopfPoint
         Where the branch starts (:func:`glidecore.analysis.hopf.hopf_point`).
     ds : float
@@ -255,11 +296,11 @@ def continue_orbits(species, hopf: HopfPoint, ds: float = 0.01, max_steps: int =
         (the spline's end pieces are continued). Off by default; such orbits have
         ``outside_data`` set and are not backed by data.
 
-    The first orbit is shot from the Hopf prediction (period 2 pi/omega, radius
-    of eq 6.42) on the side where the cycle exists. The branch ends when the
-    amplitude falls back below that of the first orbit (another Hopf point),
-    when an orbit leaves the data range, when the period exceeds ``t_max``, or
-    when Newton fails at the smallest step.
+    Returns
+    -------
+    OrbitBranch
+        The orbits found, with ``end`` saying why the branch stopped (a failure of Newton ends the branch,
+        it is not raised).
     """
     system = system_of(species)
     out = OrbitBranch(hopf)
@@ -385,7 +426,23 @@ def _orbit_branches(system) -> list[OrbitBranch]:
 
 def orbits_at(species, pitch: float) -> list[PeriodicOrbit]:
     """The periodic orbits at pitch ``pitch`` (rad): on every Hopf point's branch that reaches this pitch,
-    the orbit shot at the exact pitch (:func:`orbit_on_branch`). Empty if none."""
+    the orbit shot at the exact pitch (:func:`orbit_on_branch`).
+
+    The branches are continued from every Hopf point once per system (:func:`continue_orbits`, kept with
+    :meth:`~glidecore.GlideSystem.memo`), which can take tens of seconds the first time.
+
+    Parameters
+    ----------
+    species : str, Species, CoefficientModel or GlideSystem
+        What :func:`~glidecore.system_of` resolves.
+    pitch : float
+        Pitch angle theta in radians.
+
+    Returns
+    -------
+    list of PeriodicOrbit
+        One per branch that reaches this pitch; empty if none.
+    """
     system = system_of(species)
     found = []
     for br in orbit_branches(system):

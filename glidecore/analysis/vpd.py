@@ -243,9 +243,9 @@ def trial_track(species, data_dir=None) -> TrialTrack | None:
 
 @dataclass
 class VelocityPolarDiagram:
-    """A velocity polar diagram (rescaled velocities; angles in rad).
+    """A velocity polar diagram (rescaled velocities; angles in rad), made by :func:`velocity_polar_diagram`.
 
-    Attributes
+    Parameters
     ----------
     species : str
         Display name.
@@ -256,13 +256,15 @@ class VelocityPolarDiagram:
     paths : Paths
         The trajectories (:class:`glidecore.trajectories.Paths`), one per launch.
     equilibria : list of Equilibrium
+        Every equilibrium at this pitch, in or out of the box.
     saddles : list of SaddleManifolds
         Stable and unstable branches and the approximation of each saddle.
     slow : list of ManifoldBranch
         Slow directions of the stable nodes (with the saddles' unstable branches: the terminal velocity
         manifold).
     nullclines : dict
-        {'vx': [(m, 2) arrays], 'vz': [...]}.
+        {'vx': [(m, 2) arrays], 'vz': [...]}: the curves where vx' = 0 and vz' = 0 (eq 2.5, eq 2.6),
+        rescaled velocities.
     low_acceleration : list
         Polygons (lists of rings) of |a| < threshold.
     out_of_data : list
@@ -272,6 +274,7 @@ class VelocityPolarDiagram:
     orbits : list
         Periodic orbits at this pitch: (PeriodicOrbit, vx, vz) each.
     trial : TrialTrack or None
+        The filmed trial's velocity trajectory (rescaled) of a one-trial kinematic species.
     box_source : str
         Where the box comes from: 'paper' (the paper's box holds every equilibrium), 'grown' (grown from
         it to hold them: :func:`box_containing`) or 'given' (passed in).
@@ -383,6 +386,7 @@ def velocity_polar_diagram(species, pitch: float, box=None, n_edge: int = 20, n_
     Parameters
     ----------
     species : str, Species, CoefficientModel or GlideSystem
+        What :func:`~glidecore.system_of` resolves (with ``data_dir``).
     pitch : float
         Pitch angle (rad), within +-90 deg.
     box : tuple or None
@@ -404,6 +408,8 @@ def velocity_polar_diagram(species, pitch: float, box=None, n_edge: int = 20, n_
         Compute the periodic orbits at this pitch (species with Hopf points; the branches are continued
         from every Hopf point once per process, which can take tens of seconds), and the filmed trial's
         velocity trajectory (one-trial kinematic species).
+    data_dir : path-like, optional
+        The data folder of the species' files.
     progress : callable or None
         Called as ``progress(stage, done, total)`` before each stage of :data:`STAGES` (``done`` stages
         finished of ``total``) and once at the end with ``stage`` None and ``done == total``; for a
@@ -412,6 +418,13 @@ def velocity_polar_diagram(species, pitch: float, box=None, n_edge: int = 20, n_
     Returns
     -------
     VelocityPolarDiagram
+        The trajectories (integrated by DOP853 on eq 2.5-2.6), equilibria, saddle manifolds, slow
+        directions, nullclines, low-acceleration and out-of-data regions, orbits and trial.
+
+    Raises
+    ------
+    ParameterError
+        A non-positive ``threshold``, a pitch beyond +-90 deg, a malformed box.
     """
     from ..species import species_name
     from .bifurcation import critical_points
