@@ -106,6 +106,21 @@ class GlideResult:
         return {"species": self.species, "units": self.units, "status": self.status, "message": self.message,
                 "n": int(self.t.size), **{k: v.tolist() for k, v in self.columns().items()}}
 
+    def _repr_html_(self) -> str:
+        """The glide's start, end and why it stopped, with units (what Jupyter shows)."""
+        from .io.html_repr import html_table, key_value_table, repr_block
+
+        phys = self.units == "physical"
+        tu, lu, vu = ("s", "m", "m/s") if phys else ("rescaled time", "rescaled", "rescaled")
+        about = key_value_table([("species", self.species, ""), ("units", self.units, ""),
+                                 ("stopped", str(self.status), ""), ("samples", int(self.t.size), "")])
+        ends = html_table([("", ""), ("t", tu), ("x", lu), ("z", lu), ("vx", vu), ("vz", vu),
+                           ("glide angle", "deg"), ("angle of attack", "deg")],
+                          [(what, self.t[k], self.x[k], self.z[k], self.vx[k], self.vz[k], np.rad2deg(self.gamma[k]),
+                            np.rad2deg(self.alpha[k])) for what, k in (("start", 0), ("end", -1))] if self.t.size
+                          else [], caption="start and end")
+        return repr_block(f"Glide of {self.species or 'a glider'}", about, ends, notes=[self.message])
+
 
 def simulate(
     species,

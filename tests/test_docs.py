@@ -219,6 +219,102 @@ def test_vpd_html_has_the_box_and_the_equilibria():
     assert "<script>" not in bad and HOSTILE in texts(bad)
 
 
+def test_glide_result_html_has_start_end_and_stop_escaped():
+    r = glidecore.simulate("snake", (1.0, -0.2), np.deg2rad(5), dt=0.5)
+    cells = texts(r._repr_html_())
+    assert "t (rescaled time)" in cells and "glide angle (deg)" in cells and str(r.status) in cells
+    assert fmt(r.t[-1]) in cells and fmt(r.vx[-1]) in cells and fmt(np.rad2deg(r.gamma[-1])) in cells
+    assert r.message in cells and str(r.t.size) in cells
+    bad = dataclasses.replace(r, species=HOSTILE, message=HOSTILE)._repr_html_()
+    assert "<script>" not in bad and HOSTILE in texts(bad)
+    phys = glidecore.simulate("snake", (5.0, -1.0), np.deg2rad(5), physical=True, t_max=0.5)
+    assert "t (s)" in texts(phys._repr_html_()) and "vx (m/s)" in texts(phys._repr_html_())
+
+
+def _grid():
+    vx, vz = np.meshgrid(np.linspace(0.1, 1.2, 4), np.linspace(-0.3, 0.1, 3))
+    return vx.ravel(), vz.ravel()
+
+
+def test_ensemble_and_paths_html_count_the_glides_per_stop():
+    e = glidecore.integrate_many("snake", *_grid(), np.deg2rad(5), t_max=5)
+    p = glidecore.integrate_paths("snake", *_grid(), np.deg2rad(5), t_max=5, box=(0, 1.25, -1.25, 0))
+    for res in (e, p):
+        cells = texts(res._repr_html_())
+        assert "stopped" in cells and "12" in cells
+        counts = {k: n for k, n in res.counts().items() if n}
+        assert sum(counts.values()) == 12
+        for k, n in counts.items():
+            assert k in cells and str(n) in cells
+        assert fmt([float(res.t_end.min()), float(res.t_end.max())]) in cells
+    cells = texts(p._repr_html_())
+    assert "pitch (deg)" in cells and "box vx (rescaled)" in cells and fmt([0.0, 1.25]) in cells
+    assert str(int(np.sum(p.steps))) in cells  # (neither result holds text of a user's: nothing to escape)
+
+
+def test_branch_and_table_html_have_their_ranges_and_equilibria():
+    b = glidecore.branch("snake", n=201)
+    cells = texts(b._repr_html_())
+    saddle = b.type == "saddle"
+    assert "saddle" in cells and str(int(saddle.sum())) in cells and "201 samples of the branch (eq 2.9-2.12)" in cells
+    assert fmt([np.rad2deg(b.theta[saddle].min()), np.rad2deg(b.theta[saddle].max())]) in cells
+    bad = dataclasses.replace(b, type=np.where(saddle, HOSTILE, b.type))._repr_html_()
+    assert "<script>" not in bad and HOSTILE in texts(bad)
+    t = glidecore.equilibria_at_pitches("snake", np.deg2rad([0.0, 5.0, 10.0]))
+    cells = texts(t._repr_html_())
+    assert f"{t.pitch.size} equilibria at 3 pitches" in cells and "tau (eq 2.11)" in cells
+    for e in glidecore.equilibria("snake", np.deg2rad(5.0)):
+        assert fmt(np.rad2deg(e.gamma)) in cells and e.type in cells
+    many = glidecore.equilibria_at_pitches("snake", np.deg2rad(np.linspace(0, 10, 30)))
+    assert f"the first {many.HTML_ROWS} of {many.pitch.size} shown" in texts(many._repr_html_())
+    bad = dataclasses.replace(t, type=np.array([HOSTILE] * t.pitch.size, dtype=object))._repr_html_()
+    assert "<script>" not in bad and HOSTILE in texts(bad)
+
+
+def test_hopf_fold_and_edge_html_have_their_numbers_escaped():
+    d = glidecore.critical_points("sugar_glider")
+    h, f, e = d.hopf[0], d.folds[0], d.edges[0]
+    cells = texts(h._repr_html_())
+    assert "first Lyapunov coefficient (SI 6.39)" in cells and fmt(h.lyapunov) in cells
+    assert fmt(np.rad2deg(h.pitch)) in cells and fmt(h.omega) in cells and fmt(h.period) in cells
+    assert h.criticality in cells and fmt(h.lyapunov_independent) in cells
+    cells = texts(f._repr_html_())
+    assert fmt(np.rad2deg(f.pitch)) in cells and fmt(f.v) in cells and f.kind in cells
+    cells = texts(e._repr_html_())
+    assert fmt(np.rad2deg(e.alpha)) in cells and e.reason in cells
+    for obj, field in ((h, "criticality"), (f, "kind"), (e, "reason")):
+        bad = dataclasses.replace(obj, **{field: HOSTILE})._repr_html_()
+        assert "<script>" not in bad and HOSTILE in texts(bad), type(obj)
+
+
+def test_saddle_manifolds_html_has_the_approximation_and_the_branches():
+    sm = glidecore.saddle_manifolds("snake", np.deg2rad(5), n=50)[0]
+    cells = texts(sm._repr_html_())
+    ap = sm.approximation
+    assert fmt(ap.a) in cells and fmt(ap.b) in cells and fmt(ap.l1) in cells and fmt(sm.saddle.vx) in cells
+    for br in sm.unstable + sm.stable:
+        assert br.end in cells and fmt(float(br.t[-1])) in cells
+    assert fmt(ap.a) in texts(ap._repr_html_())
+    one = sm.unstable[0]
+    assert fmt([float(one.vx[-1]), float(one.vz[-1])]) in texts(one._repr_html_())
+    bad = dataclasses.replace(sm, unstable=[dataclasses.replace(one, end=HOSTILE)])._repr_html_()
+    assert "<script>" not in bad and HOSTILE in texts(bad)
+    bad = dataclasses.replace(one, end=HOSTILE)._repr_html_()
+    assert "<script>" not in bad and HOSTILE in texts(bad)
+
+
+def test_linearization_check_html_has_the_largest_errors_per_type():
+    c = glidecore.verify_linearization("snake", n=12)
+    cells = texts(c._repr_html_())
+    assert fmt(c.max_pole_rel_error) in cells and fmt(c.max_gain_rel_error) in cells
+    assert str(c.n_equilibria) in cells
+    for ty in set(c.types):
+        m = c.types == ty
+        assert ty in cells and fmt(float(np.max(c.pole_rel_error[m]))) in cells
+    bad = dataclasses.replace(c, types=np.array([HOSTILE] * c.n_equilibria, dtype=object))._repr_html_()
+    assert "<script>" not in bad and HOSTILE in texts(bad)
+
+
 # --- where the documentation is (--help epilogs, the reports' provenance) -----------------------------------
 
 def test_docs_links_name_pages_without_a_site_and_link_them_inside_the_clone(tmp_path, monkeypatch):

@@ -33,6 +33,15 @@ class Fold:
         return {"pitch_deg": float(np.rad2deg(self.pitch)), "gamma_deg": float(np.rad2deg(self.gamma)),
                 "alpha_deg": float(np.rad2deg(self.alpha)), "v": self.v, "kind": self.kind}
 
+    def _repr_html_(self) -> str:
+        """The fold with units (what Jupyter shows)."""
+        from ..io.html_repr import key_value_table, repr_block
+
+        d = np.rad2deg
+        return repr_block(f"Fold ({self.kind})", key_value_table(
+            [("kind", self.kind, ""), ("pitch", d(self.pitch), "deg"), ("glide angle", d(self.gamma), "deg"),
+             ("angle of attack", d(self.alpha), "deg"), ("v", self.v, "rescaled")]))
+
 
 @dataclass
 class Edge:
@@ -46,6 +55,15 @@ class Edge:
     def as_dict(self) -> dict:
         return {"pitch_deg": float(np.rad2deg(self.pitch)), "gamma_deg": float(np.rad2deg(self.gamma)),
                 "alpha_deg": float(np.rad2deg(self.alpha)), "reason": self.reason}
+
+    def _repr_html_(self) -> str:
+        """The edge with units (what Jupyter shows)."""
+        from ..io.html_repr import key_value_table, repr_block
+
+        d = np.rad2deg
+        return repr_block(f"Edge of the branch ({self.reason})", key_value_table(
+            [("reason", self.reason, ""), ("pitch", d(self.pitch), "deg"), ("glide angle", d(self.gamma), "deg"),
+             ("angle of attack", d(self.alpha), "deg")]))
 
 
 @dataclass

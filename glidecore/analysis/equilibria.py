@@ -202,6 +202,24 @@ class EquilibriumBranch:
                  "gamma_deg": float(np.rad2deg(g)), "v": float(v), "type": str(ty), "segment": int(s)}
                 for a, t, g, v, ty, s in zip(self.alpha, self.theta, self.gamma, self.v, self.type, self.segment)]
 
+    def _repr_html_(self) -> str:
+        """Per segment and type: how many samples, and their ranges of alpha, pitch and glide angle in degrees
+        (what Jupyter shows)."""
+        from ..io.html_repr import html_table, repr_block
+
+        d = np.rad2deg
+        rows = []
+        for seg in np.unique(self.segment):
+            for ty in dict.fromkeys(self.type[self.segment == seg]):
+                m = (self.segment == seg) & (self.type == ty)
+                rows.append((int(seg), ty, int(np.count_nonzero(m)), [d(self.alpha[m].min()), d(self.alpha[m].max())],
+                             [d(self.theta[m].min()), d(self.theta[m].max())],
+                             [d(self.gamma[m].min()), d(self.gamma[m].max())]))
+        table = html_table([("segment", ""), ("type", ""), ("samples", ""), ("angle of attack min, max", "deg"),
+                            ("pitch min, max", "deg"), ("glide angle min, max", "deg")], rows,
+                           caption=f"{len(self.alpha)} samples of the branch (eq 2.9-2.12)")
+        return repr_block("Equilibrium branch", table)
+
 
 def branch(species, n: int = 2001) -> EquilibriumBranch:
     """The equilibrium branch sampled at ``n`` angles of attack spread over its CL > 0 intervals (eq 2.9-2.12).
@@ -409,6 +427,23 @@ class EquilibriumTable:
         """The equilibria of the ``k``-th requested pitch, as arrays."""
         m = self.index == k
         return {name: getattr(self, name)[m] for name in ("alpha", "gamma", "v", "vx", "vz", "tau", "delta", "type")}
+
+    #: most equilibria :meth:`_repr_html_` lists (the rest are counted in a note)
+    HTML_ROWS = 40
+
+    def _repr_html_(self) -> str:
+        """The equilibria (up to :attr:`HTML_ROWS`) with units, and how many per pitch (what Jupyter shows)."""
+        from ..io.html_repr import html_table, repr_block
+
+        d = np.rad2deg
+        n = int(self.pitch.size)
+        rows = [(d(self.pitch[i]), self.type[i], d(self.gamma[i]), d(self.alpha[i]), self.v[i], self.tau[i],
+                 self.delta[i]) for i in range(min(n, self.HTML_ROWS))]
+        table = html_table([("pitch", "deg"), ("type", ""), ("glide angle", "deg"), ("angle of attack", "deg"),
+                            ("v", "rescaled"), ("tau (eq 2.11)", ""), ("Delta (eq 2.12)", "")], rows,
+                           caption=f"{n} equilibria at {self.count.size} pitches")
+        notes = [f"the first {self.HTML_ROWS} of {n} shown"] if n > self.HTML_ROWS else []
+        return repr_block("Equilibria at many pitches", table, notes=notes)
 
 
 def equilibria_at_pitches(species, pitches, n_grid: int = 4001) -> EquilibriumTable:

@@ -259,6 +259,21 @@ class HopfPoint:
                 "lyapunov_independent": self.lyapunov_independent, "lyapunov_printed_si": self.lyapunov_printed,
                 "d": self.d, "direction": self.direction, "criticality": self.criticality}
 
+    def _repr_html_(self) -> str:
+        """The Hopf point's quantities with units and equations (what Jupyter shows)."""
+        from ..io.html_repr import key_value_table, repr_block
+
+        d = np.rad2deg
+        rows = [("pitch", d(self.pitch), "deg"), ("glide angle", d(self.gamma), "deg"),
+                ("angle of attack", d(self.alpha), "deg"), ("v", self.v, "rescaled"),
+                ("omega (SI 6.33)", self.omega, "rad/rescaled time"), ("period", self.period, "rescaled time"),
+                ("first Lyapunov coefficient (SI 6.39)", self.lyapunov, ""),
+                ("same, independent (Kuznetsov)", self.lyapunov_independent, ""),
+                ("same, SI 6.40 as printed", self.lyapunov_printed, ""),
+                ("d Re(lambda)/d theta", self.d, "1/(rescaled time rad)"), ("direction", self.direction, ""),
+                ("criticality", self.criticality, "")]
+        return repr_block(f"Hopf point ({self.criticality}) at pitch {d(self.pitch):.4f} deg", key_value_table(rows))
+
 
 def hopf_point(system, alpha: float) -> HopfPoint:
     """All Hopf quantities at a located Hopf point (tau(alpha) = 0, Delta > 0)."""

@@ -141,6 +141,25 @@ class LinearizationCheck:
         return {"n_equilibria": self.n_equilibria, "max_pole_rel_error": self.max_pole_rel_error,
                 "max_gain_rel_error": self.max_gain_rel_error, "rows": self.rows()}
 
+    def _repr_html_(self) -> str:
+        """The largest errors overall and per equilibrium type (what Jupyter shows)."""
+        from ..io.html_repr import html_table, key_value_table, repr_block
+
+        n = self.n_equilibria
+        about = key_value_table([("equilibria checked", n, ""),
+                                 ("largest pole error (relative, vs eq 2.10)", self.max_pole_rel_error if n else None,
+                                  ""),
+                                 ("largest gain error (vs d gamma*/d theta)", self.max_gain_rel_error if n else None,
+                                  "")])
+        rows = []
+        for ty in dict.fromkeys(self.types):
+            m = self.types == ty
+            rows.append((ty, int(np.count_nonzero(m)), np.rad2deg([self.pitch[m].min(), self.pitch[m].max()]),
+                         float(np.max(self.pole_rel_error[m])), float(np.max(self.gain_rel_error[m]))))
+        per_type = html_table([("type", ""), ("equilibria", ""), ("pitch min, max", "deg"),
+                               ("largest pole error", ""), ("largest gain error", "")], rows, caption="per type")
+        return repr_block("python-control linearization check", about, per_type)
+
 
 def _pair_error(poles, eig):
     """Relative error of the closer pairing of two poles with two eigenvalues."""

@@ -82,6 +82,34 @@ class ManifoldApproximation:
         xy = np.linalg.solve(self.E, d.reshape(2, -1)).reshape(d.shape)
         return xy[0], xy[1]
 
+    def _repr_html_(self) -> str:
+        """The equilibrium, the eigenvalues and the coefficients a, b with units (what Jupyter shows)."""
+        from ..io.html_repr import key_value_table, repr_block
+
+        e = self.equilibrium
+        return repr_block(f"Manifold approximation at the {e.type} (glide angle {np.rad2deg(e.gamma):.4f} deg)",
+                          key_value_table(_approximation_rows(self)))
+
+
+def _approximation_rows(ap: ManifoldApproximation) -> list:
+    """(quantity, value, unit) rows of an approximation, for the results' HTML."""
+    e = ap.equilibrium
+    return [("pitch", np.rad2deg(e.pitch), "deg"), ("glide angle", np.rad2deg(e.gamma), "deg"),
+            ("vx", e.vx, "rescaled"), ("vz", e.vz, "rescaled"), ("type", e.type, ""),
+            ("eigenvalue along the manifold", ap.l1, "1/rescaled time"),
+            ("other eigenvalue", ap.l2, "1/rescaled time"),
+            ("a (y = a x^2 + b x^3, SI 6.67)", ap.a, ""), ("b", ap.b, "")]
+
+
+def _branch_rows(branches) -> list:
+    """One row per manifold branch, for the results' HTML."""
+    return [(b.kind, b.sign, int(b.t.size), float(b.t[-1]) if b.t.size else None,
+             [float(b.vx[-1]), float(b.vz[-1])] if b.vx.size else None, b.end) for b in branches]
+
+
+_BRANCH_COLUMNS = [("kind", ""), ("side", ""), ("samples", ""), ("t at the end", "rescaled time"),
+                   ("vx, vz at the end", "rescaled"), ("end", "")]
+
 
 def _unit(vec):
     vec = np.real_if_close(vec)
@@ -155,6 +183,13 @@ class ManifoldBranch:
         return {"kind": self.kind, "sign": self.sign, "end": self.end,
                 "vx": self.vx[::every].tolist(), "vz": self.vz[::every].tolist(),
                 "acceleration": self.acceleration[::every].tolist()}
+
+    def _repr_html_(self) -> str:
+        """The branch's length, end state and why it ended, with units (what Jupyter shows)."""
+        from ..io.html_repr import html_table, repr_block
+
+        return repr_block(f"Manifold branch ({self.kind}, side {self.sign:+d})",
+                          html_table(_BRANCH_COLUMNS, _branch_rows([self])))
 
 
 def _solve_branch(system, eq, which, sign, delta, t_max, targets=None, capture=1e-6):
@@ -230,6 +265,15 @@ class SaddleManifolds:
         return {"saddle": self.saddle.as_dict(), "a": ap.a, "b": ap.b, "lambda_u": ap.l1, "lambda_s": ap.l2,
                 "unstable": [b.as_dict(every=every) for b in self.unstable],
                 "stable": [b.as_dict(every=every) for b in self.stable]}
+
+    def _repr_html_(self) -> str:
+        """The saddle, its approximation and the four branches with units (what Jupyter shows)."""
+        from ..io.html_repr import html_table, key_value_table, repr_block
+
+        return repr_block(f"Manifolds of the saddle at glide angle {np.rad2deg(self.saddle.gamma):.4f} deg",
+                          key_value_table(_approximation_rows(self.approximation), caption="saddle"),
+                          html_table(_BRANCH_COLUMNS, _branch_rows(self.unstable + self.stable),
+                                     caption="branches (unstable forward, stable backward in time)"))
 
 
 def saddle_manifolds(species, pitch: float, t_max: float = 40.0, n: int = 400, box=None,
