@@ -101,6 +101,7 @@ def _sample(doc: str):
     return f
 
 
+@pytest.mark.filterwarnings("ignore:Unknown section")
 def test_the_checks_catch_a_missing_parameter_and_an_unknown_section(monkeypatch):
     """The checks can fail: a docstring that forgets a parameter, names one the signature lacks and has a
     section numpydoc does not know is reported with PR01, PR02 and GL06."""
