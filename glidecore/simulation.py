@@ -47,9 +47,9 @@ BYTES_PER_STEP = 400.0
 SECONDS_PER_STEP = 2e-4
 @dataclass
 class GlideResult:
-    """A simulated glide.
+    """A simulated glide (made by :func:`simulate`).
 
-    Attributes
+    Parameters
     ----------
     t : ndarray
         Time (rescaled, or s when ``units == 'physical'``).
@@ -67,8 +67,14 @@ class GlideResult:
     units : str
         'rescaled' or 'physical'.
     species : str
+        The species' display name.
     scales : Scales or None
         The unit conversions used in physical mode.
+
+    Attributes
+    ----------
+    v : ndarray
+        Airspeed sqrt(vx^2 + vz^2) (rescaled, or m/s).
     """
 
     t: np.ndarray
@@ -99,6 +105,21 @@ class GlideResult:
         """JSON-ready (``glide simulate --json``): stop reason, units, and the columns as lists."""
         return {"species": self.species, "units": self.units, "status": self.status, "message": self.message,
                 "n": int(self.t.size), **{k: v.tolist() for k, v in self.columns().items()}}
+
+    def _repr_html_(self) -> str:
+        """The glide's start, end and why it stopped, with units (what Jupyter shows)."""
+        from .io.html_repr import html_table, key_value_table, repr_block
+
+        phys = self.units == "physical"
+        tu, lu, vu = ("s", "m", "m/s") if phys else ("rescaled time", "rescaled", "rescaled")
+        about = key_value_table([("species", self.species, ""), ("units", self.units, ""),
+                                 ("stopped", str(self.status), ""), ("samples", int(self.t.size), "")])
+        ends = html_table([("", ""), ("t", tu), ("x", lu), ("z", lu), ("vx", vu), ("vz", vu),
+                           ("glide angle", "deg"), ("angle of attack", "deg")],
+                          [(what, self.t[k], self.x[k], self.z[k], self.vx[k], self.vz[k], np.rad2deg(self.gamma[k]),
+                            np.rad2deg(self.alpha[k])) for what, k in (("start", 0), ("end", -1))] if self.t.size
+                          else [], caption="start and end")
+        return repr_block(f"Glide of {self.species or 'a glider'}", about, ends, notes=[self.message])
 
 
 def simulate(
@@ -148,16 +169,29 @@ def simulate(
     dt : float, optional
         Output on a uniform time grid with this spacing (plus the final
         point); default the integrator's own steps.
+    data_dir : path-like, optional
+        The data folder of the species' files.
     rtol, atol : float
         Integrator tolerances.
     max_steps : int
         Stop (status 'step_limit') after this many integrator steps.
     progress : bool
         Show a progress bar (on stderr, after half a second) over the time span.
+    force : bool
+        Run a job larger than the size limits (:mod:`glidecore.io.limits`) allow.
 
     Returns
     -------
     GlideResult
+        The glide up to its stop (eq 2.5-2.6 rescaled, eq 2.3-2.4 physical), with why it stopped.
+
+    Raises
+    ------
+    ParameterError
+        Physical units without sizes, a non-finite or zero-speed ``v0``, a non-positive ``t_max``,
+        tolerance, height or ``dt``, a bad ``max_steps``, a job beyond the size limits without ``force``.
+    OutOfRangeError
+        An initial angle of attack (glide angle of ``v0`` + pitch) outside the data range.
     """
     coeffs = coefficients_of(species, data_dir)
     if physical and scales is None and isinstance(species, GlideSystem):

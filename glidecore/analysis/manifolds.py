@@ -82,6 +82,34 @@ class ManifoldApproximation:
         xy = np.linalg.solve(self.E, d.reshape(2, -1)).reshape(d.shape)
         return xy[0], xy[1]
 
+    def _repr_html_(self) -> str:
+        """The equilibrium, the eigenvalues and the coefficients a, b with units (what Jupyter shows)."""
+        from ..io.html_repr import key_value_table, repr_block
+
+        e = self.equilibrium
+        return repr_block(f"Manifold approximation at the {e.type} (glide angle {np.rad2deg(e.gamma):.4f} deg)",
+                          key_value_table(_approximation_rows(self)))
+
+
+def _approximation_rows(ap: ManifoldApproximation) -> list:
+    """(quantity, value, unit) rows of an approximation, for the results' HTML."""
+    e = ap.equilibrium
+    return [("pitch", np.rad2deg(e.pitch), "deg"), ("glide angle", np.rad2deg(e.gamma), "deg"),
+            ("vx", e.vx, "rescaled"), ("vz", e.vz, "rescaled"), ("type", e.type, ""),
+            ("eigenvalue along the manifold", ap.l1, "1/rescaled time"),
+            ("other eigenvalue", ap.l2, "1/rescaled time"),
+            ("a (y = a x^2 + b x^3, SI 6.67)", ap.a, ""), ("b", ap.b, "")]
+
+
+def _branch_rows(branches) -> list:
+    """One row per manifold branch, for the results' HTML."""
+    return [(b.kind, b.sign, int(b.t.size), float(b.t[-1]) if b.t.size else None,
+             [float(b.vx[-1]), float(b.vz[-1])] if b.vx.size else None, b.end) for b in branches]
+
+
+_BRANCH_COLUMNS = [("kind", ""), ("side", ""), ("samples", ""), ("t at the end", "rescaled time"),
+                   ("vx, vz at the end", "rescaled"), ("end", "")]
+
 
 def _unit(vec):
     vec = np.real_if_close(vec)
@@ -156,6 +184,13 @@ class ManifoldBranch:
                 "vx": self.vx[::every].tolist(), "vz": self.vz[::every].tolist(),
                 "acceleration": self.acceleration[::every].tolist()}
 
+    def _repr_html_(self) -> str:
+        """The branch's length, end state and why it ended, with units (what Jupyter shows)."""
+        from ..io.html_repr import html_table, repr_block
+
+        return repr_block(f"Manifold branch ({self.kind}, side {self.sign:+d})",
+                          html_table(_BRANCH_COLUMNS, _branch_rows([self])))
+
 
 def _solve_branch(system, eq, which, sign, delta, t_max, targets=None, capture=1e-6):
     if sign not in (1, -1):
@@ -202,7 +237,22 @@ def integrate_manifold(system, eq: Equilibrium, which: str = "unstable", sign: i
 
 @dataclass
 class SaddleManifolds:
-    """Both branches of the unstable and stable manifolds of one saddle, with the approximation."""
+    """Both branches of the unstable and stable manifolds of one saddle, with the approximation.
+
+    Made by :func:`saddle_manifolds` (SI section 5; the unstable branches approximate the terminal velocity
+    manifold, SI section 6.4).
+
+    Parameters
+    ----------
+    saddle : Equilibrium
+        The saddle (angles in rad, velocities rescaled).
+    approximation : ManifoldApproximation
+        The Taylor approximation y = a x^2 + b x^3 of the unstable manifold (SI eq 6.67).
+    unstable : list of ManifoldBranch
+        The two unstable branches (sign +1 and -1), integrated forward in time.
+    stable : list of ManifoldBranch
+        The two stable branches, integrated backward in time (negative ``t``).
+    """
 
     saddle: Equilibrium
     approximation: ManifoldApproximation
@@ -216,6 +266,15 @@ class SaddleManifolds:
                 "unstable": [b.as_dict(every=every) for b in self.unstable],
                 "stable": [b.as_dict(every=every) for b in self.stable]}
 
+    def _repr_html_(self) -> str:
+        """The saddle, its approximation and the four branches with units (what Jupyter shows)."""
+        from ..io.html_repr import html_table, key_value_table, repr_block
+
+        return repr_block(f"Manifolds of the saddle at glide angle {np.rad2deg(self.saddle.gamma):.4f} deg",
+                          key_value_table(_approximation_rows(self.approximation), caption="saddle"),
+                          html_table(_BRANCH_COLUMNS, _branch_rows(self.unstable + self.stable),
+                                     caption="branches (unstable forward, stable backward in time)"))
+
 
 def saddle_manifolds(species, pitch: float, t_max: float = 40.0, n: int = 400, box=None,
                      delta: float = 1e-6, capture: float = 1e-6) -> list[SaddleManifolds]:
@@ -227,6 +286,38 @@ def saddle_manifolds(species, pitch: float, t_max: float = 40.0, n: int = 400, b
     (the same DOP853 at rtol 1e-12, each branch with its own steps) and also stop at the box edge; their
     samples are the integrator's steps with cubic Hermite points between, at most 0.005 apart (for
     drawing a velocity polar diagram).
+
+    Each branch starts ``delta`` from the saddle on the third-order approximation of its manifold; the
+    unstable branches run forward in time and the stable ones backward (see the paper notes: the SI
+    swaps the two), until |t| = ``t_max``, the edge of the data range, a stable equilibrium (forward only)
+    or the box.
+
+    Parameters
+    ----------
+    species : str, Species, CoefficientModel or GlideSystem
+        What :func:`~glidecore.system_of` resolves.
+    pitch : float
+        Pitch angle theta in radians.
+    t_max : float
+        Longest integration time per branch (rescaled).
+    n : int
+        Samples per branch without ``box``.
+    box : (float, float, float, float), optional
+        The velocity box (vx_min, vx_max, vz_min, vz_max), rescaled.
+    delta : float
+        Offset of each start from the saddle (manifold coordinate, rescaled); positive.
+    capture : float
+        Distance (rescaled velocity) from a stable equilibrium at which an unstable branch stops.
+
+    Returns
+    -------
+    list of SaddleManifolds
+        One per saddle at this pitch, in order of glide angle; empty without a saddle.
+
+    Raises
+    ------
+    ParameterError
+        A non-positive ``delta``, a pitch that is not finite.
     """
     system = system_of(species)
     eqs = equilibria(system, pitch)
@@ -313,7 +404,25 @@ def slow_directions(species, pitch: float, t_max: float = 1.0, n: int = 200) -> 
 
     Backward in time the fast direction grows faster than the slow one, so the continued curve is one
     of the many trajectories tangent to the slow direction; ``t_max`` is kept short (1 rescaled time
-    unit) so that the curve stays a faithful picture of where trajectories collapse.
+    unit) so that the curve stays a faithful picture of where trajectories collapse (the less-stable
+    direction of a stable node approximates the terminal velocity manifold, paper section 3.1, SI section
+    6.3).
+
+    Parameters
+    ----------
+    species : str, Species, CoefficientModel or GlideSystem
+        What :func:`~glidecore.system_of` resolves.
+    pitch : float
+        Pitch angle theta in radians.
+    t_max : float
+        Backward integration time (rescaled).
+    n : int
+        Samples per branch.
+
+    Returns
+    -------
+    list of ManifoldBranch
+        Two branches (sign +1, -1) of kind 'slow' per stable node with distinct eigenvalues; empty without one.
     """
     system = system_of(species)
     out = []
