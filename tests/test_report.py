@@ -179,6 +179,25 @@ def test_a_failing_species_is_listed_and_the_others_written(cli, tmp_path):
     assert (out / "constant.html").is_file() and not (out / "broken.html").exists()
 
 
+def test_the_progress_bar_is_shown_before_the_species_load(monkeypatch, tmp_path, capsys):
+    """Issue 34: the first progress line within seconds, not after every species is loaded and its cache key
+    computed (10-80 s cold). The species loader here stops the run at the first species: the bar must be on
+    stderr by then."""
+    import glidecore.species as species_mod
+    from glidecore.report import build as build_mod
+
+    seen = {}
+
+    def stop(spec):
+        seen["stderr"] = capsys.readouterr().err
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(species_mod, "get_species", stop)
+    with pytest.raises(KeyboardInterrupt):
+        build_mod.build_reports(tmp_path / "out", species=["snake", "squirrel"], jobs=1, progress=True)
+    assert "reports: loading species" in seen["stderr"] and "0/2" in seen["stderr"]
+
+
 def test_report_jobs_must_be_positive(cli, tmp_path):
     r = cli("report", "--out", tmp_path, "--species", "constant", "--jobs", "0")
     assert r.returncode == 2 and "--jobs" in r.stderr

@@ -210,8 +210,12 @@ def build_reports(out_dir="reports", data_dir=None, species=None, progress: bool
     out = output_folder(out_dir)
     env = _env()
     src = _source_hash()
+    given = list(species or list(REGISTRY))
+    # the bar from the first second: loading the species and checking the cache takes 10-80 s cold (issue 34)
+    bar = tqdm(total=len(given), desc="reports: loading species", unit="species", disable=not progress)
     chosen, specs, keys, broken = [], [], [], []
-    for spec in list(species or list(REGISTRY)):
+    for spec in given:
+        bar.update(1)
         try:  # a species file that does not load is listed on the index like a species that fails later
             sp = get_species(spec)
             if sp.id in RESERVED_IDS:
@@ -241,7 +245,9 @@ def build_reports(out_dir="reports", data_dir=None, species=None, progress: bool
 
     # a cold page takes 5-60 s (30 species: 8.8 minutes on two cores): announced when over a minute
     announce("species pages to compute", len(todo), 20.0 / min(jobs, max(len(todo), 1)))
-    bar = tqdm(total=len(chosen), initial=len(results), desc="reports", unit="species", disable=not progress)
+    bar.reset(total=len(chosen))
+    bar.set_description("reports")
+    bar.update(len(results))
     try:
         if jobs == 1 or len(todo) <= 1:
             for spec, sid, key in todo:
