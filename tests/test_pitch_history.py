@@ -210,10 +210,11 @@ def test_constant_and_effort(noise):
 def test_fmu_driven_by_the_history_equals_the_library(noise, tmp_path):
     """The fitted theta(t) as the FMU's pitch input table (fmpy): the same glide as the library's to 1e-6."""
     from glidecore.fmu.build import cached_fmu
+    from glidecore.fmu.pitch_drive import drive_fmu
 
     h, _, _ = recovered("sine", 1, noise)
     path = cached_fmu("kinematic_squirrel", 2)
-    chk = ph.drive_fmu(h, path, step=1e-3)
+    chk = drive_fmu(h, path, step=1e-3)
     assert chk.n > 1900
     assert chk.max_rel < 1e-6, chk.as_dict()
     assert max(chk.max_abs.values()) < 1e-6

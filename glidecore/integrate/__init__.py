@@ -24,9 +24,12 @@ Many glides integrated together come back as one result type, :class:`ManyGlides
 per glide, its end time and velocity, its samples), stored as each glide's steps (``Paths``) or on one
 time grid (``Ensemble``), see :mod:`glidecore.integrate.results`.
 
-The pitch-history fit (:mod:`glidecore.analysis.pitch_history`) differentiates its own fixed RK4
-discretisation exactly (its sensitivities are those of the discrete glide), which is a model, not an
-integrator choice; it stops nowhere.
+The pitch-history fit (:mod:`glidecore.analysis.pitch_history`) differentiates its fixed RK4 discretisation
+exactly (its sensitivities are those of the discrete glide), which is a model, not an integrator choice; it
+stops nowhere. That RK4 with forward sensitivities is
+:class:`~glidecore.integrate.rk4_sensitivity.SensitivityDrive`, which runs the compiled kernel
+(:func:`glidecore.kernels.drive_rk4`) or its Python loop; the pitch comes down to it as a duck-typed object
+(``n``, ``values``, ``basis``), so this layer imports nothing of the analyses.
 """
 
 from ..runtime.stepping import Stepper

@@ -200,8 +200,8 @@ def _ptr(a: np.ndarray):
 
 
 def drive_rk4(tables, rescaled: bool, k: float, g: float, h, th1, th2, th3, y0):
-    """The RK4 glide of :class:`glidecore.analysis.pitch_history._Drive` in C: K = len(h) steps of eq 2.3-2.4
-    (k = rho S / (2 m) in 1/m, g in m/s^2; eq 2.5-2.6 when ``rescaled``) with CL and CD of ``tables`` held
+    """The RK4 glide of :class:`glidecore.integrate.rk4_sensitivity.SensitivityDrive` in C: K = len(h) steps of
+    eq 2.3-2.4 (k = rho S / (2 m) in 1/m, g in m/s^2; eq 2.5-2.6 when ``rescaled``) with CL and CD of ``tables`` held
     past the data range, stage pitches ``th1`` (first), ``th2`` (both middle), ``th3`` (last stage) in rad,
     from ``y0`` = (x, z, vx, vz). Returns (Y (K + 1, 4), V (4, 2, K): the stage velocities), or None when
     kernels are not available (then run the Python loop)."""
