@@ -212,7 +212,7 @@ class BootstrapBand:
 def bootstrap_band(prob, cands, chosen: int, kappa2: float, spline, resamples: int = RESAMPLES,
                    seed: int = 0, discrepancy: Discrepancy | None = None) -> BootstrapBand:
     """The parametric bootstrap of the module docstring for the fit ``cands[chosen]`` of ``prob``
-    (a :class:`glidecore.analysis.pitch_history._Problem`), ``cands`` every roughness weight tried."""
+    (a :class:`glidecore.analysis.pitch_history.problem._Problem`), ``cands`` every roughness weight tried."""
     best = cands[chosen]
     fit = best.fit
     lam0 = best.lam

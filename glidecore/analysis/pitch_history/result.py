@@ -25,7 +25,6 @@ from .problem import ALPHA_MARGIN
 BAND_Z = 1.959963984540054
 
 
-# --- results --------------------------------------------------------------------------------------------------
 @dataclass
 class ModelComparison:
     """One model glide against the film: RMS errors of x, z (m) and of vx, vz (m/s; both velocities measured alike,
