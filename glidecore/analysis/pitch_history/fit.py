@@ -32,9 +32,10 @@ PATIENCE = 3
 #: neighbouring weights) do not choose a rougher fit: the largest weight within it of the smallest Cp is taken
 #: (at 16 times the film's noise the plain minimum picked weights down to 0.01 on smooth histories, issue 29)
 CP_TOLERANCE = 2.0
-#: memory and time of a fit per sample (measured here: 3.4 GB for 50,000 samples before the fit; 44 s for 2,000)
+#: memory and time of a fit per sample (measured here: 3.4 GB for 50,000 samples before the fit; with the band's
+#: bootstrap, trial 8's 252 samples took 7.6 s of CPU with the kernels and 13.2 s without, 0.03 and 0.05 s each)
 BYTES_PER_SAMPLE = 70_000.0
-SECONDS_PER_SAMPLE = 0.02
+SECONDS_PER_SAMPLE = 0.05
 #: quantile of the film noise's own residual sum of squares below which pitch 0 "fits within the noise"
 ZERO_FITS_QUANTILE = 0.99
 
