@@ -282,6 +282,8 @@ def test_cli_bifurcation_marks_a_fold_that_lies_in_a_solver_gap(cli, tmp_path):
     assert [r["solver_gap_deg"] for r in d["folds"] if r["kind"] == "min pitch"] == [None]
     text = cli("bifurcation", f).stdout
     assert "in a solver gap: 12.00-13.50 deg]" in text and "no converged point between 12 and 13.5 deg" in text
+    # the gap is stated once: by the polar reader's note, not again as a gap the evidence found
+    assert "gap of the computed polar" not in text and text.count("between 12 and 13.5 deg") == 1
 
 
 # --- untrusted polars -----------------------------------------------------------------------------------------

@@ -94,7 +94,11 @@ def cmd_bifurcation(args) -> int:
         print(f"  edge ({e['reason']}): pitch {e['pitch_deg']:.4f} deg, glide angle {e['gamma_deg']:.4f} deg"
               + ("  [beyond the pitches --pitch accepts, [-90, 90] deg: the branch continues into backward dives]"
                  if refused else ""))
+    stated = [g["model_deg"] for g in (curves or {}).get("gaps", [])]  # the polar reader's notes name these
     for j in ([] if ev is None else ev.jumps):
+        if j.kind == "gap" and any(abs(j.alpha_deg - lo) < 1e-9 and abs(j.alpha_end_deg - hi) < 1e-9
+                                   for lo, hi in stated):
+            continue
         print(f"  {j.kind} of the computed polar: {j.text()}")
     for w in d["evidence_warnings"]:
         print(f"  warning: {w}")
