@@ -75,9 +75,10 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from ..io.names import listed
-from ..errors import DataFileError, GlideError, ParameterError
+from ..errors import GlideError, ParameterError
 from ..io.names import check_identifier
+from ..io.tables import file_error as _err
+from ..io.tables import kind_of, known_keys
 from ..io.tomlfile import parse_toml, read_toml
 
 TARGET_KINDS = ("equilibrium", "bistable", "sensitivity", "hopf", "no_saddle", "basin")
@@ -196,17 +197,8 @@ class DesignSpec:
 
 
 # --- checked values -----------------------------------------------------------------------------------------
-def _err(where, msg):
-    raise DataFileError(where, msg)
-
-
 def _keys(where, section, table, known):
-    if not isinstance(table, dict):
-        _err(where, f"{section} must be a table, got a {type(table).__name__}")
-    unknown = sorted(set(table) - set(known))
-    if unknown:
-        _err(where, f"{section} has unknown key(s) {listed(unknown)}; known keys are {sorted(known)}")
-    return table
+    return known_keys(where, section, table, known, shown=kind_of)
 
 
 def _num(where, key, value, lo=None, hi=None, positive=False, integer=False):

@@ -45,11 +45,12 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
-from ..io.names import listed
 from ..checks import launch_velocity, pitch_deg
-from ..errors import DataFileError, ParameterError
+from ..errors import ParameterError
 from ..io.limits import MAX_POINTS, check_size
 from ..io.names import check_identifier, safe_identifier
+from ..io.tables import file_error as _err
+from ..io.tables import known_keys
 from ..io.tomlfile import parse_toml, read_toml
 
 FMU_KINDS = ("fmi2-cs", "fmi3-cs", "fmi3-me")
@@ -150,19 +151,6 @@ class Scenario:
                 "expect": dict(self.expect)}
 
 
-def _err(path, msg):
-    raise DataFileError(path, msg)
-
-
-def _keys(path, section, table, known):
-    if not isinstance(table, dict):
-        _err(path, f"{section} must be a table, got {table!r}")
-    unknown = sorted(set(table) - set(known))
-    if unknown:
-        _err(path, f"{section} has unknown key(s) {listed(unknown)}; known keys are {sorted(known)}")
-    return table
-
-
 def _num(path, key, value, positive=False, allow_none=False):
     if value is None and allow_none:
         return None
@@ -198,7 +186,7 @@ def _pitch_deg(path, key, value) -> float:
 
 
 def _pitch(path, t) -> PitchInput:
-    _keys(path, "[pitch]", t, _PITCH)
+    known_keys(path, "[pitch]", t, _PITCH)
     if "kind" not in t:
         _err(path, "[pitch] needs kind = " + " | ".join(PITCH_KINDS))
     kind = _choice(path, "[pitch] kind", t["kind"], PITCH_KINDS)
@@ -229,7 +217,7 @@ def _expect(path, t) -> dict:
         _err(path, "[expect] needs kind = " + " | ".join(EXPECT_KINDS))
     kind = _choice(path, "[expect] kind", t["kind"], EXPECT_KINDS)
     required, optional = EXPECT_KINDS[kind]
-    _keys(path, "[expect]", t, {"kind", *required, *optional})
+    known_keys(path, "[expect]", t, {"kind", *required, *optional})
     out = {"kind": kind}
     for k in required:
         if k not in t:
@@ -245,11 +233,18 @@ def _expect(path, t) -> dict:
     return out
 
 
+def check_steps(path, start: float, stop: float, step: float) -> None:
+    """Raise DataFileError naming ``path`` if the scenario has more communication steps than glide's limit
+    (``MAX_POINTS``, :mod:`glidecore.io.limits`); for scenario files and the scenarios glide builds itself."""
+    _checked(path, check_size, f"communication steps of the scenario ((stop_time - start_time) / step = "
+                               f"{(stop - start) / step:.4g})", (stop - start) / step, MAX_POINTS, how=None)
+
+
 def parse_scenario(text: str, path) -> Scenario:
     """Parse and check one scenario: TOML ``text`` (or its parsed table); ``path`` names it in errors and gives
     the default name."""
     t = parse_toml(text, path) if isinstance(text, str) else text
-    _keys(path, "the scenario", t, _TOP)
+    known_keys(path, "the scenario", t, _TOP)
     for key in ("species", "fmu", "units", "stop_time", "step", "pitch", "expect"):
         if key not in t:
             _err(path, f"missing key {key!r}")
@@ -262,15 +257,14 @@ def parse_scenario(text: str, path) -> Scenario:
     step = _num(path, "step", t["step"], positive=True)
     if stop <= start:
         _err(path, f"stop_time {stop:g} must be after start_time {start:g}")
-    _checked(path, check_size, f"communication steps of the scenario ((stop_time - start_time) / step = "
-                               f"{(stop - start) / step:.4g})", (stop - start) / step, MAX_POINTS, how=None)
+    check_steps(path, start, stop, step)
     hosts = t.get("hosts", ["fmpy"])
     if not isinstance(hosts, list) or not hosts:
         _err(path, f"hosts must be a list of {list(HOSTS)}, got {hosts!r}")
     hosts = tuple(_choice(path, "hosts", h, HOSTS) for h in hosts)
     if "libcosim" in hosts and fmu != "fmi2-cs":
         _err(path, "hosts: libcosim runs FMI 2 co-simulation only (fmu = 'fmi2-cs')")
-    initial = dict(_keys(path, "[initial]", t.get("initial", {}), _INITIAL))
+    initial = dict(known_keys(path, "[initial]", t.get("initial", {}), _INITIAL))
     ikind = _choice(path, "[initial] kind", initial.pop("kind", "velocity"), _INITIAL_KINDS)
     init = {"kind": ikind}
     if ikind == "velocity":
@@ -287,7 +281,7 @@ def parse_scenario(text: str, path) -> Scenario:
         if extra:
             _err(path, f"[initial] kind = {ikind!r} computes the launch; remove {extra}")
         init["offset"] = _num(path, "[initial] offset", initial.get("offset", 1e-4), positive=True)
-    params = dict(_keys(path, "[parameters]", t.get("parameters", {}), _PARAMETERS))
+    params = dict(known_keys(path, "[parameters]", t.get("parameters", {}), _PARAMETERS))
     for k, v in params.items():
         if k == "strict":
             if not isinstance(v, bool):
@@ -302,7 +296,7 @@ def parse_scenario(text: str, path) -> Scenario:
     if not isinstance(desc, str) or len(desc) > 4000:
         _err(path, "description must be a string of at most 4000 characters")
     return Scenario(name, str(path), desc, t["species"], fmu, units, start, stop, step, hosts, init,
-                    _pitch(path, _keys(path, "[pitch]", t["pitch"], _PITCH)),
+                    _pitch(path, known_keys(path, "[pitch]", t["pitch"], _PITCH)),
                     params, _expect(path, t["expect"] if isinstance(t["expect"], dict) else
                                     _err(path, "[expect] must be a table")))
 
