@@ -22,6 +22,26 @@ def fmu_cache(tmp_path_factory):
     return tmp_path_factory.mktemp("fmu_cache")
 
 
+def test_a_run_as_csv_reads_back_to_twelve_digits():
+    """Run.csv_text (the one CSV writer of scenario and design-switch runs, issue 35): a header of the
+    columns, then a row a point, every number within 12 significant digits of the run's (booleans as 0 and 1)."""
+    import csv
+    import io
+
+    from glidecore.scenarios.hosts import Run
+
+    t = np.array([0.0, 0.05, 0.1])
+    data = {"vx": np.array([0.8, 1 / 3, -2.0e-7]), "gamma": np.array([0.1234567890123456, np.pi, 1e12 / 7]),
+            "in_range": np.array([True, False, True]), "extra": np.array([9.0, 9.0, 9.0])}
+    run = Run("fmpy", t, data, "stop time")
+    rows = list(csv.reader(io.StringIO(run.csv_text())))
+    assert rows[0] == ["t", "vx", "gamma", "in_range"]  # the recorded outputs only, in OUTPUTS order
+    got = np.array(rows[1:], float)
+    want = np.column_stack([t, data["vx"], data["gamma"], data["in_range"].astype(float)])
+    assert got.shape == want.shape and np.allclose(got, want, rtol=5e-12, atol=0.0)  # half a unit of the 12th digit
+    assert run.csv_text().endswith("\n") and "\r" not in run.csv_text()
+
+
 def test_library_covers_what_the_paper_shows():
     kinds = {sc.expect["kind"] for sc in LIB.values()}
     assert kinds == set(EXPECT_KINDS)

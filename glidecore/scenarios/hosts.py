@@ -37,6 +37,19 @@ class Run:
         out.update({k: self.data[k].astype(float) for k in OUTPUTS if k in self.data})
         return out
 
+    def csv_text(self) -> str:
+        """The run as CSV text: a header of the :meth:`columns`, then a row a communication point (12 digits)."""
+        import csv
+        import io
+
+        buf = io.StringIO()
+        cols = self.columns()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(list(cols))
+        for row in zip(*cols.values()):
+            w.writerow([f"{float(v):.12g}" for v in row])
+        return buf.getvalue()
+
 
 def start_values(scenario, launch: dict) -> dict:
     """The FMU's start values for one launch: initial state, units and parameters."""

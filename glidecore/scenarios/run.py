@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import csv
-import io
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -52,16 +50,6 @@ class _Launcher:
         run = HOST_RUNNERS[self.host](self.fmu, self.scenario, launch, stop_time)
         self.runs.append(run)
         return run
-
-
-def _csv_text(run: Run) -> str:
-    buf = io.StringIO()
-    cols = run.columns()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(list(cols))
-    for row in zip(*cols.values()):
-        w.writerow([f"{float(v):.12g}" for v in row])
-    return buf.getvalue()
 
 
 def _plot_png(scenario: Scenario, runs: list[Run], outcome: Outcome) -> bytes:
@@ -119,7 +107,7 @@ def run_scenario(scenario: Scenario, host: str, out_dir=None, fmu_folder=None, n
         out = output_folder(out_dir)
         for k, r in enumerate(launcher.runs):
             suffix = "" if len(launcher.runs) == 1 else f"_{chr(97 + k)}"
-            p = write_atomic(under(out, f"{scenario.name}__{host}{suffix}.csv"), _csv_text(r))
+            p = write_atomic(under(out, f"{scenario.name}__{host}{suffix}.csv"), r.csv_text())
             res.csv.append(p.name)
         p = write_atomic(under(out, f"{scenario.name}__{host}.png"), _plot_png(scenario, launcher.runs, outcome))
         res.plot.append(p.name)
