@@ -1,7 +1,6 @@
 """The smooth functions of (CL and its derivatives, CD and its derivatives, alpha) that the design's rows bound.
 
-Each is written so that complex steps go through it (exact gradients, :meth:`ConstraintRows._partials` of
-:mod:`glidecore.design.rows`): glide angle, pitch, tau = CL'/CD + 3 and Delta = (CL/CD)' + (CL/CD)^2 + 1 (the
+Each is written so that complex steps go through it (exact gradients, :func:`glidecore.design.row_values.partials`): glide angle, pitch, tau = CL'/CD + 3 and Delta = (CL/CD)' + (CL/CD)^2 + 1 (the
 type of an equilibrium), the real parts of the eigenvalues, the damping ratio, the sensitivity
 d gamma*/d theta, smooth maxima and minima for the window conditions on pairs of neighbouring angles, and the
 first Lyapunov coefficient (SI eq 6.39, by central differences). ``FUNCS`` names them, ``ORDER`` says the
