@@ -530,6 +530,67 @@ def test_free_text_cannot_break_the_written_species(tmp_path):
     assert np.max(np.abs(sp.coefficients().cl(a) - base.cl(a))) < 1e-6
 
 
+def test_the_species_analysed_is_the_one_the_written_file_gives(tmp_path):
+    """glide design keeps the designed species in memory (no write-then-read, issue 35): the Species made in
+    memory equals the one loading the written file gives, field for field, and its fitted curves equal the
+    loaded ones to the last bit, with a designed correction (not zero) and a base with physical sizes."""
+    spec = example("squirrel_switch")
+    base_sp = get_species("squirrel")
+    base = base_sp.coefficients()
+    lo, hi = base.alpha_range
+    bb = CorrectionBasis(lo + 0.05, hi - 0.05, math.radians(spec.curves["knot_spacing_deg"]), spec.curves["degree"])
+    rng = np.random.default_rng(35)
+    m = DesignedCoefficients(base, bb, 0.02 * rng.standard_normal(bb.size), 0.002 * rng.standard_normal(bb.size),
+                             spec.name)
+    folder = tmp_path / "out"
+    folder.mkdir()
+    in_memory = O.designed_species(folder / f"{spec.name}.toml", spec, m, base_sp)
+    assert not (folder / f"{spec.name}.csv").exists() and not (folder / f"{spec.name}.toml").exists()
+    path = O.write_species(folder, spec, m, base_sp, ["a test"])
+    loaded = load_species_file(path)
+    assert in_memory == loaded and in_memory.physical is not None
+    a = np.linspace(*loaded.coefficients().alpha_range, 1001)
+    for nu in range(4):
+        assert np.array_equal(in_memory.coefficients().cl(a, nu), loaded.coefficients().cl(a, nu))
+        assert np.array_equal(in_memory.coefficients().cd(a, nu), loaded.coefficients().cd(a, nu))
+    assert in_memory.coefficients().alpha_range == loaded.coefficients().alpha_range
+    # the points held in memory are the CSV's numbers exactly (17 digits), and the file is what it was
+    from glidecore.aero.fitting import read_raw
+
+    raw = read_raw(loaded.recipe, loaded.base_dir)
+    mem = O.curves_points(m, spec.curves["sample_step_deg"])
+    for x, y in ((raw.lift_alpha_deg, mem.lift_alpha_deg), (raw.lift, mem.lift), (raw.drag, mem.drag)):
+        assert np.array_equal(x, y)
+    assert path.read_text() == O.species_toml(spec, m, base_sp, ["a test"])
+
+
+def test_the_switch_scenario_object_is_what_its_written_file_reads_as():
+    """The switch scenario is built as a Scenario object (issue 35); the file written for the user
+    (scenario_text) reads back as exactly that object, for every host choice; the ramp is an object too."""
+    from glidecore.design.switch import ramp_scenario, scenario_text, switch_scenario
+    from glidecore.scenarios.spec import Scenario, parse_scenario
+
+    spec = example("squirrel_switch")
+    a = {"name": "node", "pitch_deg": 0.0, "gamma_deg": 19.99999999999999, "vx": 0.8985045084437708,
+         "vz": -0.3270288964275181}
+    b = {"name": "steep", "pitch_deg": 4.0, "gamma_deg": 35.00000000000001, "vx": 0.7, "vz": -0.49}
+    for hosts in (None, ("libcosim",), ("fmpy", "libcosim")):
+        sc = switch_scenario(spec, "/x/squirrel switch.toml", a, b, hosts)
+        assert isinstance(sc, Scenario)
+        assert parse_scenario(scenario_text(spec, "/x/squirrel switch.toml", a, b, hosts),
+                              f"switch_{spec.name}.toml") == sc
+    hold = spec.scenario["hold"]
+    assert sc.pitch.times == (0.0, hold, 2 * hold) and sc.pitch.deg == (0.0, 4.0, 0.0)
+    assert sc.stop_time == 3 * hold and sc.expect == {"kind": "step", "tolerance": 1e-6}
+    ramp, times = ramp_scenario(spec, "s.toml", a, b)
+    tr = 4.0 / spec.scenario["ramp_rate_deg"]
+    assert ramp.pitch.interpolation == "linear" and ramp.pitch.times == tuple(times)
+    assert times == [0.0, hold, hold + tr, 2 * hold + tr, 2 * hold + 2 * tr, 3 * hold + 2 * tr]
+    assert ramp.pitch.deg == (0.0, 0.0, 4.0, 4.0, 0.0, 0.0) and ramp.hosts == ("fmpy",)
+    with pytest.raises(GlideError, match="unknown host"):
+        switch_scenario(spec, "s.toml", a, b, ("simulink",))
+
+
 # --- verdicts that match the evidence (issue 31) ------------------------------------------------------------------
 def _design(body, base='species = "squirrel"', starts=2):
     return parse_design(f'name = "v"\n[base]\n{base}\n{body}[solve]\nstarts = {starts}\n', "v.toml")

@@ -44,13 +44,27 @@ def _comment(text: str) -> str:
     return "\n".join("# " + "".join(c if c >= " " or c == "\t" else " " for c in ln) for ln in lines)
 
 
-def curves_csv(model, step_deg: float) -> str:
-    """``alpha_deg,cl,cd`` of ``model`` every ``step_deg`` over its range, exact to 17 digits."""
+def curves_points(model, step_deg: float, path=None):
+    """The points of :func:`curves_csv` (``alpha_deg``, ``cl``, ``cd``) as glide reads them from that CSV, without
+    the file: 17 significant digits give every number back exactly. A
+    :class:`~glidecore.aero.fitting.RawCurves` (``path``, the CSV, names it in messages)."""
+    import numpy as np
+
+    from ..aero.fitting import RawCurves
+
     a = sample_grid(model.alpha_min, model.alpha_max, step_deg)
     cl, cd = model.clcd(a)
+    alpha = np.array([float(x) for x in a * DEG])
+    return RawCurves(alpha, np.array([float(y) for y in cl]), alpha, np.array([float(z) for z in cd]),
+                     [] if path is None else [Path(path)])
+
+
+def curves_csv(model, step_deg: float) -> str:
+    """``alpha_deg,cl,cd`` of ``model`` every ``step_deg`` over its range, exact to 17 digits."""
+    raw = curves_points(model, step_deg)
     buf = io.StringIO()
     buf.write("alpha_deg,cl,cd\n")
-    for x, y, z in zip(a * DEG, cl, cd):
+    for x, y, z in zip(raw.lift_alpha_deg, raw.lift, raw.drag):
         buf.write(f"{x:.17g},{y:.17g},{z:.17g}\n")
     return buf.getvalue()
 
@@ -70,11 +84,26 @@ def physical_table(base_species) -> dict | None:
     return out
 
 
-def species_toml(spec, model, base_species, summary_lines: list[str]) -> str:
-    """The species file of a design (see the module docstring)."""
+def species_table(spec, model, base_species) -> dict:
+    """The species table of a design (the keys of a species file, :mod:`glidecore.species.files`): what
+    :func:`species_toml` writes and :func:`designed_species` builds the Species from."""
     lo, hi = model.alpha_range_deg
     note = (f"Designed by glide {__version__} (glide design) from the design file {Path(spec.path).name} (SHA-256 "
             f"{spec.sha256[:16]}...), base {spec.base_label()}: {spec.description}"[:3900])
+    t = {"id": spec.name, "name": spec.name.replace('_', ' ') + ' (designed)',
+         "source": 'glide design, ' + Path(spec.path).name, "kind": "user data", "note": note,
+         "data": {"table": spec.name + '.csv'},
+         "fit": {"degree": 5, "smoothing": "interpolate", "range_deg": [lo, hi]}}
+    ph = physical_table(base_species)
+    if ph:
+        t["physical"] = ph
+    return t
+
+
+def species_toml(spec, model, base_species, summary_lines: list[str]) -> str:
+    """The species file of a design (see the module docstring): :func:`species_table` with the provenance."""
+    t = species_table(spec, model, base_species)
+    fit = t["fit"]
     lines = [
         _comment(f"A glider designed by `glide design` (glide {__version__}). Its curves are the base's plus smooth "
                  f"B-spline corrections\nthat place the design's targets; {spec.name}.csv holds them every "
@@ -85,23 +114,18 @@ def species_toml(spec, model, base_species, summary_lines: list[str]) -> str:
         _comment("base: " + spec.base_label()),
         *[_comment(s) for s in summary_lines],
         "",
-        f"id = {_toml_string(spec.name)}",
-        f"name = {_toml_string(spec.name.replace('_', ' ') + ' (designed)')}",
-        f"source = {_toml_string('glide design, ' + Path(spec.path).name)}",
-        'kind = "user data"',
-        f"note = {_toml_string(note)}",
+        *[f"{k} = {_toml_string(t[k])}" for k in ("id", "name", "source", "kind", "note")],
         "",
         "[data]",
-        f"table = {_toml_string(spec.name + '.csv')}",
+        f"table = {_toml_string(t['data']['table'])}",
         "",
         "[fit]",
-        "degree = 5",
-        'smoothing = "interpolate"',
-        f"range_deg = [{lo!r}, {hi!r}]",
+        f"degree = {fit['degree']:d}",
+        f"smoothing = {_toml_string(fit['smoothing'])}",
+        f"range_deg = [{fit['range_deg'][0]!r}, {fit['range_deg'][1]!r}]",
     ]
-    ph = physical_table(base_species)
-    if ph:
-        lines += ["", "[physical]"] + [f"{k} = {v!r}" for k, v in ph.items()]
+    if "physical" in t:
+        lines += ["", "[physical]"] + [f"{k} = {v!r}" for k, v in t["physical"].items()]
     return "\n".join(lines) + "\n"
 
 
@@ -112,6 +136,21 @@ def write_species(folder: Path, spec, model, base_species, summary_lines: list[s
     if spec.text:
         write_atomic(under(folder, "design.toml"), spec.text)
     return write_atomic(under(folder, f"{spec.name}.toml"), species_toml(spec, model, base_species, summary_lines))
+
+
+def designed_species(path, spec, model, base_species, points=None):
+    """The Species of the design that :func:`write_species` writes at ``path``, made in memory: from
+    :func:`species_table` and the points of :func:`curves_points` (or ``points``, the same), fitted as loading
+    the file (:func:`glidecore.species.load_species_file`) fits them; no file is read (nor need it exist)."""
+    from ..species.files import species_from_table
+
+    p = Path(path).resolve()
+    sp = species_from_table(species_table(spec, model, base_species), p, p.parent)
+    sp.file = p
+    if points is None:
+        points = curves_points(model, spec.curves["sample_step_deg"], p.parent / sp.recipe.files[0])
+    sp.fit_points(points)
+    return sp
 
 
 def fold_summary(rows) -> list[str]:
@@ -137,4 +176,5 @@ def extras_lines(extras: list[dict]) -> list[str]:
     return [f"  {e['name']}: {e['value']:.4f} {e['unit']}" for e in extras]
 
 
-__all__ = ["curves_csv", "species_toml", "write_species", "as_table", "physical_table"]
+__all__ = ["curves_csv", "curves_points", "species_table", "species_toml", "write_species",
+           "designed_species", "as_table", "physical_table"]

@@ -2,10 +2,10 @@
 
 1. **solve** the design (:mod:`glidecore.design.solve`: every start a task, serial or on Dask), keeping the best
    start whose curves glide's analysis finds meet every target;
-2. **write** the designed curves as a species of their own (:mod:`glidecore.design.output`) and load it back
-   as any user species;
+2. the designed curves as a **species** of their own (:mod:`glidecore.design.output`), made in memory as
+   loading its file makes any user species (the points it writes, the same fit), never written and read back;
 3. **verify** every target and limit with glide's ordinary analysis of that species
-   (:mod:`glidecore.design.verify`);
+   (:mod:`glidecore.design.verify`), then write it (the species file, its CSV and the design file);
 4. **robustness**: how often each target survives smooth random perturbations of the written curves;
 5. **FMUs** of the design (Python-based FMI 2 and 3, native FMI 2 and 3) -- with an output folder;
 6. the **switch scenario** of a bistable design in fmpy and libcosim (:mod:`glidecore.design.switch`);
@@ -36,6 +36,7 @@ from ..io.paths import under
 from . import output as O
 from .solve import Infeasible, extras_report, infeasibility, prepare, solve
 from .spec import resolve
+from .curves import curve_change
 from .verify import all_met, robustness, verify
 
 STAGES = ("solve", "verify", "robustness", "fmu", "switch", "report")
@@ -147,8 +148,6 @@ def _tick(bar, res, stage, t0):
 
 def _pipeline(spec, res, folder, stages, executor, workers, scheduler, progress, starts, force, samples, data_dir,
               bar):
-    from ..species import load_species_file
-    from .curves import curve_change
     from .solve import base_model
 
     t0 = time.perf_counter()
@@ -172,64 +171,28 @@ def _pipeline(spec, res, folder, stages, executor, workers, scheduler, progress,
                       seed=spec.solve["seed"], failures=[f"start {k}: {w}" for k, w in sol.failures],
                       rejected=[f"start {k}: " + "; ".join(x[1] for x in w) for k, w in sol.rejected])
     _tick(bar, res, "solve", t0)
-    if sol.best is None and sol.rejected:
-        res.status = "not met"
-        res.verification = rejected_rows["last"]
-        bad = [r for r in res.verification if not r.met]
-        rounds = sol.refinement
-        ref = ""
-        if rounds:
-            angles = sorted({round(a, 2) for r in rounds for a in r["alpha_deg"]})
-            segs = {k: n for r in rounds for k, n in r["segments"].items()}
-            ref = (f"; {len(rounds)} refinement round(s) added {len(angles)} angle(s) of attack"
-                   + (f" ({', '.join(f'{a:g}' for a in angles[:10])}{', ...' if len(angles) > 10 else ''} deg)"
-                      if angles else "")
-                   + (f" and points of the segments {sorted(segs)}" if segs else "")
-                   + (f"; {rounds[-1]['note']}" if rounds[-1].get("note") else ""))
-        res.message = (f"{len(sol.rejected)} start(s) solved the design's constraints but glide's analysis of their "
-                       "curves misses: " + "; ".join(f"{r.target}: {r.what} (wanted {r.wanted}, achieved {r.achieved})"
-                                                    for r in bad[:5]) + ref)
-        return
     if sol.best is None:
-        res.infeasible = infeasibility(sol)
-        res.status = res.infeasible.verdict
-        res.message = res.infeasible.message
+        _no_design(sol, res, rejected_rows)
         return
     best = sol.best
     res.solver.update(chosen_start=best.index, objective=best.objective, iterations=best.iterations,
                       start_evaluations=best.evaluations, start_seconds_chosen=best.seconds,
                       solver_message=best.message)
     res.extras = extras_report(problem, best.x)
-    designed = sol.model(spec.name)
-    # write, load back as a user species, verify
     t0 = time.perf_counter()
     bar.set_description("design: verify")
-    summary = [f"solver: {spec.solve['method']}, start {best.index} of {len(sol.starts)}, {best.iterations} "
-               f"iterations, objective ({spec.objective['kind']}) {best.objective:.6g}"]
-    path = O.write_species(folder, spec, designed, base_sp, summary)
-    species = load_species_file(path)
-    written = species.coefficients()
-    res.change = curve_change(base, written)
-    res.verification = verify(spec, written, base)
-    # the species file again, now with the verification in its provenance comments
-    summary += ["verification by glide's analysis of this species (target: check: wanted, achieved):",
-                *O.fold_summary(res.verification), "extras of the solution:", *O.extras_lines(res.extras)]
-    path = O.write_species(folder, spec, designed, base_sp, summary)
-    species = load_species_file(path)
+    path, species, points = _verified_species(spec, res, folder, sol, base, base_sp)
     _tick(bar, res, "verify", t0)
-    if not all_met(res.verification):
-        res.status = "not met"
-        bad = [r for r in res.verification if not r.met]
-        res.message = (f"{len(bad)} check(s) of the written species fail: "
-                       + "; ".join(f"{r.target}: {r.what} (wanted {r.wanted}, achieved {r.achieved})" for r in bad[:5]))
+    if path is None:
         return
+    written = species.coefficients()
     if "robustness" in stages:
         t0 = time.perf_counter()
         bar.set_description("design: robustness")
         n = spec.robustness["samples"] if samples is None else samples
         if n > 0:
             res.robustness = robustness(spec, species, n, executor=executor, workers=workers, scheduler=scheduler,
-                                        progress=progress, force=force)
+                                        progress=progress, force=force, points=points)
         _tick(bar, res, "robustness", t0)
     if "fmu" in stages:
         t0 = time.perf_counter()
@@ -245,19 +208,7 @@ def _pipeline(spec, res, folder, stages, executor, workers, scheduler, progress,
     if "switch" in stages:
         t0 = time.perf_counter()
         bar.set_description("design: switch scenario")
-        from .switch import run_switch, scenario_text, states, write_runs
-
-        res.switch = run_switch(spec, path, written)
-        scen = output_folder(folder / "scenarios")
-        st = states(spec, written)
-        if st is not None:
-            write_atomic(under(scen, f"switch_{spec.name}.toml"),
-                         scenario_text(spec, f"{spec.name}.toml", *st))
-        write_runs(scen, spec, res.switch)
-        if not res.switch or not all(s.passed for s in res.switch):
-            res.status = "switch failed"
-            res.message = "the switch scenario failed: " + ("; ".join(f"{s.host}: {s.note}" for s in res.switch
-                                                                      if not s.passed) or "no designed states")
+        _switch(spec, res, folder, path, written)
         _tick(bar, res, "switch", t0)
     if "report" in stages and res.status == "met":
         t0 = time.perf_counter()
@@ -268,6 +219,76 @@ def _pipeline(spec, res, folder, stages, executor, workers, scheduler, progress,
         build_reports(folder / "report", species=[str(path)], progress=False, jobs=1)
         design_page(folder, spec, res, base, written)
         _tick(bar, res, "report", t0)
+
+
+def _no_design(sol, res, rejected_rows) -> None:
+    """The status and message of a solve without a design: not met (glide's analysis rejected every feasible
+    start, after the refinement rounds), else infeasible or not found."""
+    if not sol.rejected:
+        res.infeasible = infeasibility(sol)
+        res.status = res.infeasible.verdict
+        res.message = res.infeasible.message
+        return
+    res.status = "not met"
+    res.verification = rejected_rows["last"]
+    bad = [r for r in res.verification if not r.met]
+    rounds = sol.refinement
+    ref = ""
+    if rounds:
+        angles = sorted({round(a, 2) for r in rounds for a in r["alpha_deg"]})
+        segs = {k: n for r in rounds for k, n in r["segments"].items()}
+        ref = (f"; {len(rounds)} refinement round(s) added {len(angles)} angle(s) of attack"
+               + (f" ({', '.join(f'{a:g}' for a in angles[:10])}{', ...' if len(angles) > 10 else ''} deg)"
+                  if angles else "")
+               + (f" and points of the segments {sorted(segs)}" if segs else "")
+               + (f"; {rounds[-1]['note']}" if rounds[-1].get("note") else ""))
+    res.message = (f"{len(sol.rejected)} start(s) solved the design's constraints but glide's analysis of their "
+                   "curves misses: " + "; ".join(f"{r.target}: {r.what} (wanted {r.wanted}, achieved {r.achieved})"
+                                                for r in bad[:5]) + ref)
+
+
+def _verified_species(spec, res, folder, sol, base, base_sp):
+    """The designed curves as a species, made in memory (:func:`glidecore.design.output.designed_species`: the
+    one the written file gives) and verified by glide's analysis; when every check is met, written (with the
+    verification in its provenance comments). Returns (the species file, the Species, its points), or
+    (None, None, None) with the status 'not met'."""
+    best = sol.best
+    designed = sol.model(spec.name)
+    summary = [f"solver: {spec.solve['method']}, start {best.index} of {len(sol.starts)}, {best.iterations} "
+               f"iterations, objective ({spec.objective['kind']}) {best.objective:.6g}"]
+    path = Path(folder) / f"{spec.name}.toml"
+    points = O.curves_points(designed, spec.curves["sample_step_deg"], Path(folder).resolve() / f"{spec.name}.csv")
+    species = O.designed_species(path, spec, designed, base_sp, points)
+    written = species.coefficients()
+    res.change = curve_change(base, written)
+    res.verification = verify(spec, written, base)
+    if not all_met(res.verification):
+        res.status = "not met"
+        bad = [r for r in res.verification if not r.met]
+        res.message = (f"{len(bad)} check(s) of the written species fail: "
+                       + "; ".join(f"{r.target}: {r.what} (wanted {r.wanted}, achieved {r.achieved})" for r in bad[:5]))
+        return None, None, None
+    # the species file, with the verification in its provenance comments
+    summary += ["verification by glide's analysis of this species (target: check: wanted, achieved):",
+                *O.fold_summary(res.verification), "extras of the solution:", *O.extras_lines(res.extras)]
+    return O.write_species(folder, spec, designed, base_sp, summary), species, points
+
+
+def _switch(spec, res, folder, path, written) -> None:
+    """The switch scenario of a bistable design (:mod:`glidecore.design.switch`): run, and written as a scenario
+    file and the runs' CSVs."""
+    from .switch import run_switch, scenario_text, states, write_runs
+
+    res.switch = run_switch(spec, path, written)
+    scen = output_folder(folder / "scenarios")
+    st = states(spec, written)
+    if st is not None:
+        write_atomic(under(scen, f"switch_{spec.name}.toml"), scenario_text(spec, f"{spec.name}.toml", *st))
+    write_runs(scen, spec, res.switch)
+    if not res.switch or not all(s.passed for s in res.switch):
+        res.status = "switch failed"
+        res.message = "the switch scenario failed: " + ("; ".join(f"{s.host}: {s.note}" for s in res.switch
+                                                                  if not s.passed) or "no designed states")
 
 
 def _finish(spec, res, staging: Path, final: Path):

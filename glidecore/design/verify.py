@@ -1,8 +1,8 @@
 """Verification that does not trust the optimiser: glide's ordinary analysis of the written species.
 
-:func:`verify` takes any coefficient model (for a design: the species file written by
-:mod:`glidecore.design.output`, loaded back by :func:`glidecore.species.load_species_file` like any user
-species, so its curves are the spline fitted to the written points, not the optimiser's) and checks each
+:func:`verify` takes any coefficient model (for a design: the species of :mod:`glidecore.design.output`,
+the one the written species file gives when :func:`glidecore.species.load_species_file` loads it like any
+user species, so its curves are the spline fitted to the written points, not the optimiser's) and checks each
 target with :func:`~glidecore.analysis.equilibria.equilibria`,
 :func:`~glidecore.analysis.bifurcation.critical_points` and :func:`~glidecore.analysis.basins.basins`:
 glide angles to the stated tolerance, types exactly (eq 2.11-2.12), margins, fold pitches, Hopf points and
@@ -475,9 +475,11 @@ def loosened(spec):
 
 def robustness(spec, species, samples: int | None = None, size: float | None = None, seed: int | None = None,
                correlation_deg: float | None = None, executor: str = "serial", workers=None, scheduler=None,
-               progress: bool = False, force: bool = False) -> dict:
+               progress: bool = False, force: bool = False, points=None) -> dict:
     """How often each target of ``spec`` survives ``samples`` smooth random perturbations of the curves of
-    ``species`` (the written design), of relative ``size`` (defaults from the design's [robustness])."""
+    ``species`` (the written design), of relative ``size`` (defaults from the design's [robustness]).
+    ``points``: the species' points when they are in memory (a :class:`~glidecore.aero.fitting.RawCurves`,
+    what its files hold); by default they are read from its files."""
     from ..aero.fitting import read_raw
     from ..analysis.tasks import run_tasks
     from ..aero.digitisation import describe_error, digitisation_error
@@ -492,7 +494,7 @@ def robustness(spec, species, samples: int | None = None, size: float | None = N
     check_size("robustness samples", samples, MAX_SWEEP_TASKS, bytes_each=4096, force=force,
                seconds_each=1.0)  # a refit and the verification of every target: about 1 s each
     error = digitisation_error(size)
-    raw = read_raw(species.recipe, species._base())
+    raw = read_raw(species.recipe, species._base()) if points is None else points
     if not (raw.lift_alpha_deg.size == raw.drag_alpha_deg.size):
         raise GlideError("robustness needs the lift and drag points at the same angles")
     rng = np.random.default_rng(seed)

@@ -226,17 +226,31 @@ class Species:
             self._models[key] = self._build(key)
         return self._models[key]
 
+    def fit_points(self, raw, data_dir=None) -> CoefficientModel:
+        """The fitted coefficient model of a species with a recipe from its points held in memory (``raw``, a
+        :class:`~glidecore.aero.fitting.RawCurves`: what its files hold, e.g. files a program has just written
+        from these points), kept as :meth:`coefficients` keeps the model it fits from the files: the files
+        are not read again."""
+        if self.recipe is None:
+            raise ParameterError(f"species {self.id!r} has no data files to fit: its coefficients are not points")
+        from ..aero.fitting import model_from_raw
+
+        self._models[self._base(data_dir)] = model = self._checked_fit(model_from_raw(self.recipe, raw, self.name))
+        return model
+
+    def _checked_fit(self, model):
+        if self.base_dir is not None:  # a user's curves: say when the fit moves max L/D or the best glide
+            from ..aero.fitquality import fit_quality
+
+            for w in fit_quality(model).warnings:
+                log.warning("species %s: %s", self.id, w)
+        return model
+
     def _build(self, base: Path | None) -> CoefficientModel:
         if self.constant is not None:
             return ConstantCoefficients(*self.constant, name=self.name)
         if self.recipe is not None:
-            model = build_model(self.recipe, base, name=self.name)
-            if self.base_dir is not None:  # a user's curves: say when the fit moves max L/D or the best glide
-                from ..aero.fitquality import fit_quality
-
-                for w in fit_quality(model).warnings:
-                    log.warning("species %s: %s", self.id, w)
-            return model
+            return self._checked_fit(build_model(self.recipe, base, name=self.name))
         from ..aero.kinematics import kinematic_squirrel_model, trial_model
 
         path = base / self.kinematics
