@@ -5,10 +5,16 @@ the FMUs, the scenarios and the reports:
 
 * :mod:`.spec`: design files (TOML, every key checked): base curves, targets, limits, objective, solver;
 * :mod:`.curves`: the base plus C4 B-spline corrections (linear in the design vector);
-* :mod:`.targets`: targets and limits as smooth constraints with exact gradients;
+* :mod:`.targets`: targets as smooth constraints with exact gradients (:func:`~.targets.build_problem`), and
+  :mod:`.limit_rows` the limits; the :class:`~.problem.Problem` they fill, by concern: :mod:`.variables` (the
+  design vector), :mod:`.rows` and :mod:`.row_values` (the constraint rows, their values and Jacobians),
+  :mod:`.objective`; the functions of the curves in :mod:`.rowfuncs`, the numbers in :mod:`.margins`, the
+  grids in :mod:`.grids`;
 * :mod:`.solve`: SLSQP from several starts as tasks of :func:`glidecore.analysis.tasks.run_tasks`, the
-  elastic problem that says what is left unmet (no proof), the homotopy in the limits, the size limits;
-* :mod:`.output`: the designed curves as a species file and CSV with their provenance;
+  homotopy in the limits, the refinement, the size limits; :mod:`.start` one start (with the elastic problem
+  that says what is left unmet, no proof), :mod:`.results` what the starts found and the verdicts;
+* :mod:`.output`: the designed curves as a species file and CSV with their provenance, and as the same
+  species in memory;
 * :mod:`.verify`: every target checked by glide's own analysis of the written species, and the robustness
   to small smooth perturbations;
 * :mod:`.switch`: the switch scenario of a hysteresis design in fmpy and libcosim;
