@@ -38,7 +38,7 @@ its ordinary report page is <a href="report/{{ name }}.html">report/{{ name }}.h
 
 <h2>Targets: wanted and achieved</h2>
 <p>Checked by glide's own analysis (<code>equilibria</code>, <code>critical_points</code>, <code>basins</code>) of the
-written species loaded back as a user species, not by the optimiser.</p>
+designed species as a user species (fitted from the points its written file holds), not by the optimiser.</p>
 <table><tr><th>target</th><th>check</th><th>wanted</th><th>achieved</th><th>met</th></tr>
 {% for r in rows %}<tr><td>{{ r.target }}</td><td>{{ r.what }}</td><td>{{ r.wanted }}</td><td>{{ r.achieved }}</td>
 <td class="{{ 'yes' if r.met else 'no' }}">{{ 'yes' if r.met else 'NO' }}</td></tr>
