@@ -309,7 +309,7 @@ def test_the_resource_location_may_be_any_local_file_uri(pairs, tmp_path):
                     (f"file://localhost{escaped}", True), (f"FILE://{escaped}", True),
                     (f"file://{res}", False),  # unescaped: '%/' is no escape
                     (f"file://otherhost{escaped}", False), (f"http://{escaped}", False), ("", False),
-                    (f"file://{escaped}%00/x", False), (res, False)):
+                    (f"file://{escaped}%00/x", False), (res, False), ("file:relative/resources", False)):
         c = lib.fmi2Instantiate(b"probe", 1, guid, uri.encode(), ctypes.byref(cb), 0, 0)
         assert bool(c) is ok, uri
         if c:

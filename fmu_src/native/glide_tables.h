@@ -183,8 +183,12 @@ static int glide_tables_path(const char *location, int uri, char *out, size_t si
                 return 1;
             }
         }
+        if (p[0] != '/') {
+            snprintf(msg, msize, "the resource location %.200s is not an absolute file: URI", location);
+            return 1;
+        }
         /* file:///C:/... on Windows: the path begins at the drive letter */
-        if (p[0] == '/' && p[1] && p[2] == ':') p++;
+        if (p[1] && p[2] == ':') p++;
     }
     for (; *p; p++) {
         char ch = *p;

@@ -377,14 +377,12 @@ def binary_key(fmi: int, platform: str = "linux") -> str:
                         _compiler_id(cc), platform, digits=16)
 
 
-_binaries: dict = {}
-
-
 def shared_binary(fmi: int = 2, platform: str = "linux") -> Path:
     """The native FMU binary of FMI ``fmi`` for ``platform`` ("linux", or "windows": cross-built with mingw-w64),
     compiled once and kept in glide's cache (``$GLIDE_CACHE/native-binary``, sealed like every cached file,
-    :mod:`glidecore.io.cache`) under :func:`binary_key`: the one binary every species' FMU carries. Raises
-    OutputError when no compiler is found or compilation fails."""
+    :mod:`glidecore.io.cache`) under :func:`binary_key`: the one binary every species' FMU carries. Its seal is
+    checked on every call (a binary replaced in the cache is refused with one warning and compiled again), not
+    remembered. Raises OutputError when no compiler is found or compilation fails."""
     from ..io.cache import entry, make_folder, seal, verified
     from ..io.output import write_atomic
 
@@ -394,8 +392,6 @@ def shared_binary(fmi: int = 2, platform: str = "linux") -> Path:
         raise ParameterError(f"platform must be linux or windows, got {platform!r}")
     key = binary_key(fmi, platform)
     path = entry("native-binary", f"glide_fmi{fmi}_{platform}_{key}{SUFFIX[platform]}")
-    if _binaries.get(key) == path and path.is_file():
-        return path
     if not verified(path):  # missing, corrupt or not sealed by glide (then removed with a warning): compile it
         include, _ = fmi_headers(fmi)
         with tempfile.TemporaryDirectory(prefix="glide_native_") as tmp:
@@ -405,7 +401,6 @@ def shared_binary(fmi: int = 2, platform: str = "linux") -> Path:
             make_folder(path.parent)
             write_atomic(path, out.read_bytes())
         seal(path)
-    _binaries[key] = path
     return path
 
 
