@@ -47,12 +47,20 @@ def pairs(tmp_path_factory):
             for sid in SPECIES for v in (2, 3)}
 
 
+@pytest.fixture(scope="module")
+def snake(tmp_path_factory):
+    """FMI version -> the snake's FMU of the shared binary (no per-species compile: for the quick tests)."""
+    out = tmp_path_factory.mktemp("snake")
+    return {v: N.build_native_fmu("snake", v, out, windows=False) for v in (2, 3)}
+
+
 def _same(a, b) -> bool:
     """Bit for bit: equal arrays, NaN where NaN."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     return a.shape == b.shape and bool(np.all((a == b) | (np.isnan(a) & np.isnan(b))))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["CoSimulation", "ModelExchange"])
 @pytest.mark.parametrize("v", [2, 3])
 def test_shared_binary_fmus_equal_the_per_species_fmus_in_fmpy(pairs, v, kind):
@@ -73,6 +81,7 @@ def _master(fmu, kind, start, **extra) -> dict:
     return json.loads(lines[-1][7:])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["nat2cs", "nat2me", "nat3cs", "nat3me"])
 def test_shared_binary_fmus_equal_the_per_species_fmus_in_the_strict_master(pairs, kind):
     """The strict master (every output argument pre-set, the standard's call sequence, a state round trip, FMU
@@ -92,6 +101,7 @@ def test_shared_binary_fmus_equal_the_per_species_fmus_in_the_strict_master(pair
                 assert _same([rn["outputs"][k]], [ro["outputs"][k]]), (sid, kind, k)
 
 
+@pytest.mark.slow
 def test_every_species_fmu_carries_the_one_cached_binary_and_validates(tmp_path, monkeypatch):
     """Every species' FMU (FMI 2 and 3) holds the cached binary's bytes under its own model identifier, its
     tables, and a token that is their hash; after the first build of a version nothing is compiled."""
@@ -247,11 +257,11 @@ print("PROBE " + json.dumps(out))
 
 
 @pytest.mark.parametrize("v", [2, 3])
-def test_bad_tables_are_refused_with_an_fmi_error_and_a_message(pairs, tmp_path, v):
+def test_bad_tables_are_refused_with_an_fmi_error_and_a_message(snake, tmp_path, v):
     """Each case in fmpy, in one child process that must survive them all: instantiation fails (FMI 2
     fmi2Instantiate NULL, FMI 3 fmi3InstantiateCoSimulation NULL; fmpy raises), with one error message (status
     fmi<v>Error, category logStatusError) saying why; the untouched FMU instantiates in the same process."""
-    good = pairs["snake", v][0]
+    good = snake[v]
     cases = _cases(v)
     paths = [str(_variant(good, tmp_path / f"case{i}.fmu", t, c)) for i, (t, c, _) in enumerate(cases.values())]
     r = subprocess.run([sys.executable, "-c", PROBE, json.dumps([(p, v) for p in [*paths, str(good)]])],
@@ -268,26 +278,26 @@ def test_bad_tables_are_refused_with_an_fmi_error_and_a_message(pairs, tmp_path,
 
 
 @pytest.mark.parametrize("kind", ["nat2cs", "nat3cs"])
-def test_the_strict_master_sees_an_altered_table_refused(pairs, tmp_path, kind):
+def test_the_strict_master_sees_an_altered_table_refused(snake, tmp_path, kind):
     """The strict master instantiating an FMU whose tables were altered: no instance (and no crash)."""
     v = int(kind[3])
     t = bytearray(_tables_of("snake", v))
     t[-1] ^= 0x80  # the sign of the last drag coefficient
-    bad = _variant(pairs["snake", v][0], tmp_path / "bad.fmu", bytes(t), False)
+    bad = _variant(snake[v], tmp_path / "bad.fmu", bytes(t), False)
     md = zipfile.ZipFile(bad).read("modelDescription.xml").decode()
     token = N.token_of(_tables_of("snake", v))
     assert token in md
     r = _master(bad, kind, START["snake"], token=token)
     assert r["instantiated"] is False, r
-    assert _master(pairs["snake", v][0], kind, START["snake"], token=token)["instantiated"] is True
+    assert _master(snake[v], kind, START["snake"], token=token)["instantiated"] is True
 
 
-def test_the_resource_location_may_be_any_local_file_uri(pairs, tmp_path):
+def test_the_resource_location_may_be_any_local_file_uri(snake, tmp_path):
     """FMI 2's resource location as masters write it: file:///path, file:/path, file://localhost/path, with
     %-escapes and a trailing slash; a URI naming a host, or none, is refused."""
     import ctypes
 
-    new, _ = pairs["snake", 2]
+    new = snake[2]
     d = tmp_path / "unzipped dir%"
     with zipfile.ZipFile(new) as z:
         z.extractall(d)
