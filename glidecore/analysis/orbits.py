@@ -23,8 +23,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ParameterError
-from .. import kernels
-from ..integrate import TOLERANCES, Stop, StopEvent, solve_one
+from ..integrate import TOLERANCES, Stop
+from ..integrate.variational import solve_variational, variational_end
 from ..species import system_of
 from ..runtime.system import angle_of_attack, glide_angle
 from .equilibria import branch_slopes, equilibrium_state
@@ -46,27 +46,14 @@ SPEED_RANGE = (0.05, 20.0)
 
 
 def _flow(system, pitch, x0, T):
-    """Integrate the state, its state-transition matrix Phi and w = dx/d theta together (8 states).
+    """Integrate the state, its state-transition matrix Phi and w = dx/d theta together (8 states; the
+    variational system of :mod:`glidecore.integrate.variational`), with dense output.
 
     Raises _Diverged when the trajectory strays ABANDON_MARGIN past the data range or the speed leaves
     SPEED_RANGE (a Newton overshoot: the spline's continued end pieces are meaningless out there).
     """
-    def rhs(t, y):
-        f, J, f_th = system.linearization(y[0], y[1], pitch, outside="extend")
-        Phi = y[2:6].reshape(2, 2)
-        return np.concatenate([f, (J @ Phi).ravel(), J @ y[6:8] + f_th])
-
-    # the same equations compiled, on the model's exact tables (glidecore.kernels), when a compiler is there
-    rhs = kernels.orbit_rhs(system.coefficients, pitch) or rhs
-
-    def stray(t, y):
-        v = np.hypot(y[0], y[1])
-        return min(system.range_margin(y[0], y[1], pitch) + ABANDON_MARGIN, v - SPEED_RANGE[0], SPEED_RANGE[1] - v)
-
-    y0 = _start(x0)
     try:
-        one = solve_one(rhs, (0.0, T), y0, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=True,
-                        events=[StopEvent(Stop.DIVERGED, stray, direction=0.0)])
+        one = solve_variational(system, pitch, _start(x0), T, RTOL, ATOL, ABANDON_MARGIN, SPEED_RANGE)
     except ParameterError as e:  # the integrator failed: as much a lost iterate as a stray one
         raise _Diverged(str(e)) from None
     if one.stop is not Stop.TIME_LIMIT:
@@ -80,20 +67,16 @@ def _start(x0):
 
 
 def _flow_end(system, pitch, x0, T):
-    """The last state (8,) of :func:`_flow`: by the compiled flow (:func:`glidecore.kernels.orbit_flow`, solve_ivp's
-    DOP853 in C, the same stray rule) when kernels are available, else :func:`_flow`'s solution's last column;
-    raises _Diverged as :func:`_flow` does. Returns (y, sol): sol is the dense solution on the Python path, None
-    on the compiled one."""
-    fast = kernels.orbit_flow(system.coefficients, system.alpha_range, pitch, _start(x0), T, RTOL, ATOL,
-                              ABANDON_MARGIN, *SPEED_RANGE)
-    if fast is None:
-        sol = _flow(system, pitch, x0, T)
-        return sol.y[:, -1], sol
-    y, reached, _ = fast
+    """The last state (8,) of :func:`_flow` (:func:`glidecore.integrate.variational.variational_end`: compiled where
+    the integration layer allows it, the same stray rule); raises _Diverged as :func:`_flow` does. Returns
+    (y, sol): sol is the dense solution on the Python path, None on the compiled one."""
+    try:
+        y, reached, why, sol = variational_end(system, pitch, _start(x0), T, RTOL, ATOL, ABANDON_MARGIN, SPEED_RANGE)
+    except ParameterError as e:  # the integrator failed: as much a lost iterate as a stray one
+        raise _Diverged(str(e)) from None
     if not reached:
-        raise _Diverged("the flow strayed out of the data range or the speed range, or its step collapsed "
-                        "(compiled flow)")
-    return y, None
+        raise _Diverged(why)
+    return y, sol
 
 
 def _section(system, alpha_e):

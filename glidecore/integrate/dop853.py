@@ -31,30 +31,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate._ivp import dop853_coefficients as _tableau
 
+from .. import kernels
+# the tableau (scipy's), the step-size controller and the constants of the crossing location: defined once for this
+# loop and the compiled one (the kernels' glide_dop853.h is generated from that module)
+from ..kernels.dop853_tableau import (A, B, C, E3, E5, EXPONENT, HERMITE_ITERATIONS, HERMITE_TOL,  # noqa: F401
+                                      LOCATE_G_TOL, LOCATE_ITERATIONS, LOCATE_TOL, MAX_FACTOR, MIN_FACTOR,
+                                      N_STAGES, SAFETY, TINY_STEP, WIDEN)
+from . import backend
 from .stops import Stop, stop_array, velocity_margin
 
-N_STAGES = _tableau.N_STAGES
-A = _tableau.A[:N_STAGES, :N_STAGES]
-B = _tableau.B
-C = _tableau.C[:N_STAGES]
-E3 = _tableau.E3
-E5 = _tableau.E5
-#: scipy's step-size controller: safety factor, bounds on the change of a step, exponent 1/(order + 1)
-SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
-EXPONENT = -1.0 / 8.0
 #: the status of a copy whose margin crossed zero: the caller says which edge it was (stops.margin_stop)
 MARGIN = "margin"
-#: a copy whose next step is below this many units in the last place of its time stops (:attr:`Stop.STEP_LIMIT`)
-TINY_STEP = 10
-#: locating a crossing: Illinois on the step's cubic Hermite to this fraction of the step, at most this often
-HERMITE_TOL, HERMITE_ITERATIONS = 1e-10, 60
-#: then brackets of these half-widths (fractions of the step) around that estimate, the first that the real
-#: solution crosses, refined by Illinois on fresh DOP853 steps to LOCATE_TOL in t (at most LOCATE_ITERATIONS
-#: times) or until |margin| <= LOCATE_G_TOL on the outside
-WIDEN = (1e-6, 1e-4, 1e-2)
-LOCATE_TOL, LOCATE_ITERATIONS, LOCATE_G_TOL = 1e-13, 40, 1e-14
 
 
 def _rms(x):
@@ -315,7 +303,8 @@ def solve_glides(system, v0, pitch, t_end: float, rtol: float, atol: float, box=
                  targets=None, capture: float = 0.0, max_steps: int = 100_000) -> ManySolution:
     """:func:`solve_many` on many glides of eq 2.5-2.6 described by their data, not by functions: the compiled
     DOP853 (:func:`glidecore.kernels.dop853_glides`, the same algorithm copy by copy in C on the species'
-    tables) where it is available, else the numpy loop (:func:`solve_many`).
+    tables) where it is available (:mod:`glidecore.integrate.backend` decides), else the numpy loop
+    (:func:`solve_many`).
 
     Each copy integrates its velocity with CL and CD continued past the data range (``outside="extend"``)
     and stops where its margin becomes negative: the data range's (rad, the rule of
@@ -358,8 +347,6 @@ def solve_glides(system, v0, pitch, t_end: float, rtol: float, atol: float, box=
         (:attr:`Stop.TIME_LIMIT`, :data:`MARGIN`, :attr:`Stop.STEP_LIMIT`), t_end, steps. With the kernel the
         numbers agree with the numpy loop's to rounding (the tables replace the fitted spline), not bit for bit.
     """
-    from .. import kernels
-
     v0 = np.array(v0, float)
     n = v0.shape[1]
     per_copy = np.ndim(pitch) > 0
@@ -374,15 +361,21 @@ def solve_glides(system, v0, pitch, t_end: float, rtol: float, atol: float, box=
         mode, y0 = 1, np.vstack([v0, pitch_of])
     else:
         mode, y0 = 0, v0
-    if system.units == "rescaled":
-        done = kernels.dop853_glides(system.coefficients, system.alpha_range, mode, y0, pitch_of, t_end, rtol,
-                                     atol, max_steps, box, targets, capture)
-        if done is not None:
-            ts, ys, fs, code, t_stop, steps = done
-            return ManySolution(ts, ys, fs, _CODES[code], t_stop, steps)
-    fun, margin, indexed = _glide_functions(system, mode, float(pitch) if mode == 0 else pitch_of, box, targets,
-                                            capture)
-    return solve_many(fun, y0, t_end, rtol, atol, margin, max_steps, indexed)
+
+    def compiled():
+        done = kernels.dop853_glides(system.coefficients, system.alpha_range, mode, y0, pitch_of, t_end, rtol, atol,
+                                     max_steps, box, targets, capture)
+        if done is None:
+            return None
+        ts, ys, fs, code, t_stop, steps = done
+        return ManySolution(ts, ys, fs, _CODES[code], t_stop, steps)
+
+    def python():
+        fun, margin, indexed = _glide_functions(system, mode, float(pitch) if mode == 0 else pitch_of, box, targets,
+                                                capture)
+        return solve_many(fun, y0, t_end, rtol, atol, margin, max_steps, indexed)
+
+    return backend.run(system, compiled, python)
 
 
 def _glide_functions(system, mode, pitch, box, targets, capture):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import kernels
+from . import backend
 from .stops import Stop
 
 
@@ -16,18 +17,27 @@ def ensemble(system, theta, vx, vz, steps, h, out_idx, tg, capture, X, Z, status
     comes within ``capture`` of a target (:attr:`Stop.CAPTURED`, ``target`` its index); the others end at the
     last step with the status they came in with (:attr:`Stop.TIME_LIMIT`). ``vx``, ``vz`` (the states),
     ``X``, ``Z`` (the states at the output steps ``out_idx``), ``status``, ``target`` and ``stop`` (the time
-    it stopped) are updated in place; ``bar`` is a tqdm bar advanced by the steps.
+    it stopped) are updated in place; ``bar`` is a tqdm bar advanced by the steps. The same loop runs in C
+    (:func:`glidecore.kernels.rk4_ensemble`, glide by glide) where :mod:`~glidecore.integrate.backend` allows it.
     """
-    compiled = kernels.rk4_ensemble(system.coefficients, theta, vx, vz, steps, h, out_idx, tg, capture, X, Z) \
-        if system.units == "rescaled" else None
-    if compiled is not None:  # the same loop in C (glidecore.kernels), glide by glide
-        code, tgt, when = compiled
+    def compiled():
+        done = kernels.rk4_ensemble(system.coefficients, theta, vx, vz, steps, h, out_idx, tg, capture, X, Z)
+        if done is None:
+            return None
+        code, tgt, when = done
         for c, stop_ in ((1, Stop.DATA_RANGE), (2, Stop.CAPTURED)):
             status[code == c] = stop_
         target[code == 2] = tgt[code == 2]
         stop[code != 0] = when[code != 0]
         bar.update(steps)
-        return
+        return True
+
+    backend.run(system, compiled, lambda: _python(system, theta, vx, vz, steps, h, out_idx, tg, capture, X, Z,
+                                                  status, target, stop, bar))
+
+
+def _python(system, theta, vx, vz, steps, h, out_idx, tg, capture, X, Z, status, target, stop, bar):
+    """:func:`ensemble`'s loop in numpy, all running trajectories together."""
     active = np.ones(vx.size, bool)
     pitch = theta
 

@@ -8,13 +8,14 @@ compiler, with the native FMUs' flags (no fused multiply-add), and kept in the c
 sealed like every cached file: its SHA-256 and an HMAC
 only this cache's key makes, see :mod:`glidecore.io.cache`), under a name made from the hash of everything it was built from.
 
-Without a C compiler, or with ``GLIDE_KERNELS=0``, every caller runs its Python loop instead (one line is
-logged, once): the same results, slower. Kernels, and how their results compare with the Python loops (tested
-in ``tests/test_kernels.py``):
+Without a C compiler, or with ``GLIDE_KERNELS=0``, the Python loops run instead (one line is logged, once): the
+same results, slower. Which of the two runs is decided in one place, :mod:`glidecore.integrate.backend`: only the
+integration layer calls the kernels' integrators (this package imports nothing of it: it ranks below). Kernels,
+and how their results compare with the Python loops (tested in ``tests/test_kernels.py``):
 
 * :func:`drive_rk4`: the RK4 glide of the pitch-history fits (:mod:`glidecore.analysis.pitch_history`), whose
   Python loop took about 80 % of a fit; the same tables, bit for bit;
-* :func:`orbit_rhs`: the orbit solver's variational system (:mod:`glidecore.analysis.orbits`); the tables
+* :func:`orbit_rhs`: the orbit solver's variational system (:mod:`glidecore.integrate.variational`); the tables
   where Python evaluates the fitted spline: equal to rounding, the orbits to the shooting tolerance (1e-9);
 * :func:`rk4_ensemble`: the basins' RK4 ensemble (:mod:`glidecore.integrate.rk4`); tables against the spline:
   states equal to 1e-13, the same outcomes;
@@ -23,13 +24,13 @@ in ``tests/test_kernels.py``):
   given numpy's own model (the tables) and C's order of the stage sums, bit for bit; against the numpy loop on
   the spline the same statuses, paths and ends to 1e-8 at rtol 1e-12 (step sequences differ by rounding); a
   VPD's paths 19-57x faster, a VPD 2.4-7.2x (85-372 ms -> 34-52 ms; benchmark 10);
-* :func:`orbit_flow`: the orbit shooting's flow (the last state of :func:`glidecore.analysis.orbits._flow`, for
-  Newton's residual) on the same C DOP853 (8 components) with solve_ivp's step-size control and its stray event
-  (a sign change at a step's end: diverged); not bit for bit (scipy sums the stages with BLAS, and at rtol 1e-11
-  its error estimate feels that rounding): final states to 1e-13, Phi to 1e-7, the orbits to the shooting
-  tolerance (period 1.3e-9, multipliers 1e-8 near the kinematic squirrel's Hopf point, closer to the Python
-  path than scipy's stepping on the compiled right-hand side was); the converged orbits' dense output stays
-  scipy's, once per orbit, now most of the time left (benchmark 10).
+* :func:`orbit_flow`: the orbit shooting's flow (the last state of
+  :func:`glidecore.integrate.variational.solve_variational`, for Newton's residual) on the same C DOP853 (8
+  components) with solve_ivp's step-size control and its stray event (a sign change at a step's end: diverged); not
+  bit for bit (scipy sums the stages with BLAS, and at rtol 1e-11 its error estimate feels that rounding): final
+  states to 1e-13, Phi to 1e-7, the orbits to the shooting tolerance (period 1.3e-9, multipliers 1e-8 near the
+  kinematic squirrel's Hopf point, closer to the Python path than scipy's stepping on the compiled right-hand side
+  was); the converged orbits' dense output stays scipy's, once per orbit, now most of the time left (benchmark 10).
 """
 
 from __future__ import annotations
@@ -220,7 +221,7 @@ def drive_rk4(tables, rescaled: bool, k: float, g: float, h, th1, th2, th3, y0):
 
 def orbit_rhs(model, pitch: float):
     """The right-hand side (t, y) -> dy/dt of the orbit solver's variational system (state, monodromy and pitch
-    sensitivity: 8 components; :func:`glidecore.analysis.orbits._flow`) in C, on the exact tables of ``model``
+    sensitivity: 8 components; :mod:`glidecore.integrate.variational`) in C, on the exact tables of ``model``
     (continued past the data range); None when kernels are off or ``model`` has no tables (then use the Python
     right-hand side: the same equations on the model itself, equal to rounding)."""
     tables = tables_of(model)
@@ -435,9 +436,9 @@ ORBIT_MAX_STEPS = 10**6
 
 def orbit_flow(model, alpha_range, pitch: float, y0, T: float, rtol: float, atol: float, margin: float,
                v_min: float, v_max: float, max_steps: int = ORBIT_MAX_STEPS):
-    """:func:`glidecore.analysis.orbits._flow` in C: ``solve_ivp(method="DOP853")`` of the orbit solver's
-    variational system (:func:`orbit_rhs`'s 8 components) from ``y0`` over [0, ``T``] at ``pitch`` (rad), with
-    solve_ivp's step-size control, on the exact tables of ``model`` (continued past the data range), stopping
+    """:func:`glidecore.integrate.variational.solve_variational` in C: ``solve_ivp(method="DOP853")`` of the orbit
+    solver's variational system (:func:`orbit_rhs`'s 8 components) from ``y0`` over [0, ``T``] at ``pitch`` (rad),
+    with solve_ivp's step-size control, on the exact tables of ``model`` (continued past the data range), stopping
     where the stray margin min(range margin + ``margin``, v - ``v_min``, ``v_max`` - v) changes sign at the end
     of a step (solve_ivp's terminal event, not located: only whether it fired).
 
