@@ -2,6 +2,7 @@
 in any directory."""
 
 import ast
+import functools
 import json
 import os
 import re
@@ -20,12 +21,13 @@ PKG = Path(glidecore.__file__).resolve().parent
 REPO = PKG.parent
 SHARED = REPO.parent / "shared" / "data"
 
-#: rank of each layer: a module may import only modules of its own rank or below
-RANKS = {"errors": 0, "checks": 0, "scaling": 0, "io": 0, "runtime": 0, "integrate": 1, "kernels": 1, "aero": 1,
-         "species": 2,
-         "simulation": 3, "trajectories": 3, "analysis": 4, "fmu": 5, "scenarios": 5, "ssp": 5,
-         "modelica": 5, "design": 6,
-         "report": 6, "cli": 7}
+#: rank of each layer: a module may import only modules of its own rank or below (the compiled kernels below the
+#: integration layer, which alone calls them)
+RANKS = {"errors": 0, "checks": 0, "scaling": 0, "io": 0, "runtime": 0, "kernels": 1, "aero": 1, "integrate": 2,
+         "species": 3,
+         "simulation": 4, "trajectories": 4, "analysis": 5, "fmu": 6, "scenarios": 6, "ssp": 6,
+         "modelica": 6, "design": 7,
+         "report": 7, "cli": 8}
 
 
 def _modules():
@@ -60,6 +62,98 @@ def _imports(path: Path, parts: list[str]):
 
 def _rank(parts):
     return RANKS.get(parts[0]) if parts else None
+
+
+@functools.lru_cache(maxsize=1)
+def _module_graph() -> dict:
+    """Every glidecore module (dotted, below glidecore; "" the facade) -> the glidecore modules it imports anywhere
+    in its file (inside functions too), from the AST as :func:`_imports` reads it: ``from P import n`` is an import
+    of the module P.n when there is one, else of P."""
+    known = {".".join(parts) for _, parts in _modules()}
+    graph = {}
+    for path, parts in _modules():
+        here = parts if path.name == "__init__.py" else parts[:-1]
+        out = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                mod = node.module.split(".") if node.module else []
+                if node.level:
+                    base = here[:len(here) - (node.level - 1)] + mod
+                elif mod[:1] == ["glidecore"]:
+                    base = mod[1:]
+                else:
+                    continue
+                for a in node.names:
+                    sub = ".".join(base + [a.name])
+                    out.add(sub if sub in known else ".".join(base))
+            elif isinstance(node, ast.Import):
+                out |= {".".join(a.name.split(".")[1:]) for a in node.names if a.name.split(".")[0] == "glidecore"}
+        graph[".".join(parts)] = out - {".".join(parts)}
+    return graph
+
+
+def _cycles(graph: dict) -> list[list[str]]:
+    """The import cycles of ``graph``: one cycle (a list of modules, the first again at the end) through each of
+    its strongly connected components with more than one module (Tarjan's algorithm)."""
+    index, low, stack, on, comps = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = set()
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.add(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                comps.append(comp)
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    cycles = []
+    for comp in comps:  # a shortest way back to the component's first module, within the component
+        start = min(comp)
+        prev, todo = {start: None}, [start]
+        while todo:
+            v = todo.pop(0)
+            nxt = sorted(w for w in graph[v] if w in comp)
+            if start in nxt:
+                way = [v]
+                while prev[way[-1]] is not None:
+                    way.append(prev[way[-1]])
+                cycles.append(way[::-1] + [start])
+                break
+            for w in nxt:
+                if w not in prev:
+                    prev[w] = v
+                    todo.append(w)
+    return cycles
+
+
+def test_no_import_cycle():
+    """No circle of imports between glidecore's modules, counting the lazy imports inside functions (a circle that
+    only lazy imports close still ties its modules into one: none can be read, tested or moved alone)."""
+    cycles = _cycles(_module_graph())
+    assert not cycles, "import cycles: " + "; ".join(" -> ".join(c) for c in cycles)
+
+
+def test_the_cycle_finder_finds_cycles():
+    """_cycles on planted graphs: a circle closed by one edge, two separate circles, a self-free chain."""
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c", "a"]]
+    found = _cycles({"a": {"b"}, "b": {"a"}, "c": {"d"}, "d": {"e"}, "e": {"c"}})
+    assert sorted(map(tuple, found)) == [("a", "b", "a"), ("c", "d", "e", "c")]
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": set()}) == []
 
 
 def test_dependencies_point_one_way():
@@ -105,6 +199,79 @@ def test_every_integration_goes_through_the_integration_layer():
              and re.search(r"solve_(many|glides)\(", p.read_text())]
     assert users and all("from ..integrate import" in p.read_text() or "from .integrate import" in p.read_text()
                          for p in users), users
+
+
+#: the kernels' integrators, the entry points of glidecore/kernels/__init__.py that run a compiled loop (each calls
+#: a ``glide_*`` function of the kernel library): the pitch-history fit's RK4 drive, the orbit solver's variational
+#: right-hand side and its flow, the basins' RK4 ensemble, DOP853 on many glides
+KERNEL_INTEGRATORS = ("drive_rk4", "orbit_rhs", "orbit_flow", "rk4_ensemble", "dop853_glides")
+
+
+def test_only_the_integration_layer_calls_the_kernels_integrators():
+    """glidecore/integrate/ alone picks between a compiled kernel and the Python loop (its backend): no module
+    outside it (and outside glidecore/kernels/ itself) names a kernel integrator, as an attribute
+    (``kernels.orbit_flow``), an imported name or a string (``getattr``); and KERNEL_INTEGRATORS lists every
+    public function of the kernels that calls into the library."""
+    tree = ast.parse((PKG / "kernels" / "__init__.py").read_text())
+    calling = {f.name for f in tree.body if isinstance(f, ast.FunctionDef) and not f.name.startswith("_")
+               and any(isinstance(n, ast.Attribute) and n.attr.startswith("glide_") for n in ast.walk(f))}
+    assert calling == set(KERNEL_INTEGRATORS), calling
+    bad = []
+    for path, parts in _modules():
+        if parts[:1] in (["integrate"], ["kernels"]):
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = []
+            if isinstance(node, ast.Attribute):
+                names = [node.attr]
+            elif isinstance(node, ast.Name):
+                names = [node.id]
+            elif isinstance(node, ast.alias):
+                names = [node.name, node.asname]
+            elif isinstance(node, ast.Constant) and isinstance(node.value, str):
+                names = [node.value]
+            hit = sorted(set(names) & set(KERNEL_INTEGRATORS))
+            if hit:
+                bad.append(f"{path.relative_to(PKG)}:{node.lineno}: {', '.join(hit)}")
+    assert not bad, bad
+
+
+def _structure():
+    """docs/structure.py, the script that draws the layers' imports (docs/structure.svg)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("glide_structure_drawing", REPO / "docs" / "structure.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_structure_drawing_is_current_and_every_arrow_points_down():
+    """docs/structure.svg is what docs/structure.py draws from today's code (else: run ``python
+    docs/structure.py``); its arrows are the layers' imports as this file's module graph has them; none runs up
+    (RANKS) and none closes a circle (the drawing's rows exist)."""
+    drawing = _structure()
+    edges = drawing.layers(PKG)
+    mine = {}
+    for module, targets in _module_graph().items():
+        if module:  # (the facade is not drawn)
+            layer = module.split(".")[0]
+            mine.setdefault(layer, set()).update(t.split(".")[0] for t in targets if t and t.split(".")[0] != layer)
+    assert edges == mine
+    up = [f"{a} -> {b}" for a in edges for b in edges[a] if RANKS[b] > RANKS[a]]
+    assert not up, up
+    rows = drawing.rows(edges)
+    assert sorted(n for r in rows for n in r) == sorted(edges)
+    assert all(max(i for i, r in enumerate(rows) if b in r) < i for i, r in enumerate(rows) for a in r
+               for b in edges[a])
+    assert (REPO / "docs" / "structure.svg").read_text() == drawing.svg(edges), "run: python docs/structure.py"
+
+
+def test_the_structure_drawing_refuses_a_circle():
+    drawing = _structure()
+    with pytest.raises(ValueError, match="import circle between layers: a -> b -> c -> a"):
+        drawing.rows({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}})
+    assert drawing.rows({"a": {"b", "c"}, "b": {"c"}, "c": set()}) == [["c"], ["b"], ["a"]]
 
 
 def test_every_subpackage_and_its_sources_go_into_the_wheel():
