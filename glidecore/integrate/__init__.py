@@ -20,6 +20,11 @@ One vocabulary of stops (:class:`Stop`), built once from a :class:`~glidecore.ru
     integrator, which the native FMUs' C port mirrors operation for operation. It lives in
     :mod:`glidecore.runtime` because every Python FMU carries that package and nothing else.
 
+Where a loop has a compiled twin (:mod:`glidecore.kernels`), one place picks which runs,
+:mod:`glidecore.integrate.backend`; nothing outside this package calls a kernel's integrator. The orbit
+shooting's variational system and its flow (solve_ivp's DOP853, or the whole flow in C) are
+:mod:`glidecore.integrate.variational`.
+
 Many glides integrated together come back as one result type, :class:`ManyGlides` (one :class:`Stop`
 per glide, its end time and velocity, its samples), stored as each glide's steps (``Paths``) or on one
 time grid (``Ensemble``), see :mod:`glidecore.integrate.results`.
