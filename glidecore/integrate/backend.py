@@ -1,8 +1,9 @@
 """The one switch between glide's compiled kernels (:mod:`glidecore.kernels`) and its Python loops.
 
 Every integrator of the integration layer that has a compiled twin (:func:`~glidecore.integrate.dop853.solve_glides`,
-:func:`~glidecore.integrate.rk4.ensemble`, the orbit shooting's flow in :mod:`glidecore.integrate.variational`)
-runs through :func:`run`, and nothing outside glidecore/integrate/ calls a kernel's integrator
+:func:`~glidecore.integrate.rk4.ensemble`, the orbit shooting's flow in :mod:`glidecore.integrate.variational`,
+the pitch-history fits' RK4 with sensitivities in :mod:`glidecore.integrate.rk4_sensitivity`) runs through
+:func:`run`, and nothing outside glidecore/integrate/ calls a kernel's integrator
 (``tests/test_package.py`` checks it). The rule, in one place:
 
 * the kernels are allowed unless ``GLIDE_KERNELS=0`` (or no, off, false) and when there is a C compiler
@@ -22,6 +23,8 @@ from ..runtime.tables import CoefficientTables
 
 #: the units of the kernels that integrate eq 2.5-2.6 only
 RESCALED = ("rescaled",)
+#: the units of a kernel that integrates eq 2.3-2.4 too (the pitch-history drive)
+ANY_UNITS = ("physical", "rescaled")
 
 
 def allowed() -> bool:

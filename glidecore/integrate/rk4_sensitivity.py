@@ -5,8 +5,8 @@ Jacobian they are: the sensitivities of the discrete glide, not of the ODE).
 
 The steps run on plain floats (the system's scalar path) in the compiled kernel
 (:func:`glidecore.kernels.drive_rk4`, the same loop in C, bit for bit) when the system's coefficients are exact
-tables and kernels are on, else in the Python loop (:meth:`SensitivityDrive._run_python`): this module is the
-one place of that choice for this integrator.
+tables and kernels are on, else in the Python loop (:meth:`SensitivityDrive._run_python`); the choice is
+:func:`glidecore.integrate.backend.run`'s, as for every integrator with a compiled twin.
 
 The pitch is duck-typed, so that this layer imports nothing of the analyses: any object with
 
@@ -25,7 +25,7 @@ import numpy as np
 from .. import kernels
 from ..errors import ParameterError
 from ..runtime.system import GlideSystem
-from ..runtime.tables import CoefficientTables
+from . import backend
 
 
 class SensitivityDrive:
@@ -81,18 +81,14 @@ class SensitivityDrive:
         for i, v in zip(self.free, p_launch):
             y0[i] = float(v)
         x, z, vx, vz = y0
-        compiled = self._run_compiled(th, x, z, vx, vz)
-        if compiled is not None:
-            Y, V = compiled
-        else:
-            Y, V = self._run_python(th, x, z, vx, vz)
+        # the kernel evaluates the system's own tables (exact), in either units
+        Y, V = backend.run(self.system, lambda: self._run_compiled(th, x, z, vx, vz),
+                           lambda: self._run_python(th, x, z, vx, vz), units=backend.ANY_UNITS, exact=True)
         return self._sensitivities(pitch, th, Y, V, sens)
 
     def _run_compiled(self, th, x, z, vx, vz):
-        """The RK4 loop in C (:func:`glidecore.kernels.drive_rk4`) when the system's coefficients are exact tables
-        and kernels are on; None otherwise (then the Python loop runs, with the same results bit for bit)."""
-        if not isinstance(self.system.coefficients, CoefficientTables):
-            return None
+        """The RK4 loop in C (:func:`glidecore.kernels.drive_rk4`) on the system's exact tables, or None when the
+        kernel declines (then the Python loop runs, with the same results bit for bit)."""
         return kernels.drive_rk4(self.system.coefficients, self.system.units == "rescaled", self.system.k,
                                  self.system.g, self.h, th[0], th[1], th[2], (x, z, vx, vz))
 
