@@ -5,14 +5,9 @@ coefficient), and the chain rule through the correction basis and the moving ang
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from .rowfuncs import FUNCS, ORDER, _lyapunov
-
-if TYPE_CHECKING:
-    from .rows import Block
 
 
 def partials(f, L, D, a, complex_ok=True):
@@ -53,9 +48,11 @@ def partials(f, L, D, a, complex_ok=True):
 
 class RowValues:
     """Evaluating the blocks (a part of :class:`~glidecore.design.problem.Problem`: it uses its ``base``,
-    ``basis``, ``lo``, ``hi``, ``n``, ``size`` and :meth:`split`)."""
+    ``basis``, ``lo``, ``hi``, ``n``, ``size`` and :meth:`split`). A block ``blk`` is a
+    :class:`~glidecore.design.rows.Block`, read by its fields only: design/rows.py imports this module, so this
+    module does not import it back (no import circle, tests/test_package.py)."""
 
-    def _local(self, blk: Block, x, order):
+    def _local(self, blk, x, order):
         """CL^(0..order), CD^(0..order) at the block's angles, their basis rows, and the angles."""
         c, d, z = self.split(x)
         if blk.A is None:
@@ -74,7 +71,7 @@ class RowValues:
         D = [base[nu][1] + B[nu] @ d for nu in range(order + 1)]
         return a, L, D, B
 
-    def _pair_block(self, blk: Block, x, jac: bool):
+    def _pair_block(self, blk, x, jac: bool):
         """A block whose rows each take two fixed angles (consecutive grid points): Q(point i, point j)."""
         order = ORDER[blk.func]
         c, d, _ = self.split(x)
@@ -109,7 +106,7 @@ class RowValues:
         J *= blk.sign[:, None]
         return out, J
 
-    def eval_block(self, blk: Block, x, jac: bool = True):
+    def eval_block(self, blk, x, jac: bool = True):
         """Values (and Jacobian, rows x size) of one block at ``x``."""
         if blk.a1 is not None:
             return self._pair_block(blk, x, jac)
