@@ -12,7 +12,7 @@ from __future__ import annotations
 from .runtime.errors import GlideError, OutOfRangeError, ParameterError
 
 __all__ = ["GlideError", "DataDirectoryError", "DataFileError", "UnknownSpeciesError", "ParameterError",
-           "OutOfRangeError", "OutputError"]
+           "OutOfRangeError", "OutputError", "RunFailedError"]
 
 
 class DataDirectoryError(GlideError, FileNotFoundError):
@@ -40,3 +40,15 @@ class UnknownSpeciesError(GlideError, LookupError):
 
 class OutputError(GlideError, OSError):
     """An output path that cannot be written (a file where a folder is needed, no permission, ...)."""
+
+
+class RunFailedError(GlideError, RuntimeError):
+    """A run that started and failed on its way (a task timed out, crashed its process or lost its worker):
+    not bad input, so the command line exits with status 1 (``exit_status``), not 2.
+
+    Raised by the command line around a :class:`glidecore.analysis.tasks.TaskError`; ``glide``'s one error exit
+    (:func:`glidecore.cli.main.main`) prints it as every other error, one ``glide: error:`` line.
+    """
+
+    #: the exit status of the ``glide`` command (2, bad input, for every other GlideError)
+    exit_status = 1

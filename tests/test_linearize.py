@@ -7,7 +7,7 @@ import pytest
 from conftest import ALL_SPECIES, model
 from glidecore.aero.coefficients import ConstantCoefficients
 from glidecore.analysis.equilibria import equilibrium_at
-from glidecore.analysis.linearize import _pair_error, glide_iosys, linearize_accurate, verify_linearization
+from glidecore.analysis.linearize import pair_error, glide_iosys, linearize_accurate, verify_linearization
 from glidecore.runtime.system import cartesian_jacobian, cartesian_pitch_derivative
 
 
@@ -43,11 +43,11 @@ def test_linearised_matrices_match_the_analytic_jacobian():
 
 def test_the_comparison_detects_a_wrong_eigenvalue():
     eig = np.array([-1 + 2j, -1 - 2j])
-    assert _pair_error(eig[::-1], eig) == 0.0
-    assert _pair_error(eig * (1 + 1e-6), eig) == pytest.approx(1e-6, rel=1e-6)
+    assert pair_error(eig[::-1], eig) == 0.0
+    assert pair_error(eig * (1 + 1e-6), eig) == pytest.approx(1e-6, rel=1e-6)
     # a model whose eigenvalues are taken from different coefficients fails by far more than 1e-8
     c, wrong = ConstantCoefficients(1.0, 0.3), ConstantCoefficients(1.0, 0.3 * 1.001)
     eq = equilibrium_at(c, float(np.arctan2(0.3, 1.0)) + 0.1)
     bad = equilibrium_at(wrong, float(np.arctan2(0.3 * 1.001, 1.0)) + 0.1)
     lin = linearize_accurate(glide_iosys(c), [eq.vx, eq.vz], [eq.pitch])
-    assert _pair_error(np.linalg.eigvals(np.asarray(lin.A)), bad.eigenvalues) > 1e-4
+    assert pair_error(np.linalg.eigvals(np.asarray(lin.A)), bad.eigenvalues) > 1e-4

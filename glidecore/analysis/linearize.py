@@ -113,8 +113,20 @@ class LinearizationCheck:
                 "max_gain_rel_error": self.max_gain_rel_error, "rows": self.rows()}
 
 
-def _pair_error(poles, eig):
-    """Relative error of the closer pairing of two poles with two eigenvalues."""
+def pair_error(poles, eig):
+    """Relative error of the closer pairing of two poles with two eigenvalues.
+
+    Parameters
+    ----------
+    poles, eig : sequence of complex
+        Two poles (of a linearisation) and two eigenvalues (of the Jacobian at the same equilibrium).
+
+    Returns
+    -------
+    float
+        The larger distance of the two pairs, for the pairing that makes it smaller, divided by the larger
+        eigenvalue's modulus (used by :func:`verify_linearization` and by the scenarios' linear checks).
+    """
     e1 = max(abs(poles[0] - eig[0]), abs(poles[1] - eig[1]))
     e2 = max(abs(poles[0] - eig[1]), abs(poles[1] - eig[0]))
     return min(e1, e2) / max(abs(eig[0]), abs(eig[1]))
@@ -160,7 +172,7 @@ def verify_linearization(species, n: int = 600, h: float = H_DEFAULT,
         hh = h * min(1.0, eq.v)
         lin = linearize_accurate(sys, [eq.vx, eq.vz], [eq.pitch], hh)
         poles = np.linalg.eigvals(np.asarray(lin.A))
-        pe = _pair_error(poles, eq.eigenvalues)
+        pe = pair_error(poles, eq.eigenvalues)
         A, B, C, D = (np.asarray(M) for M in (lin.A, lin.B, lin.C, lin.D))
         gain = float((D - C @ np.linalg.solve(A, B))[0, 0])
         s = eq.sensitivity

@@ -305,8 +305,10 @@ def _rows(task: dict, settings: dict) -> list[dict]:
         if "critical" in outputs:
             d = critical_points(model)
             crit = {"n_folds": len(d.folds), "n_hopf": len(d.hopf),
-                    "folds_deg": json.dumps([round(math.degrees(f.pitch), 10) for f in d.folds]),
-                    "hopf_deg": json.dumps([round(math.degrees(h.pitch), 10) for h in d.hopf])}
+                    "folds_deg": dumps([round(math.degrees(f.pitch), 10) for f in d.folds], indent=None,
+                                       nonfinite="keep"),
+                    "hopf_deg": dumps([round(math.degrees(h.pitch), 10) for h in d.hopf], indent=None,
+                                      nonfinite="keep")}
         eqs = [equilibria(model, p) for p in pitches]
         basin = {}
         if "basins" in outputs:

@@ -35,6 +35,7 @@ import numpy as np
 
 from ..checks import positive
 from ..errors import DataFileError
+from ..io.datafiles import is_number
 from ..io.paths import regular_input_file
 from ..scaling import RHO_AIR, G
 
@@ -54,14 +55,6 @@ MAX_BYTES = 1024 * 1024
 
 _HEADER = re.compile(r"^\s*(t|time|x|z)\s*(?:_\s*([a-z0-9]+)|[\(\[]\s*([a-z0-9]+)\s*[\)\]])?\s*$", re.IGNORECASE)
 _SIZE = re.compile(r"^#\s*([a-z]+)_([a-z0-9_]+)\s*[=:]\s*(\S+)\s*$", re.IGNORECASE)
-
-
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
 
 
 def _column(path, line_no: int, col: int, text: str):
@@ -145,7 +138,7 @@ def read_trajectory_csv(path, mass: float | None = None, area: float | None = No
         raise DataFileError(path, f"line {header[0]}: not a readable CSV header") from None
     if len(cells) != 3:
         raise DataFileError(path, f"line {header[0]}: expected 3 columns (t, x, z with units), found {len(cells)}")
-    if _is_number(cells[0]):
+    if is_number(cells[0]):
         raise DataFileError(path, f"line {header[0]}: expected a header naming the columns (t_s,x_m,z_m); this line "
                                   "is numeric")
     kinds = [_column(path, header[0], j, c) for j, c in enumerate(cells)]

@@ -55,7 +55,7 @@ def cmd_design(args) -> int:
     from ..design.output import as_table
     from ..design.run import run_design
     from ..design.spec import examples, resolve
-    from ..errors import ParameterError
+    from ..errors import ParameterError, RunFailedError
 
     if args.examples:
         if args.file:
@@ -83,9 +83,8 @@ def cmd_design(args) -> int:
         res = run_design(spec, args.out, executor, args.workers, args.scheduler, progress=not args.json,
                          skip=args.skip or (), starts=args.starts, force=args.force,
                          robustness_samples=args.robustness)
-    except TaskError as exc:
-        print(f"glide: error: {exc}", file=sys.stderr)
-        return 1
+    except TaskError as exc:  # a failed run, not bad input: cli.main prints it and exits 1
+        raise RunFailedError(str(exc)) from exc
     if args.json:
         print(dump(res.as_dict()))
         return 0 if res.ok else EXIT_INFEASIBLE if res.status == "infeasible" else 1

@@ -161,8 +161,8 @@ def main(argv=None) -> int:
         check()  # ... at the latest here: the command exits 130 as for any Ctrl-C
         sys.stdout.flush()  # a write error of the output (a full disk) surfaces here, inside the handler
         return code
-    except GlideError as exc:
-        return _error(str(exc))
+    except GlideError as exc:  # bad input (2); a run that failed on its way (RunFailedError: 1)
+        return _error(str(exc), getattr(exc, "exit_status", EXIT_ERROR))
     except BrokenPipeError:  # e.g. `glide simulate ... --csv | head`
         _silence_stdout()
         return 0

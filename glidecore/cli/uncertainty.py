@@ -3,8 +3,6 @@ glides, or a wind-tunnel species' digitised points perturbed within a digitisati
 
 from __future__ import annotations
 
-import sys
-
 from .common import data_argument, dump, executor_arguments, executor_of, force_argument
 
 JSON_KEYS = ("JSON: {species, method, fraction, seed, trials, executor, seconds, summary: {resamples, succeeded, "
@@ -19,6 +17,7 @@ JSON_KEYS = ("JSON: {species, method, fraction, seed, trials, executor, seconds,
 
 def cmd_uncertainty(args) -> int:
     from ..analysis.tasks import TaskError
+    from ..errors import RunFailedError
     from ..analysis.uncertainty import bootstrap_kinematic, check_seed, digitisation_check
     from ..io.output import output_folder, write_atomic
     from ..species import get_species
@@ -38,9 +37,8 @@ def cmd_uncertainty(args) -> int:
             r = digitisation_check(sp, args.resamples, args.digitisation_error, args.seed, executor, args.workers,
                                    args.scheduler, args.data, progress=not args.json,
                                    absolute=args.digitisation_error_absolute)
-    except TaskError as exc:  # a task lost its worker or raised: not bad input, a failed run (exit 1)
-        print(f"glide: error: {exc}", file=sys.stderr)
-        return 1
+    except TaskError as exc:  # a task lost its worker or raised: not bad input, a failed run (cli.main: exit 1)
+        raise RunFailedError(str(exc)) from exc
     d = r.as_dict()
     if args.out:
         out = output_folder(args.out)

@@ -13,8 +13,9 @@ Prints one line per number and, with ``--out``, writes them as JSON.
 from __future__ import annotations
 
 import argparse
-import json
 import time
+
+from ..io.jsonfile import dumps
 
 
 def _rate(P, x, jac: bool, seconds: float = 1.0) -> float:
@@ -70,7 +71,7 @@ def main(argv=None) -> int:
         print(f"{k}: {v:.4g}" if isinstance(v, float) else f"{k}: {v}")
     if args.out:
         with open(args.out, "w", encoding="utf-8") as f:
-            json.dump(res, f, indent=1)
+            f.write(dumps(res, indent=1, nonfinite="keep"))
     return 0
 
 

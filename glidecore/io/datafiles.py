@@ -37,7 +37,9 @@ def _cell(path, row_no: int, col_name: str, text: str) -> float:
     return value
 
 
-def _is_number(text: str) -> bool:
+def is_number(text: str) -> bool:
+    """Whether ``text`` reads as a number (``float`` accepts it): how the readers of glide's CSV files (here and
+    :mod:`glidecore.analysis.trajectory_file`) tell a header line from a first row of data."""
     try:
         float(text)
     except ValueError:
@@ -106,7 +108,7 @@ def read_xy_csv(path) -> tuple[np.ndarray, np.ndarray]:
     """
     path = Path(path)
     rows = _read_rows(path)
-    if not _is_number(rows[0][0]):
+    if not is_number(rows[0][0]):
         raise DataFileError(
             path, "expected two numeric columns (alpha_deg, coefficient) without header; row 1 is not numeric"
         )
@@ -141,7 +143,7 @@ def read_table_csv(path, columns: dict[str, tuple[str, ...]]) -> dict[str, np.nd
     path = Path(path)
     rows = _read_rows(path)
     header = [h.strip().lower() for h in rows[0]]
-    if _is_number(header[0]):
+    if is_number(header[0]):
         raise DataFileError(path, "expected a header row naming the columns; row 1 is numeric")
     index = {}
     for key, names in columns.items():

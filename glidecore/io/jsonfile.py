@@ -11,6 +11,10 @@ Files only glide reads back keep Python's NaN tokens (``nonfinite='keep'``): the
 ``page.json`` (a page renders from its cache exactly as it did when computed), a sweep's ``sweep.json`` (its
 NaN values stay NaN in :func:`glidecore.analysis.sweep.open_sweep`) and the PI controller's specification
 (unbounded pitch limits).
+
+Two writers stay outside it, as they cannot import glidecore: the FMU runtime's state encoding
+(:mod:`glidecore.runtime.slave_common`, carried by every FMU, which imports nothing outside the runtime) and
+the Modelica runner (:mod:`glidecore.modelica.modelica_runner`, run by another Python without glide).
 """
 
 from __future__ import annotations

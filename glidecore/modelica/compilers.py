@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import OutputError
+from ..io.jsonfile import dumps
 
 #: the ``modelica`` package version glide is checked with (pre-alpha: pin it)
 MODELICA_REQUIREMENT = "modelica[sim]==0.0.205"
@@ -281,7 +282,7 @@ def simulate_modelica(python, sources, model: str, times, outputs, tolerance: fl
     runner = Path(__file__).with_name("modelica_runner.py")
     job = {"sources": [str(s) for s in sources], "model": model, "times": [float(t) for t in times],
            "outputs": list(outputs), "tolerance": tolerance, "absolute": absolute, "method": method}
-    r = subprocess.run([str(python), str(runner)], input=json.dumps(job), capture_output=True, text=True,
+    r = subprocess.run([str(python), str(runner)], input=dumps(job, indent=None, nonfinite="keep"), capture_output=True, text=True,
                        timeout=timeout)
     if r.returncode != 0:
         raise OutputError(f"the modelica package failed on {model}: {r.stderr.strip()[-2000:]}")

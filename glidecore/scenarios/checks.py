@@ -365,7 +365,7 @@ def check_linearization(scenario, run_launch) -> Outcome:
     against eq 2.10 and its static gain against the branch's pitch sensitivity d gamma*/d theta."""
     import control
 
-    from ..analysis.linearize import _pair_error
+    from ..analysis.linearize import pair_error
     from ..fmu.host import FmuInstance
 
     if scenario.fmu != "fmi3-me" or scenario.units != "rescaled":
@@ -406,7 +406,7 @@ def check_linearization(scenario, run_launch) -> Outcome:
             ss = control.ss(A, B, C, [[0.0]])
             poles = np.asarray(control.poles(ss))
             gain = float(np.real(control.dcgain(ss)))
-            pe = float(_pair_error(poles, e.eigenvalues))
+            pe = float(pair_error(poles, e.eigenvalues))
             ge = abs(gain - e.sensitivity) / max(abs(e.sensitivity), 1.0)
             worst_pole, worst_gain = max(worst_pole, pe), max(worst_gain, ge)
             rows.append({"pitch_deg": pd, "gamma_deg": e.gamma * DEG, "type": e.type, "pole_rel_error": pe,
