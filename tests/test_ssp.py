@@ -552,7 +552,7 @@ def _zip(path, members, symlink: str | None = None):
 
 
 def test_the_archive_is_read_as_untrusted_data(snake_ssp, tmp_path, monkeypatch):
-    import glidecore.ssp as ssp
+    import glidecore.ssp.read as ssp  # the reader holds its bounds
 
     with zipfile.ZipFile(snake_ssp) as z:
         good = {n: z.read(n) for n in z.namelist()}

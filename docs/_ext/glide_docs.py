@@ -150,8 +150,8 @@ def _exported() -> set:
 
 
 #: the subpackages whose ``__all__`` the API reference documents (tests/test_docs.py checks the same list)
-PUBLIC_SUBPACKAGES = ("io", "integrate", "aero", "species", "analysis", "fmu", "scenarios", "modelica", "design", "report",
-                      "cli")
+PUBLIC_SUBPACKAGES = ("io", "integrate", "aero", "species", "analysis", "fmu", "scenarios", "ssp", "modelica", "design",
+                      "report", "cli")
 
 
 _ROLE = re.compile(r":(?:py:)?(?P<role>func|class|meth|mod|data|attr|obj|exc|const):`(?P<body>[^`]+)`")
