@@ -56,16 +56,7 @@ with ``launch_vx``, ``launch_vz`` (rescaled).
 from __future__ import annotations
 
 import hashlib
-import io
-import json
-import logging
 import math
-import os
-import re
-import signal
-import stat
-import threading
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -73,18 +64,18 @@ import numpy as np
 
 from ..io.names import listed
 from .. import __version__
-from ..errors import DataFileError, GlideError, OutputError, ParameterError
+from ..errors import DataFileError, GlideError, ParameterError
 from ..io.limits import MAX_BYTES, MAX_SWEEP_TASKS, MAX_SWEEP_VALUES, check_size
 from ..io.jsonfile import canonical, dumps
+# the folder of a sweep; open_sweep, read_part and part_name are imported from here too
+from .sweep_store import (TASK_DIMS, _errors_of, _rows_of, _warn_corrupt, open_sweep, part_name,  # noqa: F401
+                          read_part, write_part)
 from .tasks import check_executor, check_timeout, run_tasks
 
-log = logging.getLogger(__name__)
 
 OUTPUTS = ("equilibria", "basins", "critical", "launch")
 #: the swept dimensions, in the order of the index of :func:`open_sweep`
 DIMS = ("species", "cl_scale", "cd_scale", "alpha_shift_deg", "user_value", "pitch_deg", "launch")
-#: the dimensions that make a task (one coefficient model)
-TASK_DIMS = ("species", "cl_scale", "cd_scale", "alpha_shift_deg", "user_value")
 #: the default timeout of one task, seconds (``timeout_s`` in [sweep], ``--task-timeout``)
 TIMEOUT_S = 600.0
 #: estimated memory of one row of the opened sweep (a pandas row of ~22 columns is ~270 bytes; concat doubles)
@@ -99,7 +90,6 @@ PRELOAD = ("glidecore.analysis.sweep", "glidecore.aero.transform", "glidecore.sp
            "glidecore.trajectories")
 _KEYS = {"species", "pitch_deg", "cl_scale", "cd_scale", "alpha_shift_deg", "launch", "user", "outputs",
          "timeout_s"}
-_ID = re.compile(r"[0-9a-f]{16}")
 
 
 @dataclass
@@ -363,93 +353,6 @@ def task_id(task: dict, settings: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-# --- the store: one verified Parquet file per task -----------------------------------------------------------
-def part_name(i: str) -> str:
-    """The result file of task ``i`` (its checksum is ``<name>.sha256`` beside it)."""
-    return f"part-{i}.parquet"
-
-
-def read_part(folder, i: str):
-    """``(data, None)`` when task ``i``'s file is in ``folder`` and matches its checksum file; ``(None, None)``
-    when there is no such file; ``(None, why)`` when it is incomplete, altered or cannot be verified."""
-    part = Path(folder) / part_name(i)
-    try:
-        st = os.stat(part)
-    except FileNotFoundError:
-        return None, None
-    except OSError as exc:
-        return None, f"it cannot be read ({exc.strerror or exc})"
-    if not stat.S_ISREG(st.st_mode):
-        return None, "it is not a regular file"
-    try:
-        want = (Path(folder) / (part_name(i) + ".sha256")).read_text(encoding="ascii").split()[0].lower()
-    except (OSError, UnicodeDecodeError, IndexError):
-        return None, f"it has no checksum file {part_name(i)}.sha256 (it may be incomplete)"
-    try:
-        data = part.read_bytes()
-    except OSError as exc:
-        return None, f"it cannot be read ({exc.strerror or exc})"
-    if hashlib.sha256(data).hexdigest() != want:
-        return None, "its checksum does not match (a truncated or altered file)"
-    return data, None
-
-
-@contextmanager
-def _interrupt_deferred():
-    """Ctrl-C (SIGINT) waits until the block is done: a result file and its checksum are written together."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    got = []
-    old = signal.signal(signal.SIGINT, lambda signum, frame: got.append(signum))
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, old)
-        if got:
-            if callable(old):
-                old(signal.SIGINT, None)  # Python's handler: KeyboardInterrupt now
-            elif old == signal.SIG_DFL:
-                signal.raise_signal(signal.SIGINT)
-
-
-def write_part(folder, i: str, df) -> None:
-    """Task ``i``'s rows as Parquet, then its checksum file, each written atomically, together."""
-    from ..io.output import write_atomic
-
-    buf = io.BytesIO()
-    df.to_parquet(buf, index=False)
-    data = buf.getvalue()
-    folder = Path(folder)
-    with _interrupt_deferred():
-        write_atomic(folder / part_name(i), data)
-        write_atomic(folder / (part_name(i) + ".sha256"), f"{hashlib.sha256(data).hexdigest()}  {part_name(i)}\n")
-
-
-def _warn_corrupt(items, doing: str) -> None:
-    """One warning line per corrupt file (the first five, then one line for the rest)."""
-    for path, why in items[:5]:
-        log.warning("%s is incomplete or corrupt: %s; %s", path, why, doing)
-    if len(items) > 5:
-        log.warning("%d more files of the sweep are incomplete or corrupt; %s", len(items) - 5, doing)
-
-
-def _errors_of(data: bytes) -> list[str]:
-    """The errors of a task's verified file (empty when the task succeeded)."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    col = pq.read_table(pa.BufferReader(data), columns=["error"]).column("error").to_pylist()
-    return [e for e in col if e]
-
-
-def _rows_of(data: bytes) -> int:
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    return pq.read_metadata(pa.BufferReader(data)).num_rows
-
-
 class SweepRun(dict):
     """What :func:`run_sweep` did: the dict {out, tasks, computed, reused, failed} with
 
@@ -577,92 +480,3 @@ def saved_tasks(spec: SweepSpec, out_dir) -> int:
     """How many tasks of ``spec`` have a verified result file in ``out_dir``."""
     settings = spec.settings()
     return sum(read_part(out_dir, task_id(t, settings))[0] is not None for t in spec.tasks())
-
-
-def _sweep_info(meta: Path) -> dict:
-    """sweep.json, checked: its ids must be glide's (16 hex digits) and match its tasks."""
-    bad = ParameterError(f"{str(meta)!r} is not a sweep.json written by glide sweep (unreadable or altered): "
-                         f"rerun `glide sweep` into this folder")
-    try:
-        info = json.loads(meta.read_text(encoding="utf-8"))
-        ids, tasks, settings = info["ids"], info["tasks"], info["settings"]
-        failures = info.get("failures", {})
-        ok = (isinstance(ids, list) and isinstance(tasks, list) and len(ids) == len(tasks)
-              and all(isinstance(i, str) and _ID.fullmatch(i) for i in ids)
-              and all(isinstance(t, dict) and set(TASK_DIMS) <= set(t) for t in tasks)
-              and isinstance(settings, dict) and isinstance(failures, dict))
-    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
-        raise bad from None
-    if not ok:
-        raise bad
-    return info
-
-
-def open_sweep(path):
-    """The results of a sweep folder as one pandas DataFrame indexed by the swept dimensions (only the tasks
-    of its current sweep.json): species, cl_scale, cd_scale, alpha_shift_deg, pitch_deg, and user_value and
-    launch (its number in the sweep file; columns launch_vx, launch_vz) when the sweep has them.
-    ``.to_xarray()`` gives the labelled arrays. Tasks that
-    failed are left out of the frame and listed in ``df.attrs['errors']`` (also logged), with the files
-    that are incomplete or corrupt (a warning names each: rerun ``glide sweep`` to recompute them) and the
-    tasks that timed out or lost their process in the last run. Tasks not computed yet (an interrupted
-    sweep) are listed in ``df.attrs['missing']`` (one warning line)."""
-    import pandas as pd
-
-    from ..io.paths import under
-
-    p = Path(path)
-    meta = p / "sweep.json"
-    if not meta.is_file():
-        raise ParameterError(f"{str(path)!r} is not a sweep folder (no sweep.json): run `glide sweep` first")
-    info = _sweep_info(meta)
-    frames, corrupt, errors, missing = [], [], [], []
-    for i, t in zip(info["ids"], info["tasks"]):
-        label = {k: t[k] for k in TASK_DIMS}
-        try:
-            under(p, part_name(i))  # a file name of glide's own (checked above) and no link out of the folder
-            data, why = read_part(p, i)
-        except OutputError as exc:
-            data, why = None, str(exc)
-        if data is not None:
-            try:
-                frames.append(pd.read_parquet(io.BytesIO(data)))
-                continue
-            except Exception as exc:  # noqa: BLE001  verified but unreadable: written by something else
-                why = f"it is not a Parquet file of a sweep ({type(exc).__name__})"
-        if why:
-            corrupt.append((str(p / part_name(i)), why))
-            errors.append(dict(label, error=f"{part_name(i)} is incomplete or corrupt: {why}"))
-        elif i in info["failures"]:
-            errors.append(dict(label, error=str(info["failures"][i])))
-        else:
-            missing.append(label)
-    _warn_corrupt(corrupt, "left out (rerun `glide sweep` to recompute it)")
-    if missing:
-        log.warning("%d of %d tasks of %s have no results yet (an interrupted sweep): rerun `glide sweep` to "
-                    "finish", len(missing), len(info["ids"]), str(path))
-    if not frames:
-        raise ParameterError(f"{str(path)!r} holds no results yet"
-                             + (f" ({len(corrupt)} incomplete or corrupt files: rerun `glide sweep`)" if corrupt
-                                else ""))
-    df = pd.concat(frames, ignore_index=True)
-    bad = df[df["error"] != ""]
-    errors = [dict(r) for _, r in bad[list(TASK_DIMS) + ["error"]].iterrows()] + errors
-    for e in errors:
-        log.warning("sweep task failed: %s", e)
-    df = df[df["error"] == ""].drop(columns=["error"])
-    settings = info["settings"]
-    dims = ["species", "cl_scale", "cd_scale", "alpha_shift_deg"]
-    if settings.get("user_function"):
-        dims.append("user_value")
-    else:
-        df = df.drop(columns=["user_value"])
-    dims.append("pitch_deg")
-    if settings.get("launch"):
-        dims.append("launch")  # the launch's number in the sweep file; launch_vx, launch_vz are its velocity
-    else:
-        df = df.drop(columns=["launch", "launch_vx", "launch_vz"])
-    out = df.set_index(dims).sort_index()
-    out.attrs["errors"] = errors
-    out.attrs["missing"] = missing
-    return out
