@@ -195,10 +195,6 @@ def build_reports(out_dir="reports", data_dir=None, species=None, progress: bool
     list of Path
         The written pages, index.html and species.json.
     """
-    from tqdm import tqdm
-
-    from ..species import REGISTRY, get_species
-
     if not (isinstance(jobs, int) and jobs >= 1):
         raise GlideError(f"jobs must be a whole number >= 1, got {jobs!r}")
     digitisation = None
@@ -209,7 +205,17 @@ def build_reports(out_dir="reports", data_dir=None, species=None, progress: bool
                         else error_model(digitisation_error))
     out = output_folder(out_dir)
     env = _env()
-    src = _source_hash()
+    chosen, specs, keys, broken = _chosen_species(species, data_dir, _source_hash(), digitisation)
+    results = _pages(chosen, specs, keys, use_cache, jobs, progress, data_dir, scenario_hosts, digitisation)
+    return _write_pages(out, env, chosen, results, broken, data_dir)
+
+
+def _chosen_species(species, data_dir, src: str, digitisation):
+    """The species of a report and their cache keys; a species that does not load (or whose id is reserved or
+    given twice) goes into ``broken``, listed on the index with its error. Returns (chosen, specs, keys,
+    broken)."""
+    from ..species import REGISTRY, get_species
+
     chosen, specs, keys, broken = [], [], [], []
     for spec in list(species or list(REGISTRY)):
         try:  # a species file that does not load is listed on the index like a species that fails later
@@ -228,6 +234,15 @@ def build_reports(out_dir="reports", data_dir=None, species=None, progress: bool
             continue
         chosen.append(sp)
         specs.append(spec)
+    return chosen, specs, keys, broken
+
+
+def _pages(chosen, specs, keys, use_cache: bool, jobs: int, progress: bool, data_dir, scenario_hosts,
+           digitisation) -> dict:
+    """Each chosen species' (page data, error, cache folder): from the cache, else computed (in ``jobs``
+    processes)."""
+    from tqdm import tqdm
+
     results: dict[str, tuple] = {}
     todo = []
     for spec, sp, key in zip(specs, chosen, keys):
@@ -262,7 +277,12 @@ def build_reports(out_dir="reports", data_dir=None, species=None, progress: bool
                                          for spec, sid, key in todo], done)
     finally:
         bar.close()
+    return results
 
+
+def _write_pages(out: Path, env, chosen, results: dict, broken: list, data_dir) -> list[Path]:
+    """Render and write the species pages (with their files), index.html and species.json; GlideError naming
+    the species that failed, after everything else is written."""
     from ..io.docs_links import docs_links
 
     docs = docs_links(from_dir=out)  # links into the built docs site when the report is written in its clone
