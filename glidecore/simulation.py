@@ -159,6 +159,31 @@ def simulate(
     -------
     GlideResult
     """
+    coeffs, system, scales = _glide_system(species, pitch, physical, scales, data_dir)
+    v0, x0, t_max, z0 = _checked_job(v0, x0, t_max, physical, scales, rtol, atol, max_steps, height, dt, force)
+    theta = system.pitch_at
+    _check_launch(system, coeffs, v0, theta)
+    events = _stop_events(system, theta, height, box, v0)
+
+    from tqdm import tqdm
+
+    bar = tqdm(total=t_max, desc="simulate", unit="time", delay=0.5, disable=not progress, leave=False,
+               bar_format="{l_bar}{bar}| t = {n:.4g} of {total:.4g} [{elapsed}<{remaining}]")
+    events.append(_step_limit(max_steps, bar))
+    t_eval = None
+    if dt is not None:
+        t_eval = np.append(np.arange(0.0, t_max, dt), t_max)  # the grid, and the end when no event comes first
+    try:
+        one = solve_one(system.integrand(), (0.0, t_max), [x0, z0, v0[0], v0[1]], method="RK45", rtol=rtol, atol=atol,
+                        events=events, t_eval=t_eval)
+    finally:
+        bar.close()
+    return _result(one, dt, theta, system, species, scales, max_steps, t_max)
+
+
+def _glide_system(species, pitch, physical: bool, scales, data_dir):
+    """(coefficients, GlideSystem, scales) of :func:`simulate`: the scales given, a physical system's own or the
+    species' physical sizes when ``physical``."""
     coeffs = coefficients_of(species, data_dir)
     if physical and scales is None and isinstance(species, GlideSystem):
         scales = species.scales  # a physical system's own scales (None for a rescaled one)
@@ -166,8 +191,11 @@ def simulate(
         scales = get_species(species).physical_defaults(data_dir).scales()
     if physical and scales is None:
         raise ParameterError("physical=True needs scales= (or a species with physical sizes)")
-    system = GlideSystem(coeffs, "physical" if physical else "rescaled", scales, pitch=pitch)
+    return coeffs, GlideSystem(coeffs, "physical" if physical else "rescaled", scales, pitch=pitch), scales
 
+
+def _checked_job(v0, x0, t_max, physical: bool, scales, rtol, atol, max_steps, height, dt, force: bool):
+    """:func:`simulate`'s numbers checked and the job's size counted before it starts: (v0, x0, t_max, z0)."""
     v0 = launch_velocity(v0)
     x0 = float(finite("x0", x0))
     if t_max is None:
@@ -187,8 +215,11 @@ def simulate(
         positive("dt", dt)
         check_size(f"output times (--t-max {t_max:g} / --dt {dt:g})", t_max / dt, MAX_POINTS, bytes_each=7 * 8.0,
                    force=force)
+    return v0, x0, t_max, z0
 
-    theta = system.pitch_at
+
+def _check_launch(system, coeffs, v0, theta) -> None:
+    """OutOfRangeError unless the launch's angle of attack lies in the coefficients' data range."""
     alpha0 = float(glide_angle(v0[0], v0[1]) + theta(0.0))
     if not system.in_range(v0[0], v0[1], theta(0.0)):
         lo, hi = coeffs.alpha_range
@@ -197,6 +228,9 @@ def simulate(
             f"range [{np.rad2deg(lo):.6g}, {np.rad2deg(hi):.6g}] deg; change v0 or pitch"
         )
 
+
+def _stop_events(system, theta, height, box, v0) -> list:
+    """The stops of one glide: the data range, the ground (with a launch height), the velocity box."""
     events = data_range_event(system, theta)
     if height is not None:
         events += ground_event(system)
@@ -205,11 +239,11 @@ def simulate(
         if not (v0[0] >= vxl and v0[0] <= vxh and v0[1] >= vzl and v0[1] <= vzh):
             raise ParameterError(f"v0 = {v0.tolist()} lies outside the velocity box {np.asarray(box).tolist()}")
         events += box_events(((vxl, vxh), (vzl, vzh)))
+    return events
 
-    from tqdm import tqdm
 
-    bar = tqdm(total=t_max, desc="simulate", unit="time", delay=0.5, disable=not progress, leave=False,
-               bar_format="{l_bar}{bar}| t = {n:.4g} of {total:.4g} [{elapsed}<{remaining}]")
+def _step_limit(max_steps: int, bar) -> StopEvent:
+    """A stop after ``max_steps`` accepted steps, which also moves the progress ``bar``."""
     count = {"steps": 0, "t_limit": None}
 
     def step_limit(t, y):
@@ -223,16 +257,11 @@ def simulate(
             count["t_limit"] = t
         return count["t_limit"] - t
 
-    events.append(StopEvent(Stop.STEP_LIMIT, step_limit))
+    return StopEvent(Stop.STEP_LIMIT, step_limit)
 
-    t_eval = None
-    if dt is not None:
-        t_eval = np.append(np.arange(0.0, t_max, dt), t_max)  # the grid, and the end when no event comes first
-    try:
-        one = solve_one(system.integrand(), (0.0, t_max), [x0, z0, v0[0], v0[1]], method="RK45", rtol=rtol, atol=atol,
-                        events=events, t_eval=t_eval)
-    finally:
-        bar.close()
+
+def _result(one, dt, theta, system, species, scales, max_steps: int, t_max: float) -> GlideResult:
+    """The GlideResult of :func:`simulate`'s integration ``one``: its steps (or grid) up to the stop, then the stop."""
     sol, status, t_end, y_end = one.sol, one.stop, one.t_end, one.y_end
     t, y = sol.t, sol.y
     if dt is not None:
