@@ -196,8 +196,8 @@ def build_ssp(species, out=None, controller: bool = False, native: bool = False,
     pitch, step, stop_time, z0, launch = _checked(fmi, equilibrium, pitch, step, stop_time, height, launch)
     sp = get_species(species)
     sid = sp.id  # a checked name: safe in file and component names
-    values, physical, step, stop_time = _glider_values(sp, species, controller, data_dir, pitch, launch, z0,
-                                                       equilibrium, step, stop_time)
+    values, physical, step, stop_time = _glider_values(sp, controller, data_dir, pitch, launch, z0, equilibrium,
+                                                       step, stop_time)
     target = ssp_target(out, ssp_filename(sid, controller, native))
     units = "SI units" if physical else "the paper's rescaled units"
     with tempfile.TemporaryDirectory(prefix="glide_ssp_") as tmp:
@@ -246,7 +246,7 @@ def _checked(fmi, equilibrium, pitch, step, stop_time, height, launch):
     return pitch, step, stop_time, z0, launch
 
 
-def _glider_values(sp, species, controller: bool, data_dir, pitch: float, launch, z0: float, equilibrium: str,
+def _glider_values(sp, controller: bool, data_dir, pitch: float, launch, z0: float, equilibrium: str,
                    step, stop_time) -> tuple[dict, bool, float, float]:
     """The glider's parameter values (sizes, launch, rescaled, strict), whether they are physical, and the step
     and stop time (the FMU's default experiment unless given)."""
