@@ -195,10 +195,6 @@ def build_reports(out_dir="reports", data_dir=None, species=None, progress: bool
     list of Path
         The written pages, index.html and species.json.
     """
-    from tqdm import tqdm
-
-    from ..species import REGISTRY, get_species
-
     if not (isinstance(jobs, int) and jobs >= 1):
         raise GlideError(f"jobs must be a whole number >= 1, got {jobs!r}")
     digitisation = None
@@ -207,12 +203,30 @@ def build_reports(out_dir="reports", data_dir=None, species=None, progress: bool
 
         digitisation = (error_model(absolute=digitisation_error) if isinstance(digitisation_error, (tuple, list))
                         else error_model(digitisation_error))
+    from tqdm import tqdm
+
+    from ..species import REGISTRY
+
     out = output_folder(out_dir)
     env = _env()
     src = _source_hash()
     given = list(species or list(REGISTRY))
     # the bar from the first second: loading the species and checking the cache takes 10-80 s cold (issue 34)
     bar = tqdm(total=len(given), desc="reports: loading species", unit="species", disable=not progress)
+    try:
+        chosen, specs, keys, broken = _chosen_species(given, data_dir, src, digitisation, bar)
+        results = _pages(chosen, specs, keys, use_cache, jobs, bar, data_dir, scenario_hosts, digitisation)
+    finally:
+        bar.close()
+    return _write_pages(out, env, chosen, results, broken, data_dir)
+
+
+def _chosen_species(given, data_dir, src: str, digitisation, bar):
+    """The species of a report and their cache keys; a species that does not load (or whose id is reserved or
+    given twice) goes into ``broken``, listed on the index with its error. ``bar`` counts the species loaded.
+    Returns (chosen, specs, keys, broken)."""
+    from ..species import get_species
+
     chosen, specs, keys, broken = [], [], [], []
     for spec in given:
         bar.update(1)
@@ -232,6 +246,13 @@ def build_reports(out_dir="reports", data_dir=None, species=None, progress: bool
             continue
         chosen.append(sp)
         specs.append(spec)
+    return chosen, specs, keys, broken
+
+
+def _pages(chosen, specs, keys, use_cache: bool, jobs: int, bar, data_dir, scenario_hosts,
+           digitisation) -> dict:
+    """Each chosen species' (page data, error, cache folder): from the cache, else computed (in ``jobs``
+    processes); ``bar`` (the report's tqdm bar) counts the pages."""
     results: dict[str, tuple] = {}
     todo = []
     for spec, sp, key in zip(specs, chosen, keys):
@@ -248,27 +269,29 @@ def build_reports(out_dir="reports", data_dir=None, species=None, progress: bool
     bar.reset(total=len(chosen))
     bar.set_description("reports")
     bar.update(len(results))
-    try:
-        if jobs == 1 or len(todo) <= 1:
-            for spec, sid, key in todo:
-                results[sid] = _compute(spec, data_dir, key, scenario_hosts, digitisation)
-                bar.update(1)
-        else:
-            from ..io.processes import run_in_pool
+    if jobs == 1 or len(todo) <= 1:
+        for spec, sid, key in todo:
+            results[sid] = _compute(spec, data_dir, key, scenario_hosts, digitisation)
+            bar.update(1)
+    else:
+        from ..io.processes import run_in_pool
 
-            def done(sid, fut):
-                try:
-                    results[sid] = fut.result()
-                except Exception as exc:  # noqa: BLE001  a worker that died: listed like any failure
-                    results[sid] = (None, f"the worker process failed: {type(exc).__name__}: {exc}", "")
-                bar.update(1)
+        def done(sid, fut):
+            try:
+                results[sid] = fut.result()
+            except Exception as exc:  # noqa: BLE001  a worker that died: listed like any failure
+                results[sid] = (None, f"the worker process failed: {type(exc).__name__}: {exc}", "")
+            bar.update(1)
 
-            # Ctrl-C stops the workers now (finished pages stay in the cache)
-            run_in_pool(jobs, _compute, [(sid, (spec, data_dir, key, scenario_hosts, digitisation), {})
-                                         for spec, sid, key in todo], done)
-    finally:
-        bar.close()
+        # Ctrl-C stops the workers now (finished pages stay in the cache)
+        run_in_pool(jobs, _compute, [(sid, (spec, data_dir, key, scenario_hosts, digitisation), {})
+                                     for spec, sid, key in todo], done)
+    return results
 
+
+def _write_pages(out: Path, env, chosen, results: dict, broken: list, data_dir) -> list[Path]:
+    """Render and write the species pages (with their files), index.html and species.json; GlideError naming
+    the species that failed, after everything else is written."""
     from ..io.docs_links import docs_links
 
     docs = docs_links(from_dir=out)  # links into the built docs site when the report is written in its clone
