@@ -249,6 +249,37 @@ class OrbitBranch:
                               for o in self.orbits]}
 
 
+def _correct(system, Xp, X, tangent, W, step, alpha_range, t_max):
+    """Newton's corrector of one pseudo-arclength step from the prediction ``Xp`` (s, T, alpha_e) of the last
+    orbit ``X``: at most 10 iterations, given up when the orbit leaves ``alpha_range`` or (0, ``t_max``] in
+    period, diverges, or its Jacobian is singular. Returns (converged, the last iterate, its shooting solution)."""
+    lo, hi = alpha_range
+    sol = None
+    r_prev = np.inf
+    for _it in range(10):
+        s, T, a = Xp
+        if not (lo < a < hi) or T <= 0 or T > t_max:
+            return False, Xp, sol
+        try:
+            R, J, sol = _residual(system, s, T, a)
+        except _Diverged:
+            return False, Xp, sol
+        r_now = np.max(np.abs(R))
+        if r_now > 2 * r_prev:  # Newton is diverging: retry with a smaller step
+            return False, Xp, sol
+        r_prev = r_now
+        F = np.concatenate([R, [np.dot(W * (Xp - X), tangent) - step]])
+        JJ = np.vstack([J, W * tangent])
+        try:
+            dX = np.linalg.solve(JJ, -F)
+        except np.linalg.LinAlgError:
+            return False, Xp, sol
+        if r_now < 1e-10:  # Newton converges quadratically: the step would be ~|R| too
+            return True, Xp, sol
+        Xp = Xp + dX
+    return False, Xp, sol
+
+
 def continue_orbits(species, hopf: HopfPoint, ds: float = 0.01, max_steps: int = 400,
                     t_max: float = 200.0, start_amplitude: float = np.deg2rad(0.2),
                     extrapolate: bool = False) -> OrbitBranch:
@@ -316,30 +347,7 @@ def continue_orbits(species, hopf: HopfPoint, ds: float = 0.01, max_steps: int =
         if not lo < Xp[2] < hi:
             out.end = "the enclosed equilibrium reached the end of the data range"
             return out
-        ok = False
-        r_prev = np.inf
-        for _it in range(10):
-            s, T, a = Xp
-            if not (lo < a < hi) or T <= 0 or T > t_max:
-                break
-            try:
-                R, J, sol = _residual(system, s, T, a)
-            except _Diverged:
-                break
-            r_now = np.max(np.abs(R))
-            if r_now > 2 * r_prev:  # Newton is diverging: retry with a smaller step
-                break
-            r_prev = r_now
-            F = np.concatenate([R, [np.dot(W * (Xp - X), tangent) - step]])
-            JJ = np.vstack([J, W * tangent])
-            try:
-                dX = np.linalg.solve(JJ, -F)
-            except np.linalg.LinAlgError:
-                break
-            if r_now < 1e-10:  # Newton converges quadratically: the step would be ~|R| too
-                ok = True
-                break
-            Xp = Xp + dX
+        ok, Xp, sol = _correct(system, Xp, X, tangent, W, step, (lo, hi), t_max)
         if not ok:
             if step > ds / 64:
                 step /= 2

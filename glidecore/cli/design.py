@@ -145,7 +145,7 @@ def add_parsers(sub) -> None:
                                    "hysteresis windows bounded by folds, pitch sensitivity, Hopf points, no saddle "
                                    "in a pitch window, basin fractions) as constraints, by SLSQP from several starts "
                                    "(a local Dask cluster unless --serial). The designed curves are written as a "
-                                   "species of their own, loaded back and checked by glide's ordinary analysis "
+                                   "species of their own, fitted as a user species and checked by glide's ordinary analysis "
                                    "(the table: target, wanted, achieved, met); then the robustness to small smooth "
                                    "perturbations, the FMUs, the switch scenario of a hysteresis design (fmpy and "
                                    "libcosim) and the report page. Only --out DIR keeps files (OUT/NAME/)."
