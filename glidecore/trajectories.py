@@ -39,19 +39,6 @@ MAX_OUTPUT_VALUES = 20_000_000
 CHUNK = 4096
 
 
-def _many_html(result, title: str, about: list) -> str:
-    """A many-glide result's ``_repr_html_``: ``about`` (quantity, value, unit) rows and the glides per stop."""
-    from .io.html_repr import html_table, key_value_table, repr_block
-
-    counts = [(stop, n) for stop, n in result.counts().items() if n]
-    t_end = np.asarray(result.t_end, float)
-    rows = about + [("glides", len(result), ""),
-                    ("end time min, max", [float(t_end.min()), float(t_end.max())] if t_end.size else None,
-                     "rescaled time")]
-    return repr_block(title, key_value_table(rows),
-                      html_table([("stopped", ""), ("glides", "")], counts, caption="how the glides ended"))
-
-
 @dataclass
 class Ensemble(ManyGlides):
     """Result of :func:`integrate_many` (rescaled units): a :class:`~glidecore.integrate.results.ManyGlides`
@@ -103,10 +90,10 @@ class Ensemble(ManyGlides):
     def _repr_html_(self) -> str:
         """The grid, the glides per stop and the captures, with units (what Jupyter shows)."""
         caught = np.asarray(self.target)
-        return _many_html(self, "Ensemble of glides (fixed-step RK4, rescaled units)",
-                          [("output times", int(np.size(self.t)), ""),
-                           ("t_max", float(self.t[-1]) if np.size(self.t) else None, "rescaled time"),
-                           ("captured by a target", int(np.count_nonzero(caught >= 0)), "")])
+        return self._many_html("Ensemble of glides (fixed-step RK4, rescaled units)",
+                              [("output times", int(np.size(self.t)), ""),
+                               ("t_max", float(self.t[-1]) if np.size(self.t) else None, "rescaled time"),
+                               ("captured by a target", int(np.count_nonzero(caught >= 0)), "")])
 
 
 @dataclass
@@ -176,12 +163,12 @@ class Paths(ManyGlides):
 
     def _repr_html_(self) -> str:
         """The pitch, box, tolerances and the paths per stop, with units (what Jupyter shows)."""
-        return _many_html(self, "Paths (adaptive DOP853, rescaled units)",
-                          [("pitch", float(np.rad2deg(self.pitch)), "deg"),
-                           ("box vx", list(self.box[:2]) if self.box else None, "rescaled"),
-                           ("box vz", list(self.box[2:]) if self.box else None, "rescaled"),
-                           ("rtol, atol", [self.rtol, self.atol], ""),
-                           ("accepted steps", int(np.sum(self.steps)), "")])
+        return self._many_html("Paths (adaptive DOP853, rescaled units)",
+                              [("pitch", float(np.rad2deg(self.pitch)), "deg"),
+                               ("box vx", list(self.box[:2]) if self.box else None, "rescaled"),
+                               ("box vz", list(self.box[2:]) if self.box else None, "rescaled"),
+                               ("rtol, atol", [self.rtol, self.atol], ""),
+                               ("accepted steps", int(np.sum(self.steps)), "")])
 
 
 def integrate_paths(species, vx0, vz0, pitch: float, t_max: float = 30.0, box=None,

@@ -157,6 +157,22 @@ class PeriodicOrbit:
                 "floquet_multipliers": [[float(z.real), float(z.imag)] for z in self.multipliers],
                 "stable": bool(self.stable), "outside_data": bool(self.outside_data)}
 
+    def _repr_html_(self) -> str:
+        """The orbit's pitch, period, ranges of glide angle and angle of attack (deg), Floquet multipliers and
+        stability (what Jupyter shows); rescaled time and speed."""
+        from ..io.html_repr import key_value_table, repr_block
+
+        d = np.rad2deg
+        rows = [("pitch", d(self.pitch), "deg"), ("angle of attack of the focus", d(self.alpha_e), "deg"),
+                ("offset s from the focus", self.s, "rescaled"), ("period", self.period, "rescaled time"),
+                ("glide angle min, max", [d(self.gamma_min), d(self.gamma_max)], "deg"),
+                ("angle of attack min, max", [d(self.alpha_min), d(self.alpha_max)], "deg"),
+                ("Floquet multipliers", list(self.multipliers), ""), ("stable", bool(self.stable), ""),
+                ("point on the section (vx, vz)", list(self.x0), "rescaled"),
+                ("outside the data range", bool(self.outside_data), "")]
+        return repr_block(f"Periodic orbit ({'stable' if self.stable else 'unstable'}) at pitch "
+                          f"{d(self.pitch):.4f} deg", key_value_table(rows))
+
 
 def _orbit(system, s, T, alpha_e, sol, n=400) -> PeriodicOrbit:
     """The orbit record from a converged (s, T, alpha_e) and the flow solution of its last residual (dense; when
@@ -247,6 +263,36 @@ class OrbitBranch:
                 "predicted": [{"pitch_deg": float(np.rad2deg(o.pitch)), "period": self.hopf.period,
                                "gamma_amplitude_deg": float(np.rad2deg(self.hopf.amplitude(o.pitch)))}
                               for o in self.orbits]}
+
+    #: most orbits :meth:`_repr_html_` lists (the rest are counted in the caption)
+    HTML_ROWS = 10
+
+    def _repr_html_(self) -> str:
+        """Where the branch starts and ends, why it ended, the ranges over its orbits and the first orbits beside
+        the prediction of SI eq 6.42-6.43 (what Jupyter shows); angles in deg, rescaled time."""
+        from ..io.html_repr import html_table, key_value_table, repr_block
+
+        d = np.rad2deg
+        orbits = self.orbits
+        pitch = d(np.array([o.pitch for o in orbits], float))
+        period = np.array([o.period for o in orbits], float)
+        about = key_value_table([
+            ("Hopf point's pitch", d(self.hopf.pitch), "deg"),
+            ("other Hopf point's pitch", None if self.other_hopf is None else d(self.other_hopf.pitch), "deg"),
+            ("ended", self.end, ""), ("orbits", len(orbits), ""),
+            ("stable orbits", sum(bool(o.stable) for o in orbits), ""),
+            ("pitch min, max", [pitch.min(), pitch.max()] if orbits else None, "deg"),
+            ("period min, max", [period.min(), period.max()] if orbits else None, "rescaled time")])
+        k = min(len(orbits), self.HTML_ROWS)
+        table = html_table(
+            [("pitch", "deg"), ("period", "rescaled time"), ("glide angle min", "deg"), ("glide angle max", "deg"),
+             ("stable", ""), ("predicted period (SI 6.42)", "rescaled time"),
+             ("predicted glide-angle amplitude (SI 6.43)", "deg")],
+            [(d(o.pitch), o.period, d(o.gamma_min), d(o.gamma_max), bool(o.stable), self.hopf.period,
+              float(d(self.hopf.amplitude(o.pitch)))) for o in orbits[:k]],
+            caption=f"the first {k} of {len(orbits)} orbits" if len(orbits) > k else "the orbits")
+        return repr_block(f"Branch of periodic orbits from the Hopf point at pitch {d(self.hopf.pitch):.4f} deg",
+                          about, table)
 
 
 def continue_orbits(species, hopf: HopfPoint, ds: float = 0.01, max_steps: int = 400,

@@ -106,6 +106,33 @@ class ManySolution:
     t_end: np.ndarray
     steps: np.ndarray
 
+    #: most copies :meth:`_repr_html_` lists (the rest are counted in the caption)
+    HTML_ROWS = 5
+
+    def _repr_html_(self) -> str:
+        """The copies per stop, the ranges of their end times and steps, and the first copies' ends (what
+        Jupyter shows). The units are those of the right-hand side integrated (glide's callers: rescaled)."""
+        from ..io.html_repr import html_table, key_value_table, repr_block
+
+        t_end, steps = np.asarray(self.t_end, float), np.asarray(self.steps)
+        n = len(self.status)
+        about = key_value_table([("copies", n, ""), ("state dimension", int(np.shape(self.y[0])[0]) if n else None, ""),
+                                 ("end time min, max", [float(t_end.min()), float(t_end.max())] if n else None,
+                                  "time of the system"),
+                                 ("accepted steps, total", int(steps.sum()), ""),
+                                 ("accepted steps min, max", [int(steps.min()), int(steps.max())] if n else None, "")])
+        stops = sorted({str(s) for s in self.status})
+        counts = html_table([("stopped", ""), ("copies", "")],
+                            [(s, int(sum(str(x) == s for x in self.status))) for s in stops],
+                            caption="how the copies ended")
+        k = min(n, self.HTML_ROWS)
+        first = html_table([("copy", ""), ("stopped", ""), ("t_end", ""), ("steps", ""), ("y at the end", "")],
+                           [(i, str(self.status[i]), t_end[i], int(steps[i]), np.asarray(self.y[i])[:, -1])
+                            for i in range(k)],
+                           caption=f"the first {k} of {n} copies" if n > k else "the copies")
+        return repr_block("Many solutions (DOP853, copies together; units of the system integrated)", about,
+                          counts, first)
+
 
 def _illinois(g, lo, hi, g_lo, g_hi, tol, iterations, g_tol=0.0):
     """Illinois iterations on a bracket [lo, hi] with g(lo) >= 0 > g(hi), per copy, until the bracket is

@@ -38,6 +38,27 @@ class OneSolution:
     t_end: float
     y_end: np.ndarray
 
+    #: most samples :meth:`_repr_html_` lists (the rest are counted in a note)
+    HTML_ROWS = 5
+
+    def _repr_html_(self) -> str:
+        """Why and where it ended, the samples' count and time range and the first samples (what Jupyter shows).
+        The units are those of the right-hand side integrated (glide's own callers: rescaled, eq 2.5-2.6)."""
+        from ..io.html_repr import html_table, key_value_table, repr_block
+
+        t = np.asarray(self.sol.t, float)
+        y = np.asarray(self.sol.y, float).reshape(-1, t.size)
+        about = key_value_table([("stopped", str(self.stop), ""), ("t_end", self.t_end, "time of the system"),
+                                 ("y_end", np.asarray(self.y_end, float), "state of the system"),
+                                 ("samples", int(t.size), ""),
+                                 ("t min, max", [float(t.min()), float(t.max())] if t.size else None,
+                                  "time of the system")])
+        n = min(t.size, self.HTML_ROWS)
+        first = html_table([("t", "")] + [(f"y[{i}]", "") for i in range(y.shape[0])],
+                           [(t[k], *y[:, k]) for k in range(n)],
+                           caption=f"the first {n} of {t.size} samples" if t.size > n else "the samples")
+        return repr_block("One solution (solve_ivp; units of the system integrated)", about, first)
+
 
 def solve_one(fun, t_span, y0, *, method: str, rtol: float, atol: float, events=(), t_eval=None,
               dense_output: bool = False) -> OneSolution:

@@ -51,3 +51,22 @@ class ManyGlides:
     def ended(self, stop) -> np.ndarray:
         """Indices of the glides that ended with ``stop`` (a :class:`Stop` or its word)."""
         return np.flatnonzero(self.status == Stop(stop))
+
+    def _many_html(self, title: str, about: list) -> str:
+        """The ``_repr_html_`` of a result of many glides: ``about`` (quantity, value, unit) rows first, then the
+        number of glides, the range of their end times (rescaled) and a table of the glides per stop (only the
+        stops that occurred): a summary of any number of glides, never one row per glide."""
+        from ..io.html_repr import html_table, key_value_table, repr_block
+
+        counts = [(stop, n) for stop, n in self.counts().items() if n]
+        t_end = np.asarray(self.t_end, float)
+        rows = about + [("glides", len(self), ""),
+                        ("end time min, max", [float(t_end.min()), float(t_end.max())] if t_end.size else None,
+                         "rescaled time")]
+        return repr_block(title, key_value_table(rows),
+                          html_table([("stopped", ""), ("glides", "")], counts, caption="how the glides ended"))
+
+    def _repr_html_(self) -> str:
+        """The glides per stop and the range of their end times, rescaled (what Jupyter shows); the subclasses
+        add how they were integrated."""
+        return self._many_html(f"{type(self).__name__}: many glides (rescaled units)", [])
