@@ -308,6 +308,13 @@ class PitchHistory:
                 "vx_model_m_s": self.model_velocity[:, 0], "vz_model_m_s": self.model_velocity[:, 1],
                 "cl_film": self.film.cl, "cd_film": self.film.cd}
 
+    def _repr_html_(self) -> str:
+        """The pitch's summary (deg), the fit, the RMS errors against the film (SI) and the first samples (what
+        Jupyter shows; :mod:`glidecore.analysis.pitch_history.html`)."""
+        from .html import history_html
+
+        return history_html(self)
+
     def summary(self) -> dict:
         """The headline numbers (no time series)."""
         c = self.comparisons

@@ -36,6 +36,13 @@ class TrialHistories:
     constant_pitch_interval_deg: tuple
     mean_error_reduction: float | None
 
+    def _repr_html_(self) -> str:
+        """The means over the trials with their intervals (deg) and one row per trial (what Jupyter shows;
+        :mod:`glidecore.analysis.pitch_history.html`)."""
+        from .html import trials_html
+
+        return trials_html(self)
+
     def rows(self) -> list[dict]:
         return [h.summary() for h in self.histories]
 
