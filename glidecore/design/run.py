@@ -71,6 +71,13 @@ class DesignResult:
     def ok(self) -> bool:
         return self.status == "met"
 
+    def _repr_html_(self) -> str:
+        """The status, the solver's counts, the change of the curves, the verification rows, robustness and the
+        switch scenario (what Jupyter shows; :mod:`glidecore.design.html`)."""
+        from .html import design_html
+
+        return design_html(self)
+
     def as_dict(self) -> dict:
         return {"name": self.name, "status": self.status, "design_file": Path(self.spec_path).name,
                 "design_sha256": self.sha256, "glide_version": __version__, "solver": self.solver,
