@@ -563,3 +563,206 @@ def test_the_docs_build_ends_its_gallery_workers_without_leaving_a_memmapping_fo
     docs_build.stop_gallery_workers()
     assert not any(Path(f).exists() for f in folders)  # deleted, not left to the tracker
     assert all(p.exitcode == 0 for p in processes)  # each worker exited on its own (not killed: -15)
+
+
+# --- _repr_html_ of the results that had none (issue 35) ------------------------------------------------------
+# The numbers are formatted here from the objects' own fields (6 significant digits, as printed), not by
+# glidecore.io.html_repr; each HTML must stay small however large the result (a summary, never one row per
+# sample).
+
+def g6(x) -> str:
+    return f"{float(x):.6g}"
+
+
+def g6s(xs) -> str:
+    return ", ".join(g6(x) for x in xs)
+
+
+def body_rows(html: str, caption: str) -> int:
+    """Rows of the body of the table whose caption starts with ``caption`` (an AssertionError if none)."""
+    for table in well_formed(html).iter("table"):
+        cap = table.find("caption")
+        if cap is not None and "".join(cap.itertext()).startswith(caption):
+            return len(table.find("tbody").findall("tr"))
+    raise AssertionError(f"no table captioned {caption!r}")
+
+
+def test_many_glides_repr_html_summarises_any_number_of_glides():
+    from glidecore.integrate.results import ManyGlides
+    from glidecore.integrate.stops import Stop
+
+    class Stub(ManyGlides):
+        def __init__(self, status, t_end):
+            self.status, self.t_end = status, t_end
+
+    status = np.array([Stop.TIME_LIMIT] * 9_000 + [Stop.DATA_RANGE] * 1_000, dtype=object)
+    t_end = np.linspace(0.5, 30.0, status.size)
+    html = Stub(status, t_end)._repr_html_()
+    cells = texts(html)
+    assert "10000" in cells and "9000" in cells and "1000" in cells and "time_limit" in cells
+    assert "alpha_range" in cells and "captured" not in cells and "0.5, 30" in cells
+    assert "end time min, max (rescaled time)" in cells and "rescaled units" in html
+    assert body_rows(html, "how the glides ended") == 2 and len(html) < 2_000
+
+
+def test_one_solution_repr_html_has_the_stop_and_the_first_samples():
+    from glidecore.integrate.one import OneSolution, solve_one
+    from glidecore.integrate.stops import Stop, StopEvent
+
+    t_eval = np.linspace(0.0, 2.0, 2_001)
+    half = StopEvent(Stop.DATA_RANGE, lambda t, y: y[0] - 0.5)
+    o = solve_one(lambda t, y: -y, (0.0, 2.0), [1.0, 2.0], method="DOP853", rtol=1e-12, atol=1e-14,
+                  events=[half], t_eval=t_eval)
+    assert abs(o.t_end - np.log(2.0)) < 1e-10  # y0 e^-t = 0.5 at t = ln 2
+    html = o._repr_html_()
+    cells = texts(html)
+    assert "alpha_range" in cells and g6(np.log(2.0)) in cells and g6s([0.5, 1.0]) in cells
+    n = int(np.sum(t_eval <= o.t_end))
+    assert str(n) in cells and f"the first {OneSolution.HTML_ROWS} of {n} samples" in cells
+    for k in range(OneSolution.HTML_ROWS):  # the first samples: t_k and y0 e^-t_k
+        assert g6(t_eval[k]) in cells and g6(2.0 * np.exp(-t_eval[k])) in cells
+    assert g6(t_eval[OneSolution.HTML_ROWS + 1]) not in cells
+    assert body_rows(html, "the first") == OneSolution.HTML_ROWS and len(html) < 3_000
+
+
+def test_many_solution_repr_html_counts_the_copies_and_shows_the_first():
+    from glidecore.integrate.dop853 import ManySolution, solve_many
+
+    y0 = np.vstack([np.arange(1.0, 41.0), -np.arange(1.0, 41.0)])
+    m = solve_many(lambda y: -y, y0, 1.0)
+    html = m._repr_html_()
+    cells = texts(html)
+    steps = np.array([len(t) - 1 for t in m.t])
+    assert np.array_equal(steps, m.steps)
+    assert "40" in cells and str(int(steps.sum())) in cells and f"{steps.min()}, {steps.max()}" in cells
+    assert "time_limit" in cells and "1, 1" in cells
+    for k in range(ManySolution.HTML_ROWS):  # the end state y0 e^-1 (DOP853 at rtol 1e-10)
+        assert np.allclose(m.y[k][:, -1], y0[:, k] * np.exp(-1.0), rtol=1e-9, atol=0)
+        assert g6s(m.y[k][:, -1]) in cells
+    assert body_rows(html, "the first") == ManySolution.HTML_ROWS and len(html) < 3_000
+
+
+@pytest.fixture(scope="module")
+def sugar_branch():
+    from glidecore.analysis.orbits import continue_orbits
+
+    h = glidecore.critical_points("sugar_glider").hopf[0]
+    return continue_orbits("sugar_glider", h, max_steps=3)
+
+
+def test_periodic_orbit_repr_html_has_its_numbers_in_degrees(sugar_branch):
+    o = sugar_branch.orbits[0]
+    cells = texts(o._repr_html_())
+    d = np.rad2deg
+    assert "pitch (deg)" in cells and g6(d(o.pitch)) in cells and g6(d(o.alpha_e)) in cells
+    assert "period (rescaled time)" in cells and g6(o.period) in cells and g6(o.s) in cells
+    assert g6s(d([o.gamma_min, o.gamma_max])) in cells and g6s(d([o.alpha_min, o.alpha_max])) in cells
+    assert g6s(o.x0) in cells
+    mu = np.asarray(o.multipliers)
+    other = mu[np.argmax(np.abs(mu - 1.0))]
+    assert ("yes" if abs(other) < 1 else "no") in cells
+    assert any(c.startswith("Periodic orbit (" + ("stable" if abs(other) < 1 else "unstable")) for c in cells)
+
+
+def test_orbit_branch_repr_html_has_the_ends_and_the_prediction_escaped_and_bounded(sugar_branch):
+    br = sugar_branch
+    d = np.rad2deg
+    cells = texts(br._repr_html_())
+    pitch = d([o.pitch for o in br.orbits])
+    assert br.end in cells and str(len(br.orbits)) in cells and g6(d(br.hopf.pitch)) in cells
+    assert g6s([pitch.min(), pitch.max()]) in cells
+    h = br.hopf
+    period = 2 * np.pi / h.omega  # SI eq 6.42
+    for o in br.orbits:
+        amp = 2 * h.cl * np.sqrt(-h.d / h.lyapunov * (o.pitch - h.pitch))  # SI eq 6.43 (rad)
+        assert g6(d(o.pitch)) in cells and g6(o.period) in cells and g6(d(amp)) in cells and g6(period) in cells
+    bad = dataclasses.replace(br, end=HOSTILE)._repr_html_()
+    assert "<script>" not in bad and HOSTILE in texts(bad)
+    many = dataclasses.replace(br, orbits=br.orbits * 250)
+    html = many._repr_html_()
+    assert f"the first {br.HTML_ROWS} of {len(many.orbits)} orbits" in texts(html)
+    assert body_rows(html, "the first") == br.HTML_ROWS and len(html) < 6_000
+
+
+@pytest.fixture(scope="module")
+def synthetic_history():
+    from glidecore.analysis import pitch_history as ph
+
+    return ph.pitch_history(ph.synthetic_glide(lambda t: 0.03, factor=1, seed=3))
+
+
+def test_pitch_history_repr_html_has_its_pitch_in_degrees_escaped_and_bounded(synthetic_history):
+    from glidecore.analysis.pitch_history.html import HTML_ROWS
+
+    h = synthetic_history
+    html = h._repr_html_()
+    cells = texts(html)
+    d = np.rad2deg
+    assert h.label in cells and h.species in cells and str(h.t.size) in cells and g6(h.t[-1] - h.t[0]) in cells
+    assert "mean pitch (deg)" in cells and g6(h.effort.mean_deg) in cells
+    assert g6(d(h.constant_pitch)) in cells and g6(d(h.constant_sd)) in cells
+    assert g6(100 * h.error_reduction) in cells and g6(h.kappa2) in cells
+    for key in ("history", "pitch_0", "constant"):
+        m = h.comparisons[key]
+        assert g6(m.rms_v) in cells and g6(m.rms_x) in cells
+    assert g6s(h.launch[2:]) in cells and h.fit_check.line() in cells
+    for k in range(HTML_ROWS):  # the first samples, the 95 % band recomputed from theta and its sd
+        assert g6(h.t[k]) in cells and g6(d(h.theta[k])) in cells
+        assert g6(d(h.theta[k] - 1.959963984540054 * h.theta_sd[k])) in cells
+        assert g6(d(h.theta[k] + 1.959963984540054 * h.theta_sd[k])) in cells
+    assert f"the first {HTML_ROWS} of {h.t.size} samples" in cells
+    assert body_rows(html, "the first") == HTML_ROWS and len(html) < 8_000
+    bad = dataclasses.replace(h, label=HOSTILE, species=HOSTILE)._repr_html_()
+    assert "<script>" not in bad and HOSTILE in texts(bad)
+
+
+def test_trial_histories_repr_html_has_the_means_and_one_row_per_trial(synthetic_history):
+    from glidecore.analysis.pitch_history.html import HTML_TRIALS
+    from glidecore.analysis.pitch_history.trials import TrialHistories
+
+    h = synthetic_history
+    hs = [dataclasses.replace(h, trial=100 + k, label=f"trial {100 + k}") for k in range(HTML_TRIALS + 5)]
+    th = TrialHistories(hs, HOSTILE, 1.25, (0.75, 1.75), 1.5, (1.0, 2.0), 1.125, (0.625, 1.625), 0.5)
+    html = th._repr_html_()
+    cells = texts(html)
+    assert "<script>" not in html and HOSTILE in cells and str(len(hs)) in cells
+    assert "1.25" in cells and "0.75, 1.75" in cells and "1.5" in cells and "1, 2" in cells
+    assert "1.125" in cells and "0.625, 1.625" in cells and "50" in cells and "mean error removed (%)" in cells
+    assert "trial 100" in cells and f"trial {99 + HTML_TRIALS}" in cells and f"trial {100 + HTML_TRIALS}" not in cells
+    assert g6(h.effort.mean_deg) in cells and g6(np.rad2deg(h.constant_pitch)) in cells
+    assert g6(h.comparisons["history"].rms_v) in cells
+    assert body_rows(html, "the first") == HTML_TRIALS and len(html) < 8_000
+
+
+def test_design_result_repr_html_has_its_outcome_escaped_and_bounded():
+    from glidecore.design.html import HTML_ROWS
+    from glidecore.design.results import Infeasible
+    from glidecore.design.run import DesignResult
+    from glidecore.design.switch import SwitchResult
+    from glidecore.design.verify import Row
+
+    change = {"cl_rms": 0.0125, "cl_max_abs": 0.03125, "cl_max_at_deg": 12.5, "cl_rms_relative": 0.02,
+              "cd_rms": 0.001, "cd_max_abs": 0.002, "cd_max_relative": 0.0625, "cd_max_relative_at_deg": 31.5,
+              "cd_rms_relative": 0.015}
+    rows = [Row(f"{HOSTILE} {k}", "glide angle", "20 +- 1 deg", f"{20 + k / 100:.2f} deg", k % 2 == 0, 20 + k / 100)
+            for k in range(HTML_ROWS + 10)]
+    res = DesignResult(HOSTILE, "not met", "/somewhere/my design.toml", "ab" * 32,
+                       solver={"starts": 3, "feasible_starts": 2, "evaluations": 123, "variables": 9, "rows": 41},
+                       change=change, verification=rows,
+                       robustness={"samples": 50, "size": 0.05,
+                                   "targets": [{"target": HOSTILE, "frequency": 0.875, "survives": 0.96}]},
+                       switch=[SwitchResult("fmpy", "python FMI 2", False, {}, {}, note=HOSTILE)],
+                       infeasible=Infeasible([{"group": HOSTILE, "what": "a limit", "violation": 0.5, "unit": "deg",
+                                               "alpha_deg": 10.0}], 0, HOSTILE),
+                       seconds={"solve": 1.5, "verify": 2.25}, message=HOSTILE)
+    html = res._repr_html_()
+    cells = texts(html)
+    assert "<script>" not in html and HOSTILE in cells and f"{HOSTILE} 0" in cells
+    assert "not met" in cells and "my design.toml" in cells and "/somewhere" not in html and "ab" * 32 in cells
+    assert "123" in cells and "41" in cells and "0.0125" in cells and "0.03125" in cells and "12.5" in cells
+    assert "RMS relative change of CD (%)" in cells and "1.5" in cells and "6.25" in cells and "31.5" in cells
+    assert "87.5" in cells and "96" in cells and "3.75" in cells
+    assert "20.00 deg" in cells and f"{20 + (HTML_ROWS - 1) / 100:.2f} deg" in cells
+    assert f"{20 + HTML_ROWS / 100:.2f} deg" not in cells
+    assert body_rows(html, "verification") == HTML_ROWS and len(html) < 12_000
+    assert any(c.startswith("not found: ") and HOSTILE in c for c in cells)
