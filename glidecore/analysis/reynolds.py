@@ -114,6 +114,38 @@ def equilibrium_speed(family, alpha: float, re_star: float, n: int = 64) -> list
     return sorted(out)
 
 
+def grid_speeds(family, alphas, re_star: float, n: int = 64):
+    """The equilibrium speed at each angle of ``alphas`` (rad) at once: (v, roots).
+
+    ``roots[i]`` counts the sign changes of v - (CL^2 + CD^2)^(-1/4) (CL, CD at Re* v) on ``n`` speeds spaced
+    geometrically over the family's Reynolds range; where it is 1, ``v[i]`` is that root by 60 bisections
+    (to rounding), elsewhere NaN (no speed in the range, or several: not followed).
+    """
+    alphas = np.asarray(alphas, float)
+    vs = np.geomspace(family.reynolds[0] / re_star, family.reynolds[-1] / re_star, n)
+    A, V = np.meshgrid(alphas, vs, indexing="ij")
+    cl, cd = family.clcd(A, re_star * V)
+    G = V - (cl * cl + cd * cd) ** -0.25
+    roots = np.sum(G[:, :-1] * G[:, 1:] < 0, axis=1) + np.sum(G == 0, axis=1)
+    out = np.full(alphas.size, np.nan)
+    ok = roots == 1
+    if np.any(ok):  # bisection of each bracket, all angles at once
+        Gk = G[ok]
+        j = np.argmax((Gk[:, :-1] * Gk[:, 1:] < 0) | (Gk[:, :-1] == 0), axis=1)
+        lo, hi = vs[j], vs[j + 1]
+        glo = Gk[np.arange(j.size), j]
+        ak = alphas[ok]
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            c1, c2 = family.clcd(ak, re_star * mid)
+            gm = mid - (c1 * c1 + c2 * c2) ** -0.25
+            left = np.sign(gm) == np.sign(glo)
+            lo, hi = np.where(left, mid, lo), np.where(left, hi, mid)
+            glo = np.where(left, gm, glo)
+        out[ok] = 0.5 * (lo + hi)
+    return out, roots
+
+
 def reynolds_equilibria(family, pitch: float, re_star: float, n_grid: int = 801) -> list[ReynoldsEquilibrium]:
     """Every equilibrium at pitch ``pitch`` (rad) of the glider with curves ``family`` and Re* ``re_star``.
 
@@ -138,12 +170,7 @@ def reynolds_equilibria(family, pitch: float, re_star: float, n_grid: int = 801)
         cl, cd = family.clcd(a, re_star * v)
         return a - np.arctan2(cd, cl) - pitch
 
-    # the speeds on the whole grid at once: sign changes of v - (CL^2 + CD^2)^(-1/4) along v at each alpha
-    vs = np.geomspace(family.reynolds[0] / re_star, family.reynolds[-1] / re_star, 64)
-    A, V = np.meshgrid(alphas, vs, indexing="ij")
-    cl, cd = family.clcd(A, re_star * V)
-    G = V - (cl * cl + cd * cd) ** -0.25
-    roots = np.sum(G[:, :-1] * G[:, 1:] < 0, axis=1) + np.sum(G == 0, axis=1)
+    v_grid, roots = grid_speeds(family, alphas, re_star)
     if np.any(roots > 1):  # several equilibrium speeds at one angle: not followed (said, not hidden)
         many = np.rad2deg(alphas[roots > 1])
         log.warning("%s: the equilibrium speed is not unique at %d angles of attack between %.4g and %.4g deg; "
@@ -151,20 +178,8 @@ def reynolds_equilibria(family, pitch: float, re_star: float, n_grid: int = 801)
                     many.size, many.min(), many.max(), re_star)
     h = np.full(alphas.size, np.nan)
     ok = roots == 1
-    if np.any(ok):  # the speed at each grid angle by bisection of the bracket, all angles at once
-        Gk = G[ok]
-        j = np.argmax((Gk[:, :-1] * Gk[:, 1:] < 0) | (Gk[:, :-1] == 0), axis=1)
-        lo, hi = vs[j], vs[j + 1]
-        glo = Gk[np.arange(j.size), j]
-        ak = alphas[ok]
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            c1, c2 = family.clcd(ak, re_star * mid)
-            gm = mid - (c1 * c1 + c2 * c2) ** -0.25
-            left = np.sign(gm) == np.sign(glo)
-            lo, hi = np.where(left, mid, lo), np.where(left, hi, mid)
-            glo = np.where(left, gm, glo)
-        v = 0.5 * (lo + hi)
+    if np.any(ok):
+        ak, v = alphas[ok], v_grid[ok]
         c1, c2 = family.clcd(ak, re_star * v)
         h[ok] = ak - np.arctan2(c2, c1) - pitch
     out = []

@@ -22,7 +22,8 @@ import sys
 
 from .. import __version__
 from ..errors import GlideError
-from . import commands, design, dynamics, figures, fmu, modelica, pitch_history, scenarios, ssp, sweep, uncertainty
+from . import (commands, design, dynamics, figures, fmu, modelica, pitch_history, reynolds, scenarios, ssp, sweep,
+               uncertainty)
 from .common import Parser, data_argument
 
 DESCRIPTION = """\
@@ -52,6 +53,7 @@ def build_parser() -> Parser:
                            description="`glide COMMAND --help` describes one; a bare `glide` prints this list")
     commands.add_parsers(sub)
     dynamics.add_parsers(sub)
+    reynolds.add_parsers(sub)  # a Reynolds family where a species goes (after dynamics: it extends its parsers)
     figures.add_parsers(sub)
     fmu.add_parsers(sub)
     ssp.add_parsers(sub)

@@ -395,3 +395,73 @@ def _polar_member_file(sp: Species, where: Path) -> Species:
     member = polar_member(target, sp.recipe.reynolds)
     name = str(Path(sp.recipe.files[0]) / member.path.name)
     return replace(sp, recipe=replace(sp.recipe, files=(name,)), _models={})
+
+
+#: the keys a species file of a Reynolds family may have (its curves are the family's, fitted as polars are)
+_FAMILY_TOP_KEYS = {"id", "name", "latin", "source", "kind", "note", "data", "physical"}
+
+
+def family_file(path):
+    """The Reynolds family a command-line SPECIES names, or None if it names one pair of curves.
+
+    A family is a folder of solver polars, a solver CSV whose ``Re`` column takes several values, or a species
+    ``.toml`` whose ``[data] polar`` names one of those without choosing a member (no ``reynolds``). Its size
+    comes from the TOML's ``[physical]`` table (``chord_cm`` with ``mass_g`` and ``area_cm2``, or
+    ``epsilon``, or ``wing_loading``; ``rho``), when there is one.
+
+    Returns
+    -------
+    None or dict
+        {"source": the folder or file of polars, "name": str, "physical": PhysicalDefaults or None,
+        "rho": float, "file": the path given}.
+
+    Raises
+    ------
+    DataFileError
+        A family's TOML with keys a family does not take ([fit], [wing], [uncertainty]), a [data] polar
+        outside the TOML's folder, a bad [physical].
+    """
+    from ..io.polars import polar_files, read_polar_family, sniff_polar
+
+    given = Path(str(path)).expanduser()
+    if given.is_dir():
+        return {"source": given, "name": "", "physical": None, "rho": RHO_AIR, "file": given} \
+            if polar_files(given) else None
+    if not given.is_file():
+        return None
+    if given.suffix != ".toml":
+        if sniff_polar(given) != "csv":
+            return None
+        try:
+            several = len(read_polar_family(given)) > 1
+        except DataFileError:
+            return None
+        return {"source": given, "name": "", "physical": None, "rho": RHO_AIR, "file": given} \
+            if several else None
+    t = read_toml(given, "species file")
+    data = t.get("data") if isinstance(t.get("data"), dict) else {}
+    if "polar" not in data or "reynolds" in data:
+        return None
+    base = given.resolve().parent
+    name = _text(given, "[data] polar", data["polar"])
+    _inside(given, base, name)
+    target = base / name
+    if target.is_dir():
+        if not polar_files(target):
+            return None
+    elif not target.is_file() or sniff_polar(target) != "csv" or len(read_polar_family(target)) < 2:
+        return None
+    _check_keys(given, "a Reynolds family's species file (fit, wing and uncertainty do not apply to a family "
+                       "yet)", t, _FAMILY_TOP_KEYS)
+    _check_keys(given, "[data]", data, {"polar"})
+    physical, rho = None, RHO_AIR
+    if "physical" in t:
+        phys = _check_keys(given, "[physical]", t["physical"], _PHYSICAL_KEYS)
+        physical, row = _physical(given, phys)
+        if physical is None:
+            raise DataFileError(given, "[physical] of a Reynolds family needs chord_cm with mass_g and area_cm2 "
+                                       "(or epsilon, or wing_loading), not epsilon_table")
+        if "rho" in phys:
+            rho = _number(given, "[physical] rho", phys["rho"], positive=True)
+    return {"source": target, "name": _text(given, "name", t.get("name", given.stem)), "physical": physical,
+            "rho": rho, "file": given}

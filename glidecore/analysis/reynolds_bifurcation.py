@@ -1,0 +1,197 @@
+"""The pitch bifurcation diagram of a Reynolds-number-dependent glider (issue 33): folds and Hopf points.
+
+The branch of equilibria is parametrised by the angle of attack alpha: for each alpha the speed v is the
+root of v = (CL^2 + CD^2)^(-1/4) with CL, CD at (alpha, Re* v) (:func:`~glidecore.analysis.reynolds.
+equilibrium_speed`), the glide angle follows from cot(gamma) = CL/CD, and the pitch is theta = alpha - gamma.
+
+* A **fold** is where d theta / d alpha = 0 along the branch. With F(gamma, v; theta) the right-hand side
+  and J its generalised Jacobian (:func:`~glidecore.analysis.reynolds.jacobian`, the speed partials through
+  Re included), the implicit function theorem gives d(gamma, v)/d theta = -J^-1 dF/d theta, so the branch
+  turns in theta exactly where det J = 0 (dF/d theta = (-v CL_alpha, -v^2 CD_alpha) != 0). Folds are the roots
+  of det J(alpha) bracketed on a grid and refined by brentq.
+* A **Hopf point** is where trace J = 0 with det J > 0: a pair of eigenvalues +- i omega, omega = sqrt(det J).
+
+With CL_x = CD_x = 0 (a family of identical members) det J and trace J are the paper's (eq 2.10-2.12), so
+the diagram is today's (:func:`glidecore.analysis.bifurcation.critical_points`); the first Lyapunov
+coefficient of the Hopf points is not computed for a family (a limitation, said in the output).
+Angles where the equilibrium speed is not unique, or outside the family's Reynolds range, split the branch
+into segments; no fold or Hopf point is claimed across a split.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ..errors import ParameterError
+from .reynolds import _type, equilibrium_speed, grid_speeds, jacobian
+
+log = logging.getLogger(__name__)
+
+
+def branch_state(family, alpha: float, re_star: float):
+    """(gamma, v, pitch) of the equilibrium at angle of attack ``alpha`` (rad), or None if its speed is not
+    unique or not in the family's Reynolds range."""
+    vs = equilibrium_speed(family, alpha, re_star)
+    if len(vs) != 1:
+        return None
+    cl, cd = family.clcd(alpha, re_star * vs[0])
+    g = float(np.arctan2(cd, cl))
+    return g, vs[0], float(alpha - g)
+
+
+def _trace_det(family, alpha: float, re_star: float):
+    s = branch_state(family, alpha, re_star)
+    if s is None:
+        return np.nan, np.nan
+    g, v, th = s
+    J = jacobian(g, v, th, family, re_star)
+    return float(np.trace(J)), float(np.linalg.det(J))
+
+
+@dataclass(frozen=True)
+class ReynoldsFold:
+    """A fold of the branch (angles in degrees, speed rescaled); ``kind`` 'max pitch' or 'min pitch'."""
+
+    pitch_deg: float
+    gamma_deg: float
+    alpha_deg: float
+    v: float
+    reynolds: float
+    kind: str
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+@dataclass(frozen=True)
+class ReynoldsHopf:
+    """A Hopf point (trace J = 0, det J > 0): angles in degrees, omega = sqrt(det J) in rad/rescaled time."""
+
+    pitch_deg: float
+    gamma_deg: float
+    alpha_deg: float
+    v: float
+    reynolds: float
+    omega: float
+    trace: float
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__, period=2 * np.pi / self.omega, lyapunov=None)
+
+
+@dataclass
+class ReynoldsDiagram:
+    """Folds, Hopf points and the sampled branch of a Reynolds family at one Re*.
+
+    ``branch`` holds the samples (alpha_deg, pitch_deg, gamma_deg, v, reynolds, type, segment); ``segment``
+    numbers the pieces of the branch between splits (angles whose speed is not unique or not in range).
+    """
+
+    re_star: float
+    folds: list
+    hopf: list
+    branch: dict = field(repr=False)
+    not_unique_deg: list = field(default_factory=list)
+
+    def as_dict(self, samples: bool = True) -> dict:
+        out = {"re_star": self.re_star, "folds": [f.as_dict() for f in self.folds],
+               "hopf": [h.as_dict() for h in self.hopf], "not_unique_alpha_deg": self.not_unique_deg}
+        if samples:
+            b = self.branch
+            out["branch"] = [dict(alpha_deg=a, pitch_deg=p, gamma_deg=g, v=v, reynolds=r, type=t, segment=s)
+                             for a, p, g, v, r, t, s in zip(b["alpha_deg"], b["pitch_deg"], b["gamma_deg"], b["v"],
+                                                            b["reynolds"], b["type"], b["segment"])]
+        return out
+
+    def summary(self) -> dict:
+        """What the diagram is, qualitatively: the folds and Hopf points and the stability types along it."""
+        by_seg = []
+        for t, sg in zip(self.branch["type"], self.branch["segment"]):
+            if sg >= len(by_seg):
+                by_seg.append([])
+            if not by_seg[sg] or by_seg[sg][-1] != t:
+                by_seg[sg].append(t)
+        return {"folds": len(self.folds), "hopf": len(self.hopf), "types_by_segment": by_seg,
+                "segments": len(by_seg)}
+
+
+def _refine(fun, a, f):
+    out = []
+    for i in np.flatnonzero(np.isfinite(f[:-1]) & np.isfinite(f[1:]) & (np.sign(f[:-1]) * np.sign(f[1:]) < 0)):
+        try:
+            out.append(brentq(fun, a[i], a[i + 1], xtol=1e-15, rtol=4 * np.finfo(float).eps))
+        except ValueError:  # the speed became not unique inside the bracket: no root claimed there
+            continue
+    return out
+
+
+def reynolds_bifurcation(family, re_star: float, n_grid: int = 801) -> ReynoldsDiagram:
+    """The pitch bifurcation diagram of ``family`` at Re* ``re_star`` (the module docstring's method).
+
+    Parameters
+    ----------
+    family : ReynoldsFamily
+    re_star : float
+        Re* = rho c V* / mu (:func:`~glidecore.analysis.reynolds.reynolds_scale`).
+    n_grid : int
+        Bracketing angles over the family's common range of angles of attack.
+
+    Returns
+    -------
+    ReynoldsDiagram
+        Folds (roots of det J) and Hopf points (roots of trace J with det J > 0), each located by brentq to
+        ~1e-15 rad in alpha, and the branch samples.
+    """
+    if not (np.isfinite(re_star) and re_star > 0):
+        raise ParameterError(f"Re* must be finite and positive, got {re_star!r}")
+    if n_grid < 3:
+        raise ParameterError(f"n_grid must be at least 3, got {n_grid}")
+    alphas = np.linspace(family.alpha_min, family.alpha_max, n_grid)
+    v, roots = grid_speeds(family, alphas, re_star)
+    ok = np.isfinite(v)
+    tr, det = np.full(alphas.size, np.nan), np.full(alphas.size, np.nan)
+    gam, types = np.full(alphas.size, np.nan), [None] * alphas.size
+    if np.any(ok):
+        a = alphas[ok]
+        cl, cd = family.derivatives(a, re_star * v[ok], 1, 1)
+        g = np.arctan2(cd[0, 0], cl[0, 0])
+        vv = v[ok]
+        j11 = -vv * cl[1, 0] - np.sin(g) / vv
+        j12 = -cl[0, 0] - cl[0, 1] - np.cos(g) / vv ** 2
+        j21 = -vv * vv * cd[1, 0] + np.cos(g)
+        j22 = -2 * vv * cd[0, 0] - vv * cd[0, 1]
+        tr[ok], det[ok], gam[ok] = j11 + j22, j11 * j22 - j12 * j21, g
+        for k, i in enumerate(np.flatnonzero(ok)):
+            J = np.array([[j11[k], j12[k]], [j21[k], j22[k]]])
+            types[i] = _type(np.linalg.eigvals(J))
+    many = alphas[roots > 1]
+    if many.size:
+        log.warning("%s: the equilibrium speed is not unique at %d angles of attack between %.4g and %.4g deg; "
+                    "the branch is not followed there (Re* %.4g)", family.name or "Reynolds family", many.size,
+                    np.rad2deg(many.min()), np.rad2deg(many.max()), re_star)
+    folds, hopfs = [], []
+    for r in _refine(lambda x: _trace_det(family, x, re_star)[1], alphas, det):
+        g, vr, th = branch_state(family, r, re_star)
+        h = 1e-6  # theta(alpha) has a maximum where it stops rising: compare its neighbours
+        left, right = branch_state(family, r - h, re_star), branch_state(family, r + h, re_star)
+        kind = "max pitch" if (left and right and left[2] < th and right[2] < th) else "min pitch"
+        folds.append(ReynoldsFold(float(np.rad2deg(th)), float(np.rad2deg(g)), float(np.rad2deg(r)), float(vr),
+                                  float(re_star * vr), kind))
+    for r in _refine(lambda x: _trace_det(family, x, re_star)[0], alphas, tr):
+        t, d = _trace_det(family, r, re_star)
+        if d > 0:
+            g, vr, th = branch_state(family, r, re_star)
+            hopfs.append(ReynoldsHopf(float(np.rad2deg(th)), float(np.rad2deg(g)), float(np.rad2deg(r)), float(vr),
+                                      float(re_star * vr), float(np.sqrt(d)), float(t)))
+    seg = np.cumsum(np.r_[0, (ok[1:] & ~ok[:-1]).astype(int)]) + (1 if ok[0] else 0) - 1
+    keep = np.flatnonzero(ok)
+    branch = {"alpha_deg": np.rad2deg(alphas[keep]).tolist(), "gamma_deg": np.rad2deg(gam[keep]).tolist(),
+              "pitch_deg": np.rad2deg(alphas[keep] - gam[keep]).tolist(), "v": v[keep].tolist(),
+              "reynolds": (re_star * v[keep]).tolist(), "type": [types[i] for i in keep],
+              "segment": [int(s) for s in seg[keep]]}
+    return ReynoldsDiagram(float(re_star), folds, hopfs, branch,
+                           [] if not many.size else [float(np.rad2deg(many.min())), float(np.rad2deg(many.max()))])

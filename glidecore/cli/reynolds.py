@@ -1,0 +1,213 @@
+"""``glide`` with a Reynolds family (issue 33): ``equilibria`` and ``bifurcation`` of a family, and ``sizes``.
+
+A family (a folder of solver polars, a solver CSV with several Re, or a species ``.toml`` whose
+``[data] polar`` names one without a ``reynolds``) goes where a species id goes; the animal's size is
+``--mass KG --area M2 --chord M`` (``--rho``), or the TOML's ``[physical]`` table. The size fixes
+Re* = rho c V* / mu (V* = sqrt(c g / epsilon), epsilon = rho c S / (2 m), eq 2.4), and the curves are taken
+at Re = Re* v. This module adds the size options to the ``equilibria`` and ``bifurcation`` parsers that
+:mod:`glidecore.cli.dynamics` defines and runs the family's analysis when SPECIES is a family; for one pair of
+curves those commands run as before.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..scaling import RHO_AIR
+from .common import dump, pitch_rad
+
+SIZE_FLAGS = ("mass", "area", "chord")
+
+
+def size_arguments(parser, several: bool = False) -> None:
+    """--mass KG, --area M2, --chord M (one value each, or with ``several`` one or N values) and --rho."""
+    nargs = "+" if several else None
+    parser.add_argument("--mass", type=float, nargs=nargs, metavar="KG",
+                        help="the animal's mass in kg (a Reynolds family only)")
+    parser.add_argument("--area", type=float, nargs=nargs, metavar="M2",
+                        help="its projected wing area in m^2 (a Reynolds family only)")
+    parser.add_argument("--chord", type=float, nargs=nargs, metavar="M", help="its chord in m (a Reynolds family only)")
+    parser.add_argument("--rho", type=float, default=None, metavar="KG_M3",
+                        help=f"air density in kg/m^3 (default {RHO_AIR:g}, or the species file's [physical] rho)")
+
+
+def _family_given(args):
+    from ..species.files import family_file
+
+    return family_file(args.species) if ("/" in args.species or "." in args.species) else None
+
+
+class Size:
+    """One animal's size: its scales (eq 2.4-2.6) and Re* = rho c V* / mu."""
+
+    def __init__(self, scales, rho: float, label: str):
+        from ..analysis.reynolds import reynolds_scale
+
+        self.scales, self.rho, self.label = scales, rho, label
+        self.re_star = reynolds_scale(scales.chord, scales.velocity, rho)
+
+
+def _positive(flag, x):
+    if not (np.isfinite(x) and x > 0):
+        raise ParameterError(f"{flag} {float(x)!r}: give a finite positive number")
+    return float(x)
+
+
+def sizes_of(args, fam: dict) -> list[Size]:
+    """The sizes of the command line (all three of --mass, --area, --chord), else the file's [physical]."""
+    from ..scaling import Scales
+
+    given = [f for f in SIZE_FLAGS if getattr(args, f, None) is not None]
+    rho = _positive("--rho", args.rho) if args.rho is not None else fam["rho"]
+    if given:
+        missing = [f"--{f}" for f in SIZE_FLAGS if f not in given]
+        if missing:
+            raise ParameterError(f"{args.species}: a Reynolds family's size needs --mass KG --area M2 --chord M; "
+                                 f"{' and '.join(missing)} missing")
+        vals = {f: np.atleast_1d(getattr(args, f)).astype(float) for f in SIZE_FLAGS}
+        n = max(v.size for v in vals.values())
+        for f, v in vals.items():
+            if v.size not in (1, n):
+                raise ParameterError(f"--{f}: give one value or {n} (as many as the longest of --mass, --area, "
+                                     f"--chord), got {v.size}")
+            for x in v:
+                _positive(f"--{f}", x)
+        out = []
+        for i in range(n):
+            m, s, c = (float(vals[f][i if vals[f].size > 1 else 0]) for f in SIZE_FLAGS)
+            out.append(Size(Scales.from_mass_area(m, c, s, rho), rho, f"mass {m:g} kg, area {s:g} m^2, chord {c:g} m"))
+        return out
+    phys = fam["physical"]
+    if phys is None:
+        raise ParameterError(f"{args.species} is a Reynolds family (curves at several Re): give the animal's size "
+                             "with --mass KG --area M2 --chord M, or use a species .toml with [physical] chord_cm, "
+                             "mass_g and area_cm2")
+    label = (f"mass {phys.mass:g} kg, area {phys.area:g} m^2, chord {phys.chord:g} m"
+             if phys.mass is not None and phys.area is not None else f"epsilon {phys.epsilon:g}, chord {phys.chord:g} m")
+    return [Size(phys.scales(), rho, label)]
+
+
+def _load(args):
+    from ..analysis.reynolds import family_of
+
+    fam = _family_given(args)
+    if fam is None:
+        return None, None, None
+    sizes = sizes_of(args, fam)
+    return fam, family_of(fam["source"], name=fam["name"]), sizes
+
+
+def _one(sizes, args):
+    if len(sizes) != 1:
+        raise ParameterError(f"--mass, --area and --chord take one value each here; `glide sizes {args.species} "
+                             "--mass M1 M2 ...` compares several sizes")
+    return sizes[0]
+
+
+def _refuse_size_flags(args) -> None:
+    given = [f"--{f}" for f in SIZE_FLAGS if getattr(args, f, None) is not None]
+    if given or getattr(args, "rho", None) is not None:
+        raise ParameterError(f"{args.species} is one pair of curves, not a Reynolds family: "
+                             f"{', '.join(given) or '--rho'}: only a family takes a size here (its size sets the Reynolds "
+                             "number); for one curve give the size in the species file's [physical] table")
+
+
+def equilibria_payload(family, size, pitch: float, physical: bool) -> list[dict]:
+    """The JSON items of ``glide equilibria FAMILY``: each equilibrium's dict, with vx, vz, and with
+    ``physical`` v_m_s, vx_m_s, vz_m_s and eigenvalues_per_s."""
+    from ..analysis.reynolds import reynolds_equilibria
+
+    out = []
+    for e in reynolds_equilibria(family, pitch, size.re_star):
+        d = e.as_dict()
+        g = np.deg2rad(e.gamma_deg)
+        d["vx"], d["vz"] = float(e.v * np.cos(g)), float(-e.v * np.sin(g))
+        d["re_star"] = size.re_star
+        if physical:
+            sc = size.scales
+            for k in ("v", "vx", "vz"):
+                d[k + "_m_s"] = float(d[k] * sc.velocity)
+            d["eigenvalues_per_s"] = [[re / sc.time, im / sc.time] for re, im in d["eigenvalues"]]
+        out.append(d)
+    return out
+
+
+def _eigen_text(ev) -> str:
+    return ", ".join(f"{re:.4g}" if im == 0 else f"{re:.4g}{'+' if im > 0 else '-'}{abs(im):.4g}i" for re, im in ev)
+
+
+def equilibria_of_family(args, original):
+    fam, family, sizes = _load(args)
+    if fam is None:
+        _refuse_size_flags(args)
+        return original(args)
+    size = _one(sizes, args)
+    eqs = equilibria_payload(family, size, pitch_rad(args.pitch), args.physical)
+    if args.json:
+        print(dump(eqs))
+        return 0
+    print(f"{family.name}: Reynolds family (Re {', '.join(f'{r:g}' for r in family.reynolds)}) at {size.label}: "
+          f"Re* {size.re_star:.6g}; {len(eqs)} equilibria at pitch {args.pitch:g} deg")
+    speed, unit = ("v_m_s", "m/s") if args.physical else ("v", "rescaled")
+    ev, evu = ("eigenvalues_per_s", "1/s") if args.physical else ("eigenvalues", "1/rescaled time")
+    print(f"{'gamma_deg':>10} {'alpha_deg':>10} {'v':>9} {'Re':>9}  {'type':<14} eigenvalues")
+    for e in eqs:
+        print(f"{e['gamma_deg']:10.4f} {e['alpha_deg']:10.4f} {e[speed]:9.5g} {e['reynolds']:9.4g}  {e['type']:<14} "
+              f"{_eigen_text(e[ev])}")
+    print(f"v in {unit}; eigenvalues in {evu} (of the Jacobian with the speed partials through Re: docs, "
+          "Reynolds-number-dependent gliders). Curves taken at Re = Re* v.")
+    return 0
+
+
+def bifurcation_of_family(args, original):
+    from ..analysis.reynolds_bifurcation import reynolds_bifurcation
+
+    fam, family, sizes = _load(args)
+    if fam is None:
+        _refuse_size_flags(args)
+        return original(args)
+    size = _one(sizes, args)
+    d = reynolds_bifurcation(family, size.re_star, n_grid=max(801, args.samples))
+    out = dict(d.as_dict(), species=family.name, size=size.label, family_reynolds=family.reynolds.tolist())
+    if args.json:
+        print(dump(out))
+        return 0
+    print(f"{family.name}: pitch bifurcation diagram of the Reynolds family at {size.label} (Re* {size.re_star:.6g})")
+    for line in diagram_lines(d):
+        print(line)
+    return 0
+
+
+def diagram_lines(d) -> list[str]:
+    """The text lines of one diagram: folds, Hopf points, splits of the branch."""
+    lines = []
+    for f in d.folds:
+        lines.append(f"  fold ({f.kind}): pitch {f.pitch_deg:.4f} deg, glide angle {f.gamma_deg:.4f} deg, alpha "
+                     f"{f.alpha_deg:.4f} deg, Re {f.reynolds:.4g}")
+    for h in d.hopf:
+        lines.append(f"  Hopf: pitch {h.pitch_deg:.4f} deg, glide angle {h.gamma_deg:.4f} deg, alpha "
+                     f"{h.alpha_deg:.4f} deg, Re {h.reynolds:.4g}, omega {h.omega:.4f} (first Lyapunov coefficient "
+                     "not computed for a family)")
+    if not d.folds and not d.hopf:
+        lines.append("  no fold and no Hopf point on the branch")
+    s = d.summary()
+    lines.append(f"  branch: {s['segments']} segment(s) inside the family's Reynolds range; types along it: "
+                 + "; ".join(" -> ".join(seg) for seg in s["types_by_segment"]))
+    if d.not_unique_deg:
+        lines.append("  note: the equilibrium speed is not unique at alpha {:.4g}..{:.4g} deg; the branch is not "
+                     "followed there".format(*d.not_unique_deg))
+    return lines
+
+
+def add_parsers(sub) -> None:
+    """Size options on ``equilibria`` and ``bifurcation`` (a family goes where a species goes), and ``sizes``."""
+    for name, wrap in (("equilibria", equilibria_of_family), ("bifurcation", bifurcation_of_family)):
+        p = sub.choices[name]
+        size_arguments(p)
+        original = p.get_default("func")
+        p.set_defaults(func=lambda args, _w=wrap, _o=original: _w(args, _o))
+        p.description += ("\n\nA Reynolds family (a folder of polars, a solver CSV with several Re, or a species "
+                          ".toml whose [data] polar names one without 'reynolds') goes where SPECIES goes, with "
+                          "--mass KG --area M2 --chord M (or the file's [physical]); each result then has its "
+                          "'reynolds' (= Re* v) and 're_star'.")
