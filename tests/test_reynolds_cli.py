@@ -175,3 +175,54 @@ def test_bifurcation_of_a_family_on_the_command_line(cli):
     assert all(x["reynolds"] == pytest.approx(re_star * x["v"], rel=1e-12) for x in b)
     text = cli("bifurcation", FAMILY, "--mass", mass, "--area", area, "--chord", chord)
     assert "fold (max pitch): pitch 7.32" in text.stdout and "Hopf: pitch 7.32" in text.stdout
+
+
+def test_sizes_side_by_side_and_where_the_dynamics_change(cli, tmp_path):
+    from glidecore.analysis.reynolds_bifurcation import signature
+
+    masses, area, chord = (0.05, 0.1, 0.2, 0.4), 0.015, 0.06
+    out = tmp_path / "sizes.png"
+    r = cli("sizes", FAMILY, "--mass", *masses, "--area", area, "--chord", chord, "--json", "--out", out)
+    assert r.returncode == 0, r.stderr
+    got = json.loads(r.stdout)
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    fam = family_of(FAMILY)
+    sigs = []
+    for m, s in zip(masses, got["sizes"]):
+        re_star = _re_star(m, area, chord)[0]
+        assert s["re_star"] == pytest.approx(re_star, rel=1e-12)
+        d = reynolds_bifurcation(fam, re_star)
+        assert [f["pitch_deg"] for f in s["folds"]] == [f.pitch_deg for f in d.folds]
+        assert [h["pitch_deg"] for h in s["hopf"]] == [h.pitch_deg for h in d.hopf]
+        sig = signature(d)
+        assert s["signature"] == json.loads(json.dumps(sig))
+        # the most equilibria at one pitch, counted on the sampled branch, are the equilibria solved there
+        assert len(reynolds_equilibria(fam, np.deg2rad(sig["most_equilibria_pitch_deg"]), re_star)) \
+            == sig["most_equilibria"]
+        sigs.append(sig)
+    # the small animals glide on one stable branch; at 0.2 kg a saddle branch appears (two equilibria at one
+    # pitch); at 0.4 kg the branch has a fold and a Hopf point
+    assert [len(s["folds"]) for s in sigs] == [0, 0, 0, 1] and [s["hopf"] for s in sigs] == [0, 0, 0, 1]
+    assert [s["most_equilibria"] for s in sigs] == [1, 1, 2, 2]
+    assert [c["between"] for c in got["changes"]] == [[1, 2], [2, 3]]
+    text = cli("sizes", FAMILY, "--mass", *masses, "--area", area, "--chord", chord)
+    assert "qualitative change between [1] and [2]" in text.stdout and "[0] and [1]" not in text.stdout
+
+
+def test_sizes_figure_has_one_panel_per_size():
+    from glidecore.report.reynolds_figure import sizes_figure
+
+    fam = family_of(FAMILY)
+    ds = [reynolds_bifurcation(fam, r) for r in (4e4, 8e4)]
+    fig = sizes_figure(ds, ["small", "large"])
+    assert len(fig.axes) == 2
+    assert [ax.get_title().splitlines()[0] for ax in fig.axes] == ["small", "large"]
+    n_lines = [sum(np.isfinite(ln.get_xdata().astype(float)).sum() for ln in ax.lines) for ax in fig.axes]
+    assert n_lines[0] >= len(ds[0].branch["pitch_deg"])
+
+
+def test_sizes_refuses_one_curve_and_mismatched_sizes(cli):
+    r = cli("sizes", "sd7003", "--mass", 0.1, 0.2, "--area", 0.015, "--chord", 0.06)
+    assert r.returncode == 2 and "same at every size" in r.stderr
+    r = cli("sizes", FAMILY, "--mass", 0.1, 0.2, 0.3, "--area", 0.01, 0.02, "--chord", 0.06)
+    assert r.returncode == 2 and "--area: give one value or 3" in r.stderr

@@ -14,8 +14,8 @@ equilibrium_speed`), the glide angle follows from cot(gamma) = CL/CD, and the pi
 With CL_x = CD_x = 0 (a family of identical members) det J and trace J are the paper's (eq 2.10-2.12), so
 the diagram is today's (:func:`glidecore.analysis.bifurcation.critical_points`); the first Lyapunov
 coefficient of the Hopf points is not computed for a family (a limitation, said in the output).
-Angles where the equilibrium speed is not unique, or outside the family's Reynolds range, split the branch
-into segments; no fold or Hopf point is claimed across a split.
+The branch is the CL > 0 one (as today's). Angles where the equilibrium speed is not unique, or outside the
+family's Reynolds range, split it into segments; no fold or Hopf point is claimed across a split.
 """
 
 from __future__ import annotations
@@ -34,11 +34,13 @@ log = logging.getLogger(__name__)
 
 def branch_state(family, alpha: float, re_star: float):
     """(gamma, v, pitch) of the equilibrium at angle of attack ``alpha`` (rad), or None if its speed is not
-    unique or not in the family's Reynolds range."""
+    unique or not in the family's Reynolds range, or CL <= 0 there."""
     vs = equilibrium_speed(family, alpha, re_star)
     if len(vs) != 1:
         return None
     cl, cd = family.clcd(alpha, re_star * vs[0])
+    if not cl > 0:  # the branch is the CL > 0 one, as today's (glidecore.analysis.equilibria.branch_intervals)
+        return None
     g = float(np.arctan2(cd, cl))
     return g, vs[0], float(alpha - g)
 
@@ -153,6 +155,8 @@ def reynolds_bifurcation(family, re_star: float, n_grid: int = 801) -> ReynoldsD
     alphas = np.linspace(family.alpha_min, family.alpha_max, n_grid)
     v, roots = grid_speeds(family, alphas, re_star)
     ok = np.isfinite(v)
+    if np.any(ok):  # the CL > 0 branch, as today's (glidecore.analysis.equilibria.branch_intervals)
+        ok[ok] = family.clcd(alphas[ok], re_star * v[ok])[0] > 0
     tr, det = np.full(alphas.size, np.nan), np.full(alphas.size, np.nan)
     gam, types = np.full(alphas.size, np.nan), [None] * alphas.size
     if np.any(ok):
@@ -195,3 +199,53 @@ def reynolds_bifurcation(family, re_star: float, n_grid: int = 801) -> ReynoldsD
               "segment": [int(s) for s in seg[keep]]}
     return ReynoldsDiagram(float(re_star), folds, hopfs, branch,
                            [] if not many.size else [float(np.rad2deg(many.min())), float(np.rad2deg(many.max()))])
+
+
+def most_equilibria(diagram: ReynoldsDiagram, n_pitch: int = 2001) -> tuple[int, float | None]:
+    """(the largest number of equilibria at one pitch on the sampled branch, a pitch in degrees where it is),
+    counting the crossings of each segment with a grid of ``n_pitch`` pitches."""
+    b = diagram.branch
+    if not b["pitch_deg"]:
+        return 0, None
+    p, seg = np.asarray(b["pitch_deg"]), np.asarray(b["segment"])
+    grid = np.linspace(p.min(), p.max(), n_pitch)
+    count = np.zeros(grid.size, int)
+    for s in np.unique(seg):
+        q = p[seg == s]
+        if q.size == 1:
+            count += np.isclose(grid, q[0], rtol=0, atol=1e-12)
+            continue
+        lo, hi = np.minimum(q[:-1], q[1:]), np.maximum(q[:-1], q[1:])
+        count += np.sum((grid[:, None] >= lo[None]) & (grid[:, None] < hi[None]), axis=1)
+    k = int(np.argmax(count))
+    return int(count[k]), float(grid[k])
+
+
+def signature(diagram: ReynoldsDiagram) -> dict:
+    """What decides the diagram's qualitative shape: the folds by kind, the Hopf points, the stability types
+    along each segment of the branch and the most equilibria at one pitch."""
+    s = diagram.summary()
+    most, where = most_equilibria(diagram)
+    return {"folds": [f.kind for f in diagram.folds], "hopf": len(diagram.hopf),
+            "types_by_segment": s["types_by_segment"], "most_equilibria": most, "most_equilibria_pitch_deg": where}
+
+
+def qualitative_changes(signatures: list[dict]) -> list[dict]:
+    """Between consecutive sizes, what changes in their :func:`signature` (an empty list: none)."""
+    out = []
+    names = {"folds": "folds", "hopf": "Hopf points", "types_by_segment": "stability types along the branch",
+             "most_equilibria": "most equilibria at one pitch"}
+    for i in range(len(signatures) - 1):
+        a, b = signatures[i], signatures[i + 1]
+        what = [f"{names[k]}: {_show(a[k])} -> {_show(b[k])}" for k in names if a[k] != b[k]]
+        if what:
+            out.append({"between": [i, i + 1], "changes": what})
+    return out
+
+
+def _show(x) -> str:
+    if isinstance(x, list) and x and isinstance(x[0], list):
+        return " | ".join(" > ".join(seg) for seg in x)
+    if isinstance(x, list):
+        return f"{len(x)} ({', '.join(x)})" if x else "0"
+    return str(x)

@@ -211,3 +211,75 @@ def add_parsers(sub) -> None:
                           ".toml whose [data] polar names one without 'reynolds') goes where SPECIES goes, with "
                           "--mass KG --area M2 --chord M (or the file's [physical]); each result then has its "
                           "'reynolds' (= Re* v) and 're_star'.")
+    _add_sizes(sub)
+
+
+#: the most sizes one `glide sizes` compares
+MAX_SIZES = 12
+
+
+def cmd_sizes(args) -> int:
+    from ..analysis.reynolds_bifurcation import qualitative_changes, reynolds_bifurcation, signature
+
+    fam = _family_given(args)
+    if fam is None:
+        raise ParameterError(f"{args.species} is one pair of curves: its rescaled dynamics are the same at every size "
+                             "(the paper's rescaling); `glide sizes` compares the sizes of a Reynolds family (a folder "
+                             "of polars, a solver CSV with several Re, or a species .toml naming one)")
+    sizes = sizes_of(args, fam)
+    if len(sizes) > MAX_SIZES:
+        raise ParameterError(f"{len(sizes)} sizes: give at most {MAX_SIZES}")
+    from ..analysis.reynolds import family_of
+
+    family = family_of(fam["source"], name=fam["name"])
+    diagrams = [reynolds_bifurcation(family, s.re_star) for s in sizes]
+    sigs = [signature(d) for d in diagrams]
+    changes = qualitative_changes(sigs)
+    out = {"species": family.name, "family_reynolds": family.reynolds.tolist(),
+           "sizes": [dict(d.as_dict(samples=False), size=s.label, epsilon=s.scales.epsilon,
+                          velocity_scale_m_s=s.scales.velocity, signature=g)
+                     for s, d, g in zip(sizes, diagrams, sigs)],
+           "changes": changes}
+    if args.out:
+        from ..report.reynolds_figure import sizes_figure
+        from ..report.vpd_figure import save_figure
+
+        out["figure"] = str(save_figure(sizes_figure(diagrams, [s.label for s in sizes],
+                                                     f"{family.name}: the same shape at {len(sizes)} sizes"), args.out))
+    if args.json:
+        print(dump(out))
+        return 0
+    print(f"{family.name}: Reynolds family (Re {', '.join(f'{r:g}' for r in family.reynolds)}) at {len(sizes)} sizes")
+    for i, (s, d, g) in enumerate(zip(sizes, diagrams, sigs)):
+        print(f"[{i}] {s.label}: Re* {s.re_star:.6g}; {len(d.folds)} fold(s), {len(d.hopf)} Hopf point(s); at most "
+              f"{g['most_equilibria']} equilibria at one pitch")
+        for line in diagram_lines(d):
+            print(line)
+    if not changes:
+        print("no qualitative change between these sizes (the same folds, Hopf points and stability types)")
+    for c in changes:
+        i, j = c["between"]
+        print(f"qualitative change between [{i}] and [{j}]: " + "; ".join(c["changes"]))
+    if args.out:
+        print(f"figure: {out['figure']}")
+    return 0
+
+
+def _add_sizes(sub) -> None:
+    s = sub.add_parser("sizes", help="one Reynolds family at several sizes: bifurcation diagrams side by side",
+                       description="The pitch bifurcation diagrams (folds, Hopf points, stability along the branch) "
+                                   "of the same shape at several sizes. SPECIES is a Reynolds family (a folder of "
+                                   "polars, a solver CSV with several Re, or a species .toml whose [data] polar "
+                                   "names one). Sizes: --mass KG... --area M2... --chord M..., each one value or "
+                                   "as many as the longest (one value is used for every size), e.g. --mass 0.05 "
+                                   "0.1 0.2 --area 0.015 --chord 0.06. The text names where the dynamics change "
+                                   "qualitatively between consecutive sizes (folds, Hopf points, stability types "
+                                   "along the branch, most equilibria at one pitch).\n\nJSON: {species, "
+                                   "family_reynolds, sizes: [{size, re_star, epsilon, velocity_scale_m_s, folds, "
+                                   "hopf, not_unique_alpha_deg, signature}], changes: [{between: [i, j], "
+                                   "changes: [...]}], figure}.")
+    s.add_argument("species", metavar="SPECIES")
+    size_arguments(s, several=True)
+    s.add_argument("--out", metavar="FILE", help="draw the diagrams side by side: FILE.svg, .pdf or .png")
+    s.add_argument("--json", action="store_true", help="machine-readable output (keys in the description)")
+    s.set_defaults(func=cmd_sizes)
