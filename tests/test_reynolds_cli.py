@@ -226,3 +226,25 @@ def test_sizes_refuses_one_curve_and_mismatched_sizes(cli):
     assert r.returncode == 2 and "same at every size" in r.stderr
     r = cli("sizes", FAMILY, "--mass", 0.1, 0.2, 0.3, "--area", 0.01, 0.02, "--chord", 0.06)
     assert r.returncode == 2 and "--area: give one value or 3" in r.stderr
+
+
+@pytest.mark.parametrize("re_star,pitches", [(7e4, (-4.0, 0.0, 4.0, 6.0)), (1e5, (-2.0, 2.0, 7.0))])
+def test_generalised_eq_2_10_in_closed_form(re_star, pitches):
+    """The docs' closed form: lambda = v CD / 2 (-tau_Re +- sqrt(tau_Re^2 - 8 Delta_Re)), v = (CL^2 + CD^2)^(-1/4),
+    tau_Re = tau + CD_x / CD, Delta_Re = Delta + (CD_x (CL_a + CD) + CL_x (CL - CD_a)) / (2 CD^2), equals the
+    eigenvalues of the Jacobian at every equilibrium (to 1e-12 relative)."""
+    fam = family_of(FAMILY)
+    n = 0
+    for p in pitches:
+        for e in reynolds_equilibria(fam, np.deg2rad(p), re_star):
+            cl, cd = fam.derivatives(np.deg2rad(e.alpha_deg), e.reynolds, 1, 1)
+            L, La, Lx, D, Da, Dx = cl[0, 0], cl[1, 0], cl[0, 1], cd[0, 0], cd[1, 0], cd[0, 1]
+            tau = La / D + 3 + Dx / D
+            delta = (La * D - L * Da) / D ** 2 + (L / D) ** 2 + 1 + (Dx * (La + D) + Lx * (L - Da)) / (2 * D * D)
+            v = (L * L + D * D) ** -0.25
+            root = np.sqrt(complex(tau * tau - 8 * delta))
+            lam = np.sort_complex(np.array([v * D / 2 * (-tau + root), v * D / 2 * (-tau - root)]))
+            ev = np.sort_complex(np.array([complex(*x) for x in e.eigenvalues]))
+            np.testing.assert_allclose(lam, ev, rtol=1e-12, atol=1e-12 * np.abs(ev).max())
+            n += 1
+    assert n >= len(pitches)

@@ -1,8 +1,8 @@
 """The pitch bifurcation diagram of a Reynolds-number-dependent glider (issue 33): folds and Hopf points.
 
 The branch of equilibria is parametrised by the angle of attack alpha: for each alpha the speed v is the
-root of v = (CL^2 + CD^2)^(-1/4) with CL, CD at (alpha, Re* v) (:func:`~glidecore.analysis.reynolds.
-equilibrium_speed`), the glide angle follows from cot(gamma) = CL/CD, and the pitch is theta = alpha - gamma.
+root of v = (CL^2 + CD^2)^(-1/4) with CL, CD at (alpha, Re* v)
+(:func:`~glidecore.analysis.reynolds.equilibrium_speed`), the glide angle follows from cot(gamma) = CL/CD, and the pitch is theta = alpha - gamma.
 
 * A **fold** is where d theta / d alpha = 0 along the branch. With F(gamma, v; theta) the right-hand side
   and J its generalised Jacobian (:func:`~glidecore.analysis.reynolds.jacobian`, the speed partials through

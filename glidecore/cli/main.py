@@ -74,7 +74,7 @@ COMMAND_DOCS = {"species": ("species",), "coefficients": ("species",), "simulate
                 "basins": ("dynamics",), "manifolds": ("dynamics",), "vpd": ("vpd",), "figures": ("figures",),
                 "fmu": ("fmu",), "ssp": ("toolchains",), "modelica": ("toolchains",), "scenarios": ("scenarios",),
                 "uncertainty": ("uncertainty",), "sweep": ("sweeps",), "design": ("design",),
-                "pitch-history": ("pitch-history",), "sizes": ("dynamics",)}
+                "pitch-history": ("pitch-history",), "sizes": ("reynolds",)}
 
 
 def _subcommands(parser):

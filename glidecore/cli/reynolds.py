@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..scaling import RHO_AIR
-from .common import dump, pitch_rad
+from .common import data_argument, dump, pitch_rad
 
 SIZE_FLAGS = ("mass", "area", "chord")
 
@@ -194,6 +194,13 @@ def diagram_lines(d) -> list[str]:
     s = d.summary()
     lines.append(f"  branch: {s['segments']} segment(s) inside the family's Reynolds range; types along it: "
                  + "; ".join(" -> ".join(seg) for seg in s["types_by_segment"]))
+    b = d.branch
+    for k in range(s["segments"]):
+        idx = [i for i, sg in enumerate(b["segment"]) if sg == k]
+        a0, a1 = b["alpha_deg"][idx[0]], b["alpha_deg"][idx[-1]]
+        r0, r1 = b["reynolds"][idx[0]], b["reynolds"][idx[-1]]
+        lines.append(f"  segment {k}: alpha {a0:.4g}..{a1:.4g} deg, Re {r0:.4g}..{r1:.4g} (beyond it the glide's Re "
+                     "leaves the family's range, or CL <= 0: no data, no claim)")
     if d.not_unique_deg:
         lines.append("  note: the equilibrium speed is not unique at alpha {:.4g}..{:.4g} deg; the branch is not "
                      "followed there".format(*d.not_unique_deg))
@@ -279,6 +286,7 @@ def _add_sizes(sub) -> None:
                                    "hopf, not_unique_alpha_deg, signature}], changes: [{between: [i, j], "
                                    "changes: [...]}], figure}.")
     s.add_argument("species", metavar="SPECIES")
+    data_argument(s)  # accepted as everywhere (a family is a path: the data folder does not change it)
     size_arguments(s, several=True)
     s.add_argument("--out", metavar="FILE", help="draw the diagrams side by side: FILE.svg, .pdf or .png")
     s.add_argument("--json", action="store_true", help="machine-readable output (keys in the description)")

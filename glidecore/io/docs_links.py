@@ -26,6 +26,7 @@ PAGES = {
     "cli": ("guide/cli.html", "Command line"),
     "python": ("guide/python-api.html", "Python API"),
     "species": ("guide/species.html", "Species"),
+    "reynolds": ("guide/reynolds.html", "Reynolds-number-dependent gliders"),
     "kinematics": ("guide/kinematics.html", "Kinematic coefficients"),
     "dynamics": ("guide/dynamics.html", "Dynamics analysis"),
     "vpd": ("guide/vpd.html", "Velocity polar diagrams"),
