@@ -25,6 +25,8 @@ the ratios, measured back to back, are what to compare.
     basins, a velocity polar diagram per species (:mod:`benchmarks.kernels_bench`).
 11. The planted design problems: how often ``glide design`` finds a design glide's analysis verifies, that it
     never calls a solvable one infeasible, and the seconds per design (:mod:`benchmarks.design_bench`).
+12. A Reynolds-number-dependent analysis (equilibria, bifurcation diagram of a polar family) against the
+    fixed-curve one of its member (:mod:`benchmarks.reynolds_bench`).
 """
 
 from __future__ import annotations
@@ -153,7 +155,7 @@ def bench_orbits(cases=(("kinematic_squirrel", 0), ("sugar_glider", 0)), max_orb
 
 
 ALL = ("bifurcation", "orbits", "fmu", "vpd", "equilibria", "figures", "reports", "native", "uncertainty", "kernels",
-       "design")
+       "design", "reynolds")
 
 
 def main(argv=None) -> int:
@@ -220,6 +222,11 @@ def main(argv=None) -> int:
               flush=True)
         results["design"] = bench_design(quick=args.quick, progress=False)
         report_design(results["design"])
+    if "reynolds" in only:
+        from .reynolds_bench import bench_reynolds
+
+        print("12. Reynolds family: equilibria and bifurcation diagram vs the fixed-curve ones of its member", flush=True)
+        results["reynolds"] = bench_reynolds(repeats=1 if args.quick else 3)
     Path(args.out).write_text(json.dumps(results, indent=2))
     print(f"wrote {args.out}")
     return 0
