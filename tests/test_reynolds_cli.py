@@ -248,3 +248,17 @@ def test_generalised_eq_2_10_in_closed_form(re_star, pitches):
             np.testing.assert_allclose(lam, ev, rtol=1e-12, atol=1e-12 * np.abs(ev).max())
             n += 1
     assert n >= len(pitches)
+
+
+def test_a_family_folder_named_without_a_slash_is_found_and_an_id_stays_an_id(cli, tmp_path, monkeypatch):
+    import shutil
+
+    shutil.copytree(FAMILY, tmp_path / "fam")
+    monkeypatch.chdir(tmp_path)
+    r = cli("equilibria", "fam", "--pitch", 0, "--mass", 0.1, "--area", 0.015, "--chord", 0.06, "--json")
+    assert r.returncode == 0, r.stderr
+    want = reynolds_equilibria(family_of(FAMILY), 0.0, _re_star(0.1, 0.015, 0.06)[0])
+    assert [e["alpha_deg"] for e in json.loads(r.stdout)] == pytest.approx([w.alpha_deg for w in want], abs=1e-12)
+    (tmp_path / "snake").mkdir()  # a folder named like a registered species: the id wins, as in get_species
+    r = cli("equilibria", "snake", "--pitch", 1, "--json")
+    assert r.returncode == 0 and "tau" in json.loads(r.stdout)[0]

@@ -11,6 +11,8 @@ curves those commands run as before.
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from ..errors import ParameterError
@@ -35,7 +37,12 @@ def size_arguments(parser, several: bool = False) -> None:
 def _family_given(args):
     from ..species.files import family_file
 
-    return family_file(args.species) if ("/" in args.species or "." in args.species) else None
+    from ..species.registry import REGISTRY
+
+    name = args.species
+    if name in REGISTRY or not (os.sep in name or "/" in name or os.path.lexists(name)):
+        return None  # a registered id (as get_species: the id first), or no file at all
+    return family_file(name)
 
 
 class Size:

@@ -346,7 +346,8 @@ def load_species_file(path) -> Species:
         raise DataFileError(given, f"is a folder of {len(family)} polars (a Reynolds family: Re "
                                    + ", ".join(f"{m.reynolds:g}" for m in family) + "); glide analyses one curve "
                                    "per species: give one file, or a species .toml with [data] polar = FOLDER and "
-                                   "reynolds = RE")
+                                   "reynolds = RE; `glide equilibria`, `bifurcation` and `sizes` analyse the whole "
+                                   "family with --mass KG --area M2 --chord M")
     p = regular_input_file(given, "species file")
     try:
         p = p.resolve()
