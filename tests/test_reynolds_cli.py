@@ -103,6 +103,15 @@ def test_a_family_without_a_size_is_refused_in_one_line(cli, tmp_path):
     assert r.returncode == 2 and "--mass -1.0: give a finite positive number" in r.stderr
     r = cli("equilibria", "sd7003", "--pitch", 0, "--mass", 0.1, "--area", 0.015, "--chord", 0.06)
     assert r.returncode == 2 and "not a Reynolds family" in r.stderr
+    (tmp_path / "w").mkdir()
+    bad = _family_toml(tmp_path / "w", physical=True)
+    bad.write_text(bad.read_text() + "[wing]\naspect_ratio = 6.0\n")
+    r = cli("equilibria", bad, "--pitch", 0)
+    assert r.returncode == 2 and "unknown key(s) ['wing']" in r.stderr and "do not apply to a family yet" in r.stderr
+    out = tmp_path / "out.toml"
+    out.write_text('[data]\npolar = "../elsewhere"\n[physical]\nchord_cm = 6.0\nmass_g = 100.0\narea_cm2 = 150.0\n')
+    r = cli("equilibria", out, "--pitch", 0)
+    assert r.returncode == 2 and "lies outside the species file's folder" in r.stderr
 
 
 def test_one_curve_still_runs_as_before(cli):

@@ -56,7 +56,8 @@ def _trace_det(family, alpha: float, re_star: float):
 
 @dataclass(frozen=True)
 class ReynoldsFold:
-    """A fold of the branch (angles in degrees, speed rescaled); ``kind`` 'max pitch' or 'min pitch'."""
+    """A fold of the branch (angles in degrees, speed rescaled); ``kind`` 'max pitch' or 'min pitch' (or
+    'unknown' where the branch is not followed on both sides)."""
 
     pitch_deg: float
     gamma_deg: float
@@ -179,15 +180,19 @@ def reynolds_bifurcation(family, re_star: float, n_grid: int = 801) -> ReynoldsD
                     np.rad2deg(many.min()), np.rad2deg(many.max()), re_star)
     folds, hopfs = [], []
     for r in _refine(lambda x: _trace_det(family, x, re_star)[1], alphas, det):
-        g, vr, th = branch_state(family, r, re_star)
+        state = branch_state(family, r, re_star)
+        if state is None:  # the bracket held an angle whose speed is not unique: no fold claimed
+            continue
+        g, vr, th = state
         h = 1e-6  # theta(alpha) has a maximum where it stops rising: compare its neighbours
-        left, right = branch_state(family, r - h, re_star), branch_state(family, r + h, re_star)
-        kind = "max pitch" if (left and right and left[2] < th and right[2] < th) else "min pitch"
+        near = [s[2] for s in (branch_state(family, r - h, re_star), branch_state(family, r + h, re_star)) if s]
+        kind = ("max pitch" if all(p < th for p in near) else "min pitch" if all(p > th for p in near)
+                else "unknown") if near else "unknown"
         folds.append(ReynoldsFold(float(np.rad2deg(th)), float(np.rad2deg(g)), float(np.rad2deg(r)), float(vr),
                                   float(re_star * vr), kind))
     for r in _refine(lambda x: _trace_det(family, x, re_star)[0], alphas, tr):
         t, d = _trace_det(family, r, re_star)
-        if d > 0:
+        if d > 0:  # (NaN, NaN) where the speed is not unique: no Hopf point claimed
             g, vr, th = branch_state(family, r, re_star)
             hopfs.append(ReynoldsHopf(float(np.rad2deg(th)), float(np.rad2deg(g)), float(np.rad2deg(r)), float(vr),
                                       float(re_star * vr), float(np.sqrt(d)), float(t)))
