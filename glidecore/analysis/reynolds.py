@@ -107,7 +107,8 @@ def equilibrium_speed(family, alpha: float, re_star: float, n: int = 64) -> list
         return v - (cl * cl + cd * cd) ** -0.25
 
     vs = np.geomspace(lo, hi, n)
-    gs = np.array([g(v) for v in vs])
+    cl, cd = family.clcd(np.full(vs.size, float(alpha)), re_star * vs)  # the n bracketing speeds at once
+    gs = vs - (cl * cl + cd * cd) ** -0.25
     out = [float(vs[i]) for i in np.flatnonzero(gs == 0)]
     for i in np.flatnonzero(gs[:-1] * gs[1:] < 0):
         out.append(float(brentq(g, vs[i], vs[i + 1], xtol=1e-15, rtol=4 * np.finfo(float).eps)))
