@@ -10,7 +10,8 @@ Re* 7e4 and 1e5, against its member at Re 1e5 analysed as one pair of curves (to
   reynolds_bifurcation` (801 angles) against :func:`glidecore.analysis.bifurcation.critical_points` (8001
   angles per interval, and the Hopf points' Lyapunov coefficients), on a new system each repeat (no memo).
 
-The ratio is Re-dependent time / fixed-curve time (the price of the speed equation), best of ``repeats``.
+The ratio is Re-dependent time / fixed-curve time (the price of the speed equation), best of ``repeats``,
+each repeat on freshly fitted curves (no cache carried over, on either side).
 """
 
 from __future__ import annotations
@@ -21,15 +22,6 @@ from pathlib import Path
 import numpy as np
 
 FAMILY = Path(__file__).resolve().parents[1] / "tests" / "data" / "solver_polars" / "family"
-
-
-def _best(fun, repeats):
-    best, out = float("inf"), None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fun()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def bench_reynolds(repeats: int = 3, n_pitch: int = 61) -> dict:
@@ -62,9 +54,17 @@ def bench_reynolds(repeats: int = 3, n_pitch: int = 61) -> dict:
     res_fix = max((e.as_dict()["residual"] for e in fixed), default=0.0)
     rows = []
     for re_star in (7e4, 1e5):
-        t_re, eqs = _best(lambda: [e for p in pitches for e in reynolds_equilibria(fam, p, re_star)], repeats)
+        t_re = t_rb = float("inf")
+        for _ in range(repeats):  # a fresh family each repeat: its shared speed grid is built inside the timing
+            f = family_of(FAMILY)
+            t0 = time.perf_counter()
+            eqs = [e for p in pitches for e in reynolds_equilibria(f, p, re_star)]
+            t_re = min(t_re, time.perf_counter() - t0)
+            f = family_of(FAMILY)
+            t0 = time.perf_counter()
+            rd = reynolds_bifurcation(f, re_star)
+            t_rb = min(t_rb, time.perf_counter() - t0)
         res = max((e.residual for e in eqs), default=0.0)
-        t_rb, rd = _best(lambda: reynolds_bifurcation(fam, re_star), repeats)
         for e in eqs[:5]:  # the residual the result states is the right-hand side's
             g, v, th = np.deg2rad(e.gamma_deg), e.v, np.deg2rad(e.pitch_deg)
             assert np.max(np.abs(rhs(g, v, th, fam, re_star))) <= max(e.residual, 1e-15) * 10

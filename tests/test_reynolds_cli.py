@@ -271,3 +271,14 @@ def test_a_family_folder_named_without_a_slash_is_found_and_an_id_stays_an_id(cl
     (tmp_path / "snake").mkdir()  # a folder named like a registered species: the id wins, as in get_species
     r = cli("equilibria", "snake", "--pitch", 1, "--json")
     assert r.returncode == 0 and "tau" in json.loads(r.stdout)[0]
+
+
+def test_the_speed_grid_shared_across_pitches_changes_nothing():
+    used, fresh = family_of(FAMILY), family_of(FAMILY)
+    for p in (-4.0, -2.0, 0.0):
+        reynolds_equilibria(used, np.deg2rad(p), 7e4)
+    assert used.__dict__["_speed_grids"] and "_speed_grids" not in fresh.__dict__
+    for p in (-3.0, 1.0):
+        a = [e.as_dict() for e in reynolds_equilibria(used, np.deg2rad(p), 7e4)]
+        b = [e.as_dict() for e in reynolds_equilibria(family_of(FAMILY), np.deg2rad(p), 7e4)]
+        assert a == b and a  # bit for bit

@@ -147,6 +147,24 @@ def grid_speeds(family, alphas, re_star: float, n: int = 64):
     return out, roots
 
 
+#: the speed grids kept per family (Re*, n_grid): the grid does not depend on the pitch
+_MAX_GRIDS = 16
+
+
+def _shared_grid(family, alphas, re_star, n_grid):
+    """:func:`grid_speeds` once per (family, Re*, grid) and kept on the family (its members are fixed once it
+    is made), so that equilibria at many pitches share it; read-only arrays."""
+    grids = family.__dict__.setdefault("_speed_grids", {})
+    key = (float(re_star), int(n_grid))
+    if key not in grids:
+        if len(grids) >= _MAX_GRIDS:
+            grids.pop(next(iter(grids)))
+        v, roots = grid_speeds(family, alphas, re_star)
+        v.flags.writeable = roots.flags.writeable = False
+        grids[key] = (v, roots)
+    return grids[key]
+
+
 def reynolds_equilibria(family, pitch: float, re_star: float, n_grid: int = 801) -> list[ReynoldsEquilibrium]:
     """Every equilibrium at pitch ``pitch`` (rad) of the glider with curves ``family`` and Re* ``re_star``.
 
@@ -171,7 +189,7 @@ def reynolds_equilibria(family, pitch: float, re_star: float, n_grid: int = 801)
         cl, cd = family.clcd(a, re_star * v)
         return a - np.arctan2(cd, cl) - pitch
 
-    v_grid, roots = grid_speeds(family, alphas, re_star)
+    v_grid, roots = _shared_grid(family, alphas, re_star, n_grid)
     if np.any(roots > 1):  # several equilibrium speeds at one angle: not followed (said, not hidden)
         many = np.rad2deg(alphas[roots > 1])
         log.warning("%s: the equilibrium speed is not unique at %d angles of attack between %.4g and %.4g deg; "
