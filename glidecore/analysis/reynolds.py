@@ -107,11 +107,62 @@ def equilibrium_speed(family, alpha: float, re_star: float, n: int = 64) -> list
         return v - (cl * cl + cd * cd) ** -0.25
 
     vs = np.geomspace(lo, hi, n)
-    gs = np.array([g(v) for v in vs])
+    cl, cd = family.clcd(np.full(vs.size, float(alpha)), re_star * vs)  # the n bracketing speeds at once
+    gs = vs - (cl * cl + cd * cd) ** -0.25
     out = [float(vs[i]) for i in np.flatnonzero(gs == 0)]
     for i in np.flatnonzero(gs[:-1] * gs[1:] < 0):
         out.append(float(brentq(g, vs[i], vs[i + 1], xtol=1e-15, rtol=4 * np.finfo(float).eps)))
     return sorted(out)
+
+
+def grid_speeds(family, alphas, re_star: float, n: int = 64):
+    """The equilibrium speed at each angle of ``alphas`` (rad) at once: (v, roots).
+
+    ``roots[i]`` counts the sign changes of v - (CL^2 + CD^2)^(-1/4) (CL, CD at Re* v) on ``n`` speeds spaced
+    geometrically over the family's Reynolds range; where it is 1, ``v[i]`` is that root by 60 bisections
+    (to rounding), elsewhere NaN (no speed in the range, or several: not followed).
+    """
+    alphas = np.asarray(alphas, float)
+    vs = np.geomspace(family.reynolds[0] / re_star, family.reynolds[-1] / re_star, n)
+    A, V = np.meshgrid(alphas, vs, indexing="ij")
+    cl, cd = family.clcd(A, re_star * V)
+    G = V - (cl * cl + cd * cd) ** -0.25
+    roots = np.sum(G[:, :-1] * G[:, 1:] < 0, axis=1) + np.sum(G == 0, axis=1)
+    out = np.full(alphas.size, np.nan)
+    ok = roots == 1
+    if np.any(ok):  # bisection of each bracket, all angles at once
+        Gk = G[ok]
+        j = np.argmax((Gk[:, :-1] * Gk[:, 1:] < 0) | (Gk[:, :-1] == 0), axis=1)
+        lo, hi = vs[j], vs[j + 1]
+        glo = Gk[np.arange(j.size), j]
+        ak = alphas[ok]
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            c1, c2 = family.clcd(ak, re_star * mid)
+            gm = mid - (c1 * c1 + c2 * c2) ** -0.25
+            left = np.sign(gm) == np.sign(glo)
+            lo, hi = np.where(left, mid, lo), np.where(left, hi, mid)
+            glo = np.where(left, gm, glo)
+        out[ok] = 0.5 * (lo + hi)
+    return out, roots
+
+
+#: the speed grids kept per family (Re*, n_grid): the grid does not depend on the pitch
+_MAX_GRIDS = 16
+
+
+def _shared_grid(family, alphas, re_star, n_grid):
+    """:func:`grid_speeds` once per (family, Re*, grid) and kept on the family (its members are fixed once it
+    is made), so that equilibria at many pitches share it; read-only arrays."""
+    grids = family.__dict__.setdefault("_speed_grids", {})
+    key = (float(re_star), int(n_grid))
+    if key not in grids:
+        if len(grids) >= _MAX_GRIDS:
+            grids.pop(next(iter(grids)))
+        v, roots = grid_speeds(family, alphas, re_star)
+        v.flags.writeable = roots.flags.writeable = False
+        grids[key] = (v, roots)
+    return grids[key]
 
 
 def reynolds_equilibria(family, pitch: float, re_star: float, n_grid: int = 801) -> list[ReynoldsEquilibrium]:
@@ -138,12 +189,7 @@ def reynolds_equilibria(family, pitch: float, re_star: float, n_grid: int = 801)
         cl, cd = family.clcd(a, re_star * v)
         return a - np.arctan2(cd, cl) - pitch
 
-    # the speeds on the whole grid at once: sign changes of v - (CL^2 + CD^2)^(-1/4) along v at each alpha
-    vs = np.geomspace(family.reynolds[0] / re_star, family.reynolds[-1] / re_star, 64)
-    A, V = np.meshgrid(alphas, vs, indexing="ij")
-    cl, cd = family.clcd(A, re_star * V)
-    G = V - (cl * cl + cd * cd) ** -0.25
-    roots = np.sum(G[:, :-1] * G[:, 1:] < 0, axis=1) + np.sum(G == 0, axis=1)
+    v_grid, roots = _shared_grid(family, alphas, re_star, n_grid)
     if np.any(roots > 1):  # several equilibrium speeds at one angle: not followed (said, not hidden)
         many = np.rad2deg(alphas[roots > 1])
         log.warning("%s: the equilibrium speed is not unique at %d angles of attack between %.4g and %.4g deg; "
@@ -151,20 +197,8 @@ def reynolds_equilibria(family, pitch: float, re_star: float, n_grid: int = 801)
                     many.size, many.min(), many.max(), re_star)
     h = np.full(alphas.size, np.nan)
     ok = roots == 1
-    if np.any(ok):  # the speed at each grid angle by bisection of the bracket, all angles at once
-        Gk = G[ok]
-        j = np.argmax((Gk[:, :-1] * Gk[:, 1:] < 0) | (Gk[:, :-1] == 0), axis=1)
-        lo, hi = vs[j], vs[j + 1]
-        glo = Gk[np.arange(j.size), j]
-        ak = alphas[ok]
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            c1, c2 = family.clcd(ak, re_star * mid)
-            gm = mid - (c1 * c1 + c2 * c2) ** -0.25
-            left = np.sign(gm) == np.sign(glo)
-            lo, hi = np.where(left, mid, lo), np.where(left, hi, mid)
-            glo = np.where(left, gm, glo)
-        v = 0.5 * (lo + hi)
+    if np.any(ok):
+        ak, v = alphas[ok], v_grid[ok]
         c1, c2 = family.clcd(ak, re_star * v)
         h[ok] = ak - np.arctan2(c2, c1) - pitch
     out = []
