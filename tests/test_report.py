@@ -316,16 +316,25 @@ def test_the_kinematic_squirrels_page_holds_every_trials_pitch_history(built_rep
 
 def test_each_page_records_the_time_of_its_sections(built_reports):
     """Issue 21's profile by stage: every page's provenance lists the seconds of its sections, the total is
-    their sum, species.json carries them (benchmarks/report_bench.py sums them), and the page shows them."""
+    their sum, species.json carries them (benchmarks/report_bench.py sums them), and the page shows them.
+    species.json and the page come from the same build; the report cache's page.json may have been computed
+    again since by another test (a refused cache entry is recomputed), so only its sections are compared."""
     summaries = {s["id"]: s for s in json.loads((built_reports / "species.json").read_text())}
+    names = {"fmu": "FMUs and scenarios", "linear": "linearisation check", "vpds": "velocity polar diagrams",
+             "fit": "fit and coefficients", "bifurcation": "bifurcation diagram", "units": "physical units"}
     for sid in REPORT_SPECIES:
-        pv = page_data(built_reports, sid)["provenance"]
-        sec = pv["seconds"]
+        sec = summaries[sid]["seconds"]
         assert {"fit", "bifurcation", "slider", "vpds", "fmu", "units"} <= set(sec), sec
-        assert all(v >= 0 for v in sec.values()) and pv["seconds_total"] == pytest.approx(sum(sec.values()),
-                                                                                          abs=0.01 * len(sec))
-        assert summaries[sid]["seconds"] == sec
-        assert "computing time" in (built_reports / f"{sid}.html").read_text()
+        assert all(v >= 0 for v in sec.values())
+        assert set(page_data(built_reports, sid)["provenance"]["seconds"]) == set(sec)
+        html = (built_reports / f"{sid}.html").read_text()
+        row = re.search(r"<th>computing time</th><td>([0-9.]+) s: (.*?)</td>", html)
+        assert row, sid
+        # the total is the sum of the sections (each rounded to 0.01 s in the record, the total shown to 0.1 s)
+        assert float(row.group(1)) == pytest.approx(sum(sec.values()), abs=0.05 + 0.01 * len(sec))
+        for k, v in sec.items():
+            if v >= 0.05:
+                assert f"{names.get(k, k.replace('_', ' '))} {v:.1f} s" in row.group(2), (sid, k, v)
 
 
 def test_no_caption_runs_two_sentences_together_and_each_vpd_caption_fits_its_diagram(built_reports):
