@@ -10,7 +10,10 @@ At each step from t to t + h, with the glide angle ``gamma`` measured at t::
     integral = integral + e h
     pitch    = pitch_trim + kp e + ki integral     (clipped to [pitch_min, pitch_max])
 
-and ``pitch`` (rad) is the output for the next step. The state (the integral)
+and ``pitch`` (rad) is the output for the next step. Conditional integration
+(anti-windup): the integral keeps its value in a step whose unclipped pitch
+is beyond a limit while ki e pushes it further (a host such as fmpy.ssp
+feeds 0.0 to every input in the first step). The state (the integral)
 is saved with the FMU state. Like the glide FMU (glidecore/runtime/slave_common.py), it never raises: a
 non-finite measurement refuses the step (fmi2Discard) with a logged message;
 so do fmi2DoStep before fmi2ExitInitializationMode or after fmi2Terminate.
@@ -116,7 +119,10 @@ class GlideController(Fmi2Slave):
                 self.log(f"controller step at t = {current_time:g} refused: gamma = {self.gamma!r}, "
                          f"step = {step_size!r}", Fmi2Status.error)
                 return False
-            self.integral += e * step_size
+            integral = self.integral + e * step_size
+            u = self.pitch_trim + self.kp * e + self.ki * integral
+            if not ((u > self.pitch_max and self.ki * e > 0) or (u < self.pitch_min and self.ki * e < 0)):
+                self.integral = integral  # conditional integration: no wind-up beyond a pitch limit
             u = self.pitch_trim + self.kp * e + self.ki * self.integral
             self.pitch = min(max(u, self.pitch_min), self.pitch_max)
             return True

@@ -152,7 +152,9 @@ def _fmu_closed_loop(species, loop, times):
         u, e = command()
         me.fmu.setReal([me.vr["pitch"]], [u])
         a = np.ctypeslib.as_array(pdx, (n,))
-        a[:4], a[4] = me.derivatives(), e
+        raw = loop["pitch_trim"] + loop["kp"] * e + loop["ki"] * state["integral"]
+        held = raw > loop["pitch_max"] and loop["ki"] * e > 0 or raw < loop["pitch_min"] and loop["ki"] * e < 0
+        a[:4], a[4] = me.derivatives(), 0.0 if held else e  # conditional integration beyond a pitch limit
 
     def nominals(px, n):
         a = np.ctypeslib.as_array(px, (n,))

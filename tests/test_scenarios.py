@@ -2,6 +2,7 @@
 cross-check files, and the command line."""
 
 import json
+import math
 import os
 import subprocess
 import sys
@@ -228,3 +229,29 @@ def test_controller_fmu_validates_and_refuses_nan(tmp_path):
         assert c.get("pitch") == pytest.approx(-2.0 * 0.1 - 5.0 * 0.1 * 0.1, rel=1e-14)
         c.set("gamma", float("nan"))
         assert c.step(0.1) == 2 and any("refused" in m for _, m in c.messages)
+
+
+def test_controller_fmu_does_not_wind_up_beyond_a_pitch_limit(tmp_path):
+    """Conditional integration (issue 32): while the command is beyond a pitch limit and the error pushes it
+    further, the integral holds; otherwise it integrates. Each pitch is the law computed here by hand."""
+    from glidecore.fmu.controller import build_controller
+    from glidecore.fmu.host import FmuInstance
+
+    kp, ki, ref, lim, h = -2.0, -5.0, 0.5, math.pi / 4, 0.1
+    p = build_controller(None, tmp_path, kp=kp, ki=ki, gamma_ref=ref)
+    with FmuInstance(p) as c:
+        assert c.get("pitch_max") == lim and c.get("pitch_min") == -lim and c.get("pitch_trim") == 0.0
+        c.set("gamma", 0.0)  # e = -0.5: kp e + ki e h = 1.25 > 45 deg, and the integral would push it higher
+        assert c.step(h) == 0 and c.get("pitch") == lim
+        c.set("gamma", ref + 0.01)  # back in range: the integral is still 0, so the pitch is the P term alone
+        assert c.step(h) == 0
+        assert c.get("pitch") == pytest.approx(kp * 0.01 + ki * 0.01 * h, rel=1e-14)
+        c.set("gamma", ref + 0.5)  # below the lower limit, the error pushing further down: held again
+        assert c.step(h) == 0 and c.get("pitch") == -lim
+        c.set("gamma", ref + 0.02)
+        assert c.step(h) == 0
+        assert c.get("pitch") == pytest.approx(kp * 0.02 + ki * (0.01 + 0.02) * h, rel=1e-14)
+        c.set("gamma", ref - 0.7)  # beyond the upper limit again: held, and the output is clipped
+        assert c.step(h) == 0 and c.get("pitch") == lim
+        c.set("gamma", ref)
+        assert c.step(h) == 0 and c.get("pitch") == pytest.approx(ki * 0.03 * h, rel=1e-14)

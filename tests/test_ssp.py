@@ -662,19 +662,16 @@ exit_process(0)
 """
 
 
-#: fmpy 0.3.32's simulate_ssp sets every connector to 0.0 and applies the connections only after the first
-#: step: the controller's first step sees gamma = 0 instead of the launch's 33.15 deg, its integral winds up by
-#: ki e h (0.53 rad) and the glider leaves the saddle for 44.77 deg. No package content changes that (SSP 1.0
-#: connectors have no start values, and fmpy overwrites the inputs' start); strict: fails when fmpy changes
-FMPY_FIRST_STEP = pytest.mark.xfail(strict=True, reason="fmpy.ssp feeds 0.0 to every input in the first step")
 
 
-@pytest.mark.parametrize("tool", [pytest.param("fmpy", marks=FMPY_FIRST_STEP), "ecospy"])
+@pytest.mark.parametrize("tool", ["fmpy", "ecospy"])
 @pytest.mark.slow
 def test_the_closed_loop_is_the_same_in_fmpy_and_ecospy(loop_ssp, tool):
     """fmpy's SSP simulator ignores ParameterBindings and ecospy applies a parameter set only when named: the
     package's FMU copies carry its values as their defaults, so both hold the saddle as libcosim does (issue
-    32: fmpy ended at 44.77 deg instead of the saddle's 33.15 deg)."""
+    32: fmpy ended at 44.77 deg instead of the saddle's 33.15 deg). fmpy.ssp also feeds 0.0 to every input in
+    the first step (gamma = 0, 33 deg off): the controller's conditional integration keeps that step from
+    winding up its integral (it was 0.53 rad, and the glider left the saddle)."""
     if importlib.util.find_spec(tool) is None:  # not imported here: ecospy loads its native library at import
         pytest.skip(f"{tool} is not installed (pip install {tool})")
     sc, path = loop_ssp

@@ -4,7 +4,9 @@ Design (:func:`design_pi`): the glide system in the scenario's units is
 linearised with python-control (``control.linearize`` of
 :func:`glidecore.analysis.linearize.glide_iosys`, Richardson-extrapolated) at
 the target equilibrium, giving x' = A x + B u, gamma = C x. The controller
-is u = pitch_trim + kp e + ki integral(e) with e = gamma - gamma_ref. The
+is u = pitch_trim + kp e + ki integral(e) with e = gamma - gamma_ref, clipped to
+the pitch limits, the integral held while u is beyond a limit and e pushes it
+further (conditional integration, fmu_src/controller_fmi2.py). The
 gains are the ones (on a grid, refined by Nelder-Mead) that make the
 closed-loop poles decay fastest with a damping ratio of at least
 ``damping``; the design is then checked in discrete time as co-simulated:

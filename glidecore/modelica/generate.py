@@ -401,7 +401,8 @@ def _examples(spec: dict, loop: dict | None) -> str:
             '      Real u(unit = "rad") "pitch command before the limits";',
             "    equation",
             "      e = glider.gamma - gamma_ref;",
-            "      der(integral) = e;",
+            "      der(integral) = if u > pitch_max and ki*e > 0 or u < pitch_min and ki*e < 0 then 0 else e "
+            '"conditional integration: no wind-up beyond a pitch limit";',
             "      u = pitch_trim + kp*e + ki*integral;",
             "      glider.pitch = if u < pitch_min then pitch_min elseif u > pitch_max then pitch_max else u;",
             f"      annotation(experiment(StartTime = 0, StopTime = {real(loop['stop_time'])}, Tolerance = 1e-10),",
@@ -416,7 +417,9 @@ def _loop_info(loop: dict) -> str:
     opoles = ", ".join(f"{p.real:.4g}{p.imag:+.4g}j" for p in loop["open_loop_poles"])
     return f"""<html>
 <p>A continuous-time PI pitch controller, the law of glide's closed-loop scenario: pitch = pitch_trim +
-kp e + ki integral(e), e = gamma - gamma_ref, limited to [pitch_min, pitch_max]. The gains come from
+kp e + ki integral(e), e = gamma - gamma_ref, limited to [pitch_min, pitch_max]; the integral stops
+while the command is beyond a limit and the error would push it further (conditional integration, as in
+glide's controller FMU). The gains come from
 <code>glidecore.fmu.controller.design_pi</code> ({_text(loop['origin'])}): python-control linearises the
 glide system at the {_text(loop['type'])} (open-loop poles {opoles}) and chooses the gains that make the
 closed-loop poles decay fastest with damping ratio at least 0.6 (closed-loop poles {poles}, per time unit
