@@ -313,7 +313,8 @@ def test_system_module_runs_without_glidecore(tmp_path):
     # (glidecore/fmu/shim.py)
     allowed_by_module = {"__init__.py": set(), "errors.py": set(), "stepping.py": set(),
                          "slave_common.py": {"ctypes", "hashlib", "json", "os", "re", "sys"}, "system.py": {"numpy"},
-                         "tables.py": {"numpy"}, "core.py": {"json", "os"}}
+                         "tables.py": {"numpy"}, "core.py": {"json", "os"},
+                         "reynolds.py": {"hashlib", "numpy"}}  # hashlib: the family tables' digest
     found = sorted(p.name for p in (PKG / "runtime").glob("*.py"))
     assert found == sorted(allowed_by_module), "a new runtime module: give it its allow-list here"
     for name in found:

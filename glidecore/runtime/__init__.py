@@ -7,6 +7,8 @@
 * :mod:`~glidecore.runtime.stepping`: Dormand-Prince 5(4) on plain floats with events;
 * :mod:`~glidecore.runtime.core`: the FMU's model (parameters, checks, one co-simulation step,
   model-exchange derivatives and events), shared by the FMI 2 and FMI 3 slaves;
+* :mod:`~glidecore.runtime.reynolds`: a Reynolds family's curves as two-dimensional tables (alpha x ln Re), its
+  glide system (CL, CD at Re = r |v|) and its FMU's model;
 * :mod:`~glidecore.runtime.slave_common`: what both slaves do around the model (value references, call
   sequence, serialised states).
 

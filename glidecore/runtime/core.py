@@ -81,7 +81,7 @@ class FmuModel:
 
     def __init__(self, spec: dict, log=None):
         self.spec = spec
-        self.tables = CoefficientTables.from_dict(spec["coefficients"])
+        self.tables = self.load_tables(spec)
         self.log = log or (lambda level, message: None)
         d = spec["defaults"]
         for name in PHYSICAL + INITIAL:
@@ -96,6 +96,10 @@ class FmuModel:
         self._k1 = None
         self._outputs = None
         self.reset_state()
+
+    def load_tables(self, spec: dict):
+        """The coefficient tables of the model file (a Reynolds family's FMU model replaces this)."""
+        return CoefficientTables.from_dict(spec["coefficients"])
 
     # --- state ---------------------------------------------------------------------------------------------
     def reset_state(self):
