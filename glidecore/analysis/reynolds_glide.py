@@ -145,7 +145,7 @@ def family_system(family, size: GliderSize, physical: bool = False, pitch=0.0) -
 
 def simulate_family(family, size: GliderSize, v0, pitch=0.0, *, t_max: float | None = None, physical: bool = False,
                     height: float | None = None, x0: float = 0.0, dt: float | None = None, rtol: float = RTOL,
-                    atol: float = ATOL, max_steps: int = MAX_STEPS, force: bool = False) -> GlideResult:
+                    atol: float = ATOL, max_steps: int = MAX_STEPS, breaks=(), force: bool = False) -> GlideResult:
     """Integrate one glide of a Reynolds family (the module docstring's equations).
 
     Parameters
@@ -160,6 +160,10 @@ def simulate_family(family, size: GliderSize, v0, pitch=0.0, *, t_max: float | N
         Pitch theta in radians (within +-pi/2), constant or a function of time (in the result's units).
     t_max, physical, height, x0, dt, rtol, atol, max_steps, force
         As :func:`glidecore.simulate` (t_max default: rescaled 30, in s when physical).
+    breaks : sequence of float
+        Times where a pitch function jumps (in the result's units): the integration restarts there, so that no
+        step straddles a jump: the glide an FMU host's input held over each communication step gives. On each
+        piece the pitch is ``pitch(t)``, at its end the value just before the jump.
 
     Returns
     -------
@@ -211,17 +215,27 @@ def simulate_family(family, size: GliderSize, v0, pitch=0.0, *, t_max: float | N
     re_event = StopEvent(Stop.DATA_RANGE, lambda t, y: system.reynolds_margin(y[2], y[3]))
     events = data_range_event(system, theta) + (ground_event(system) if height is not None else [])
     events += [re_event, _step_limit(max_steps)]
-    t_eval = None if dt is None else np.append(np.arange(0.0, t_max, dt), t_max)
-    sol = solve_one(system.integrand(), (0.0, t_max), [x0, z0, vx0, vz0], method="RK45", rtol=rtol, atol=atol,
-                    events=events, t_eval=t_eval)
-    t, y = sol.sol.t, sol.sol.y
-    if dt is not None:
-        keep = t < sol.t_end
-        t, y = t[keep], y[:, keep]
-    if t.size == 0 or t[-1] != sol.t_end:
-        t, y = np.append(t, sol.t_end), np.column_stack([y, sol.y_end])
-    else:
-        y[:, -1] = sol.y_end
+    grid = None if dt is None else np.append(np.arange(0.0, t_max, dt), t_max)
+    edges = [0.0] + sorted({float(b) for b in finite("breaks", list(breaks or ())) if 0.0 < b < t_max}) + [t_max]
+    ts, ys, y0 = [], [], [x0, z0, vx0, vz0]
+    base = pitch
+    for k, (ta, tb) in enumerate(zip(edges[:-1], edges[1:])):  # one integration per piece between the jumps
+        if callable(base) and len(edges) > 2:
+            # on [ta, tb] the piece's own pitch: at its end the value just before the jump (its left limit)
+            left = tb if k == len(edges) - 2 else float(np.nextafter(tb, -np.inf))
+            system.set_pitch(lambda t, _a=ta, _b=left: base(min(max(t, _a), _b)))
+        t_eval = None if grid is None else grid[(grid >= ta) & (grid <= tb)]
+        sol = solve_one(system.integrand(), (ta, tb), y0, method="RK45", rtol=rtol, atol=atol, events=events,
+                        t_eval=t_eval)
+        t, y = sol.sol.t, sol.sol.y
+        keep = t < sol.t_end  # the samples before where this piece ended; the end is added once, below
+        ts.append(t[keep])
+        ys.append(y[:, keep])
+        y0 = sol.y_end
+        if sol.stop is not Stop.TIME_LIMIT:
+            break
+    system.set_pitch(base)
+    t, y = np.concatenate(ts + [[sol.t_end]]), np.column_stack(ys + [sol.y_end[:, None]])
     pitch_arr = np.array([theta(ti) for ti in t])
     gam = glide_angle(y[2], y[3])
     if sol.event is re_event:

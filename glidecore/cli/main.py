@@ -56,6 +56,7 @@ def build_parser() -> Parser:
     reynolds.add_parsers(sub)  # a Reynolds family where a species goes (after dynamics: it extends its parsers)
     figures.add_parsers(sub)
     fmu.add_parsers(sub)
+    reynolds.add_fmu_parsers(sub)  # a Reynolds family's FMU (after fmu: it extends `glide fmu build`)
     ssp.add_parsers(sub)
     modelica.add_parsers(sub)
     scenarios.add_parsers(sub)

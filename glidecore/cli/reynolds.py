@@ -228,6 +228,71 @@ def add_parsers(sub) -> None:
     _add_sizes(sub)
 
 
+def glider_size_of(args, fam: dict):
+    """The :class:`~glidecore.analysis.reynolds_glide.GliderSize` of a family's FMU: --mass, --area, --chord
+    (--rho, --mu), else the species file's [physical] mass, area and chord."""
+    from ..analysis.reynolds import MU_AIR
+    from ..analysis.reynolds_glide import GliderSize
+
+    size = _one(sizes_of(args, fam), args)
+    mu = _positive("--mu", args.mu) if args.mu is not None else MU_AIR
+    if all(getattr(args, f, None) is not None for f in SIZE_FLAGS):
+        return GliderSize(float(args.mass), float(args.area), float(args.chord), size.rho, mu, size.scales.g)
+    phys = fam["physical"]
+    if phys.mass is None or phys.area is None:
+        raise ParameterError(f"{args.species}: a family's FMU needs the animal's mass, area and chord (its parameters): "
+                             "give --mass KG --area M2 --chord M, or mass_g and area_cm2 in the file's [physical]")
+    return GliderSize(phys.mass, phys.area, phys.chord, size.rho, mu, size.scales.g)
+
+
+def fmu_build_of_family(args, original):
+    """``glide fmu build FAMILY --mass .. --area .. --chord ..``: the family's FMI 2 co-simulation FMU."""
+    from ..analysis.reynolds import family_of
+    from ..fmu.family import build_family_fmu
+
+    given = list(args.species or [])
+    fams = []
+    for name in given:
+        args.species = name
+        fams.append(_family_given(args))
+    args.species = given
+    if not any(f is not None for f in fams):
+        if any(getattr(args, f, None) is not None for f in SIZE_FLAGS + ("rho", "mu")):
+            raise ParameterError("--mass, --area, --chord, --rho and --mu are for the FMU of a Reynolds family (a "
+                                 "folder of polars, a solver CSV with several Re, or a species .toml naming one); a "
+                                 "species' FMU takes its size as parameters")
+        return original(args)
+    if len(given) != 1 or args.all or args.native or args.fmi == 3:
+        raise ParameterError(f"{given[fams.index(next(f for f in fams if f is not None))]} is a Reynolds family: "
+                             "build its FMU alone (one SPECIES), as FMI 2 co-simulation in Python (no --all, "
+                             "--native or --fmi 3 for a family yet)")
+    args.species = given[0]
+    size = glider_size_of(args, fams[0])
+    family = family_of(fams[0]["source"], name=fams[0]["name"])
+    args.species = given
+    path = build_family_fmu(family, size, args.out)
+    if args.json:
+        print(dump([str(path)]))
+    else:
+        print(path)
+    return 0
+
+
+def add_fmu_parsers(sub) -> None:
+    """Size options on ``glide fmu build`` (a family's FMU); called after :mod:`glidecore.cli.fmu` made it."""
+    fsub = next(a for a in sub.choices["fmu"]._actions if a.dest == "fmu_command")
+    p = fsub.choices["build"]
+    size_arguments(p)
+    p.add_argument("--mu", type=float, default=None, metavar="PA_S",
+                   help="the air's dynamic viscosity in Pa s (a Reynolds family only; default 1.81e-5)")
+    original = p.get_default("func")
+    p.set_defaults(func=lambda args, _o=original: fmu_build_of_family(args, _o))
+    p.description += ("\n\nA Reynolds family (a folder of polars, a solver CSV with several Re, or a species .toml "
+                      "whose [data] polar names one) with --mass KG --area M2 --chord M (--rho, --mu; or the file's "
+                      "[physical]): <name>_family_fmi2.fmu, FMI 2.0 co-simulation, carrying the family's tables in "
+                      "(alpha, ln Re) and the size; CL and CD at Re = rho |v| c / mu; one more output, reynolds.")
+
+
 #: the most sizes one `glide sizes` compares
 MAX_SIZES = 12
 
