@@ -135,6 +135,56 @@ def _step_limit(max_steps: int) -> StopEvent:
     return StopEvent(Stop.STEP_LIMIT, step_limit)
 
 
+def _checked_job(v0, x0, t_max, physical: bool, size, rtol, atol, max_steps, height, dt, force: bool):
+    """:func:`simulate_family`'s numbers checked and the job's size counted, as :func:`glidecore.simulate` does:
+    (v0, x0, t_max, z0)."""
+    v0 = launch_velocity(v0)
+    x0 = float(finite("x0", x0))
+    t_max = positive("t_max", T_MAX_RESCALED * (size.scales.time if physical else 1.0) if t_max is None else t_max)
+    positive("rtol", rtol)
+    positive("atol", atol)
+    if not (isinstance(max_steps, (int, np.integer)) and max_steps >= 1):
+        raise ParameterError(f"max_steps must be a whole number >= 1, got {max_steps!r}")
+    from ..io.limits import MAX_POINTS, check_size
+    from ..simulation import BYTES_PER_STEP, SECONDS_PER_STEP
+
+    check_size(f"integrator steps (max_steps {max_steps})", max_steps, MAX_POINTS, bytes_each=BYTES_PER_STEP,
+               seconds_each=SECONDS_PER_STEP, force=force)
+    z0 = 0.0 if height is None else positive("height", height)
+    if dt is not None:
+        positive("dt", dt)
+        check_size(f"output times (t_max {t_max:g} / dt {dt:g})", t_max / dt, MAX_POINTS, bytes_each=7 * 8.0,
+                   force=force)
+    return v0, x0, t_max, z0
+
+
+def _pieces(system, pitch, y0, t_max: float, dt, breaks, events, rtol: float, atol: float):
+    """The glide integrated piece by piece between the pitch's jumps ``breaks``: (t, y, the last piece's
+    OneSolution); the samples before each piece's end, then the end once."""
+    grid = None if dt is None else np.append(np.arange(0.0, t_max, dt), t_max)
+    edges = [0.0] + sorted({float(b) for b in finite("breaks", list(breaks or ())) if 0.0 < b < t_max}) + [t_max]
+    ts, ys = [], []
+    base = pitch
+    for k, (ta, tb) in enumerate(zip(edges[:-1], edges[1:])):  # one integration per piece between the jumps
+        if callable(base) and len(edges) > 2:
+            # on [ta, tb] the piece's own pitch: at its end the value just before the jump (its left limit)
+            left = tb if k == len(edges) - 2 else float(np.nextafter(tb, -np.inf))
+            system.set_pitch(lambda t, _a=ta, _b=left: base(min(max(t, _a), _b)))
+        t_eval = None if grid is None else grid[(grid >= ta) & (grid <= tb)]
+        sol = solve_one(system.integrand(), (ta, tb), y0, method="RK45", rtol=rtol, atol=atol, events=events,
+                        t_eval=t_eval)
+        t, y = sol.sol.t, sol.sol.y
+        keep = t < sol.t_end  # the samples before where this piece ended; the end is added once, below
+        ts.append(t[keep])
+        ys.append(y[:, keep])
+        y0 = sol.y_end
+        if sol.stop is not Stop.TIME_LIMIT:
+            break
+    system.set_pitch(base)
+    t, y = np.concatenate(ts + [[sol.t_end]]), np.column_stack(ys + [sol.y_end[:, None]])
+    return t, y, sol
+
+
 def family_system(family, size: GliderSize, physical: bool = False, pitch=0.0) -> ReynoldsGlideSystem:
     """The glide system of ``family`` at ``size``: rescaled with Re = Re* v, or physical with Re = rho v c / mu."""
     coeffs = FamilyCoefficients(family)
@@ -183,23 +233,7 @@ def simulate_family(family, size: GliderSize, v0, pitch=0.0, *, t_max: float | N
     if not callable(pitch):
         pitch = check_pitch(pitch)
     system = family_system(family, size, physical, pitch)
-    v0 = launch_velocity(v0)
-    x0 = float(finite("x0", x0))
-    t_max = positive("t_max", T_MAX_RESCALED * (size.scales.time if physical else 1.0) if t_max is None else t_max)
-    positive("rtol", rtol)
-    positive("atol", atol)
-    if not (isinstance(max_steps, (int, np.integer)) and max_steps >= 1):
-        raise ParameterError(f"max_steps must be a whole number >= 1, got {max_steps!r}")
-    from ..io.limits import MAX_POINTS, check_size
-    from ..simulation import BYTES_PER_STEP, SECONDS_PER_STEP
-
-    check_size(f"integrator steps (max_steps {max_steps})", max_steps, MAX_POINTS, bytes_each=BYTES_PER_STEP,
-               seconds_each=SECONDS_PER_STEP, force=force)
-    z0 = 0.0 if height is None else positive("height", height)
-    if dt is not None:
-        positive("dt", dt)
-        check_size(f"output times (t_max {t_max:g} / dt {dt:g})", t_max / dt, MAX_POINTS, bytes_each=7 * 8.0,
-                   force=force)
+    v0, x0, t_max, z0 = _checked_job(v0, x0, t_max, physical, size, rtol, atol, max_steps, height, dt, force)
     theta = system.pitch_at
     coeffs = system.coefficients
     vx0, vz0 = float(v0[0]), float(v0[1])
@@ -215,27 +249,7 @@ def simulate_family(family, size: GliderSize, v0, pitch=0.0, *, t_max: float | N
     re_event = StopEvent(Stop.DATA_RANGE, lambda t, y: system.reynolds_margin(y[2], y[3]))
     events = data_range_event(system, theta) + (ground_event(system) if height is not None else [])
     events += [re_event, _step_limit(max_steps)]
-    grid = None if dt is None else np.append(np.arange(0.0, t_max, dt), t_max)
-    edges = [0.0] + sorted({float(b) for b in finite("breaks", list(breaks or ())) if 0.0 < b < t_max}) + [t_max]
-    ts, ys, y0 = [], [], [x0, z0, vx0, vz0]
-    base = pitch
-    for k, (ta, tb) in enumerate(zip(edges[:-1], edges[1:])):  # one integration per piece between the jumps
-        if callable(base) and len(edges) > 2:
-            # on [ta, tb] the piece's own pitch: at its end the value just before the jump (its left limit)
-            left = tb if k == len(edges) - 2 else float(np.nextafter(tb, -np.inf))
-            system.set_pitch(lambda t, _a=ta, _b=left: base(min(max(t, _a), _b)))
-        t_eval = None if grid is None else grid[(grid >= ta) & (grid <= tb)]
-        sol = solve_one(system.integrand(), (ta, tb), y0, method="RK45", rtol=rtol, atol=atol, events=events,
-                        t_eval=t_eval)
-        t, y = sol.sol.t, sol.sol.y
-        keep = t < sol.t_end  # the samples before where this piece ended; the end is added once, below
-        ts.append(t[keep])
-        ys.append(y[:, keep])
-        y0 = sol.y_end
-        if sol.stop is not Stop.TIME_LIMIT:
-            break
-    system.set_pitch(base)
-    t, y = np.concatenate(ts + [[sol.t_end]]), np.column_stack(ys + [sol.y_end[:, None]])
+    t, y, sol = _pieces(system, pitch, [x0, z0, vx0, vz0], t_max, dt, breaks, events, rtol, atol)
     pitch_arr = np.array([theta(ti) for ti in t])
     gam = glide_angle(y[2], y[3])
     if sol.event is re_event:
