@@ -20,6 +20,7 @@ from glidecore.analysis.reynolds_glide import GliderSize, simulate_family
 from glidecore.errors import OutputError, ParameterError
 from glidecore.fmu import build_fmu
 from glidecore.fmu.family import build_family_fmu, family_script, family_spec
+from glidecore.runtime.core import StepFailed
 from glidecore.runtime.reynolds import MAX_MEMBERS, ReynoldsFmuModel, ReynoldsTables, check_size, tables_digest
 
 HERE = Path(__file__).parent / "data" / "solver_polars"
@@ -217,3 +218,30 @@ def test_glide_fmu_build_of_a_family_on_the_command_line(cli, tmp_path):
     assert r.returncode != 0 and "FMI 2 co-simulation" in r.stderr
     r = cli("fmu", "build", "snake", "--mass", "1", "--out", tmp_path)
     assert r.returncode != 0 and "Reynolds family" in r.stderr
+    # a species .toml naming the family: its [physical] mass, area and chord are the size
+    from test_reynolds_cli import _family_toml
+
+    toml = _family_toml(tmp_path / "animal")
+    r = cli("fmu", "build", toml, "--mu", "1.8e-5", "--out", tmp_path / "toml", "--json")
+    assert r.returncode == 0, r.stderr
+    (path,) = json.loads(r.stdout)
+    assert path.endswith("SD7003_animal_family_fmi2.fmu")
+    with zipfile.ZipFile(path) as z:
+        spec = json.loads(next(z.read(n) for n in z.namelist() if n.endswith("glide_model.json")))
+    assert spec["size"] == pytest.approx({"mass": 0.1, "area": 0.015, "chord": 0.06, "rho": 1.204, "mu": 1.8e-5,
+                                          "g": 9.81}, rel=1e-12)
+
+
+def test_outside_the_reynolds_range_the_fmu_holds_the_curves_and_says_so(fmu, sd7003):
+    """A launch above the family's Re: in_range false, reynolds above 2e5, CL and CD those at Re_n; strict refuses."""
+    v = 1.2 * sd7003.reynolds[-1] / SIZE.re_per_m_s
+    r = simulate_fmu(str(fmu), stop_time=0.2, output_interval=0.1, start_values={"vx0": v, "vz0": -0.1 * v},
+                     output=["reynolds", "in_range", "cl", "cd", "alpha"])
+    assert not np.any(r["in_range"]) and np.all(r["reynolds"] > sd7003.reynolds[-1])
+    cl, cd = sd7003.clcd(r["alpha"], np.full(len(r), sd7003.reynolds[-1]))
+    np.testing.assert_allclose(r["cl"], cl, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(r["cd"], cd, rtol=0, atol=1e-13)
+    spec = family_spec(sd7003, SIZE, overrides={"vx0": v, "vz0": -0.1 * v, "strict": True})
+    model = ReynoldsFmuModel(spec)
+    with pytest.raises(StepFailed, match="Reynolds number .* outside the family.s data"):
+        model.start()
