@@ -39,6 +39,7 @@ from pathlib import Path
 
 from ..errors import OutputError
 from ..io.escape import c_string
+from .xml import deflated
 
 #: the binaries folder of this platform in an FMU, by FMI version
 PLATFORM_DIR = {2: "linux64", 3: "x86_64-linux"}
@@ -240,6 +241,6 @@ def wrap_binary(fmu: Path, fmi: int) -> bool:
                            compress_type=zipfile.ZIP_DEFLATED)
                 z.writestr(zipfile.ZipInfo(member, date_time=info.date_time), shim, compress_type=zipfile.ZIP_DEFLATED)
             else:
-                z.writestr(info, data)
+                z.writestr(deflated(info), data)
     fmu.write_bytes(buf.getvalue())
     return True

@@ -77,6 +77,15 @@ def _fmi3(root: ET.Element, spec: dict) -> None:
             var.set("displayUnit", v["display_unit"])
 
 
+def deflated(item: zipfile.ZipInfo) -> zipfile.ZipInfo:
+    """A copy of a zip member's header that deflates its data (pythonfmu stores its binaries and sources
+    uncompressed: deflating halves a Python FMU; FMI allows deflate and store alike)."""
+    out = zipfile.ZipInfo(item.filename, date_time=item.date_time)
+    out.external_attr, out.create_system = item.external_attr, item.create_system
+    out.compress_type = zipfile.ZIP_DEFLATED
+    return out
+
+
 def complete_model_description(fmu: Path, spec: dict, fmi: int) -> None:
     """Rewrite ``fmu``'s modelDescription.xml with units, display units and initial unknowns."""
     fmu = Path(fmu)
@@ -90,6 +99,6 @@ def complete_model_description(fmu: Path, spec: dict, fmi: int) -> None:
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zout:
             for item in zin.infolist():
                 data = xml if item.filename == "modelDescription.xml" else zin.read(item.filename)
-                zout.writestr(item, data)
+                zout.writestr(deflated(item), data)
     os.chmod(tmp, 0o644)  # mkstemp makes it private; an FMU is an ordinary file to share
     shutil.move(tmp, fmu)
