@@ -91,12 +91,34 @@ def _px(vx, vz, box=BOX):
     return x, y
 
 
+def _tenths(n: int) -> str:
+    """A whole number of tenths of a pixel as the shortest SVG number: 12, 1.6, .3, -.1."""
+    q, r = divmod(abs(n), 10)
+    body = str(q) if r == 0 else (f"{q}.{r}" if q else f".{r}")
+    return "-" + body if n < 0 else body
+
+
+def path_data(x, y, close: bool = False) -> str:
+    """SVG path data through the pixel points (x, y): an absolute move, then relative lines between the
+    points rounded to a tenth of a pixel (the differences of the rounded positions, so no error builds up:
+    every vertex is within 0.05 px of its point; a repeated vertex is dropped). About 40 % shorter than
+    absolute coordinates; the slider's frames are most of a page."""
+    ix = np.rint(np.asarray(x, float) * 10).astype(np.int64)
+    iy = np.rint(np.asarray(y, float) * 10).astype(np.int64)
+    dx, dy = np.diff(ix), np.diff(iy)
+    moved = (dx != 0) | (dy != 0)
+    d = f"M{_tenths(int(ix[0]))} {_tenths(int(iy[0]))}"
+    if moved.any():
+        d += "l" + " ".join(f"{_tenths(int(a))} {_tenths(int(b))}" for a, b in zip(dx[moved], dy[moved]))
+    return d.replace(" -", "-") + ("Z" if close else "")
+
+
 def _polyline(vx, vz, box=BOX) -> str:
     x, y = _px(vx, vz, box)
     keep = np.concatenate([[True], (np.abs(np.diff(x)) + np.abs(np.diff(y))) > 1.2])  # drop ~pixel steps
     keep[-1] = True
     x, y = x[keep], y[keep]  # (a step shorter than a pixel is invisible; the ends stay exact)
-    return "M" + " ".join(f"{a:.1f},{b:.1f}" for a, b in zip(x, y))
+    return path_data(x, y)
 
 
 def _frame_paths(coeffs, pitches_rad, box=BOX, t_max: float = 30.0):
@@ -127,7 +149,7 @@ def _markup(paths, eqs, saddles, wedge, box=BOX) -> str:
     for rings in wedge:
         for ring in rings:
             x, y = _px(ring[:, 0], ring[:, 1], box)
-            parts.append('<path class="nodata" d="M' + " ".join(f"{a:.1f},{b:.1f}" for a, b in zip(x, y)) + 'Z"/>')
+            parts.append(f'<path class="nodata" d="{path_data(x, y, close=True)}"/>')
     for vx, vz in paths:
         if vx.size > 1:
             parts.append(f'<path class="traj" d="{_polyline(vx, vz, box)}"/>')

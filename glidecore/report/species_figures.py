@@ -27,6 +27,7 @@ from .bifurcation_figure import ZOOMS, bifurcation_inset, draw_bifurcation, feat
 from .paper_figures import SIX
 from .vpd_figure import draw_vpd, figure_size
 from .plotting import plain
+from .svg_compact import compact_svg
 
 DEG = 180.0 / math.pi
 #: SVG larger than this (bytes) is embedded as a 2x PNG instead
@@ -51,7 +52,7 @@ def embed(fig: Figure, name: str, max_svg: int = MAX_SVG) -> dict:
     buf = io.StringIO()
     with rc_context({"svg.fonttype": "none", "svg.hashsalt": name}):
         fig.savefig(buf, format="svg", bbox_inches="tight", metadata={"Date": None})  # pages depend on inputs only
-    svg = buf.getvalue()
+    svg = compact_svg(buf.getvalue())
     if len(svg) <= max_svg:
         svg = _prefix_ids(svg[svg.index("<svg"):], re.sub(r"[^A-Za-z0-9_-]", "-", name))
         w = re.search(r'width="([\d.]+)pt"', svg)
@@ -85,7 +86,7 @@ def link(fig: Figure, files_dir, page_id: str, name: str, alt: str) -> dict:
     buf = io.StringIO()
     with rc_context({"svg.fonttype": "none", "svg.hashsalt": name}):
         fig.savefig(buf, format="svg", bbox_inches="tight", metadata={"Date": None})
-    svg = buf.getvalue().encode("utf-8")
+    svg = compact_svg(buf.getvalue()).encode("utf-8")
     target = under(files_dir, name + ".svg")
     target.parent.mkdir(parents=True, exist_ok=True)
     write_atomic(target, svg)
