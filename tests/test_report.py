@@ -1,5 +1,7 @@
 """The species reports: page data against the analysis, the cache, failures, sizes (no browser here)."""
 
+import csv
+import gzip
 import json
 import math
 import re
@@ -116,8 +118,14 @@ def test_fmus_beside_the_report_validate_and_scenarios_pass(built_reports):
             assert {"pitch", "gamma"} <= {v["name"] for v in f["variables"]}
         assert data["fmu"]["scenarios"] and all(r["passed"] for r in data["fmu"]["scenarios"])
         for r in data["fmu"]["scenarios"]:
-            for c in r["csv"]:
-                assert (built_reports / sid / c).is_file()
+            for c in r["csv"]:  # gzipped (issue 34: pages that weigh what they show), and a scenario's table
+                assert c.endswith(".csv.gz") and (built_reports / sid / c).is_file()
+                with gzip.open(built_reports / sid / c, "rt", encoding="utf-8") as fh:
+                    rows = list(csv.reader(fh))
+                assert rows[0][:3] == ["t", "x", "z"] and len(rows) > 10
+                assert all(len(row) == len(rows[0]) and all(math.isfinite(float(v)) for v in row) for row in rows[1:])
+        # the scenario plots are in the page; no copy of them stays beside it
+        assert not list((built_reports / sid / "scenarios").glob("*.png"))
 
 
 def test_orbits_section_beside_hopf_theory(built_reports):

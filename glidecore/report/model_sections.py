@@ -69,11 +69,26 @@ def fmu_section(sp, files_dir: Path, data_dir=None, hosts=None) -> dict:
         for s in scen:
             r = runs[s.name]
             plots = [sf_png(out / p) for p in r["plot"]]
+            for p in r["plot"]:  # embedded in the page: the file would only double its weight
+                (out / p).unlink()
+            csv = [f"scenarios/{gzipped(out / c).name}" for c in r["csv"]]
             results.append({"name": s.name, "description": s.description, "host": r["host"], "fmi": r["fmi"],
                             "passed": r["passed"], "expected": r["expected"], "measured": r["measured"],
-                            "tolerance": r["tolerance"], "csv": [f"scenarios/{c}" for c in r["csv"]],
-                            "plots": plots})
+                            "tolerance": r["tolerance"], "csv": csv, "plots": plots})
     return {"fmus": fmus, "scenarios": results, "native_note": native_note}
+
+
+def gzipped(path: Path) -> Path:
+    """``path`` replaced by ``path.gz`` (gzip level 6, no time stamp: the same CSV gives the same bytes), about
+    a third of a scenario CSV's size; pandas.read_csv and numpy.loadtxt read it as it is."""
+    import gzip
+
+    dst = path.with_name(path.name + ".gz")
+    with open(path, "rb") as src, open(dst, "wb") as raw, gzip.GzipFile(filename="", mode="wb", compresslevel=6,
+                                                                        fileobj=raw, mtime=0) as gz:
+        shutil.copyfileobj(src, gz)
+    path.unlink()
+    return dst
 
 
 def sf_png(path: Path) -> str:
