@@ -225,7 +225,63 @@ def add_parsers(sub) -> None:
                           ".toml whose [data] polar names one without 'reynolds') goes where SPECIES goes, with "
                           "--mass KG --area M2 --chord M (or the file's [physical]); each result then has its "
                           "'reynolds' (= Re* v) and 're_star'.")
+    p = sub.choices["report"]
+    size_arguments(p)
+    original = p.get_default("func")
+    p.set_defaults(func=lambda args, _o=original: report_with_families(args, _o))
+    p.description += ("\n\nA Reynolds family (a folder of polars, a solver CSV with several Re, or a species .toml "
+                      "whose [data] polar names one without 'reynolds') goes where SPECIES goes, with --mass KG "
+                      "--area M2 --chord M (or the file's [physical]; one size for every family given): its page "
+                      "--out/NAME.html shows its curves at the Reynolds numbers of its stable glides, its equilibria "
+                      "with their Re and speed in m/s, and the bifurcation diagram of the Re-dependent model, and "
+                      "names the sections not computed for a family (not cached; no index entry).")
     _add_sizes(sub)
+
+
+def report_with_families(args, original):
+    """``glide report``: the Reynolds families among SPECIES get a family page each (written first), the rest
+    goes to the species report as before (with no rest and at least one family, no species report at all)."""
+    from types import SimpleNamespace
+
+    from ..errors import GlideError
+    from ..report.family_report import family_page_id, write_family_report
+
+    given = [*args.species, *(args.species_option or [])]
+    families, rest = [], []
+    for spec in given:
+        one = SimpleNamespace(species=str(spec), mass=args.mass, area=args.area, chord=args.chord, rho=args.rho)
+        fam = _family_given(one)
+        if fam is None:
+            rest.append(spec)
+        else:
+            families.append((fam, _one(sizes_of(one, fam), one)))
+    if not families:
+        flags = [f"--{f}" for f in (*SIZE_FLAGS, "rho") if getattr(args, f, None) is not None]
+        if flags:
+            raise ParameterError(f"{', '.join(flags)}: only a Reynolds family takes a size in `glide report` (a "
+                                 "folder of polars, a solver CSV with several Re, or a species .toml naming one); "
+                                 "none of the SPECIES given is one")
+        return original(args)
+    ids = [family_page_id(f) for f, _ in families]
+    twice = sorted({i for i in ids if ids.count(i) > 1})
+    if twice:
+        raise ParameterError(f"two families would write the same page {twice[0]}.html: give each its own folder "
+                             "or file name, or write them with separate --out folders")
+    written, failed = [], []
+    for (fam, size), pid in zip(families, ids):
+        try:
+            written.append(write_family_report(args.out, fam, size.scales, size.rho, size.label, pid))
+        except GlideError as exc:
+            failed.append(f"{fam['file']}: {exc}")
+    for p in written:
+        print(p)
+    rc = 0
+    if rest:
+        args.species, args.species_option = rest, None
+        rc = original(args)
+    if failed:
+        raise GlideError("family report failed: " + "; ".join(failed))
+    return rc
 
 
 #: the most sizes one `glide sizes` compares
