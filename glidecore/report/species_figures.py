@@ -130,10 +130,14 @@ def coefficient_figure(sp, model, data_dir=None, bands=None) -> Figure:
                      ms=4, capsize=2, label="$C_D$ bin mean $\\pm$ s.e.m.")
         ax1.set_ylim(-0.5, 4.0)
     elif hasattr(model, "lift"):
+        wing = _is_wing(sp)
+        if wing:  # the section polar the wing's curves are made from, behind them (issue 33)
+            _section_curves(sp, data_dir, ax1, ax2)
+        what = "wing (lifting line)" if wing else "data"
         ax1.plot(model.lift.alpha * DEG, model.lift.values, "o", ms=4, mfc="none", color="tab:blue",
-                 label="$C_L$ data")
+                 label=f"$C_L$ {what}")
         ax1.plot(model.drag.alpha * DEG, model.drag.values, "s", ms=4, mfc="none", color="tab:red",
-                 label="$C_D$ data")
+                 label=f"$C_D$ {what}")
     if bands:
         ab = np.asarray(bands["alpha_deg"])
         ax1.fill_between(ab, bands["cl"]["p5"], bands["cl"]["p95"], color="tab:blue", alpha=0.18, lw=0,
@@ -144,7 +148,7 @@ def coefficient_figure(sp, model, data_dir=None, bands=None) -> Figure:
                          lw=0, label="5-95 % band")
     ax1.plot(a * DEG, cl, color="tab:blue", label="$C_L$ fit")
     ax1.plot(a * DEG, cd, color="tab:red", label="$C_D$ fit")
-    ax2.plot(a * DEG, cl / cd, color="tab:purple", label="$C_L/C_D$ fit")
+    ax2.plot(a * DEG, cl / cd, color="tab:purple", label="$C_L/C_D$ fit" + (" (wing)" if _is_wing(sp) else ""))
     for ax in (ax1, ax2):
         ax.axhline(0, color="0.7", lw=0.8)
         ax.set_xlabel("angle of attack $\\alpha$ (deg)")
@@ -154,6 +158,22 @@ def coefficient_figure(sp, model, data_dir=None, bands=None) -> Figure:
     ax2.set_ylabel("lift-to-drag ratio")
     fig.tight_layout()
     return fig
+
+
+def _is_wing(sp) -> bool:
+    return sp.recipe is not None and bool(sp.recipe.wing)
+
+
+def _section_curves(sp, data_dir, ax1, ax2) -> None:
+    """A finite-wing species' section polar (its own angles, before lifting-line theory), drawn faintly dashed:
+    the curves the wing's are made from (:func:`glidecore.aero.fitting.wing_curves`)."""
+    from ..aero.fitting import read_raw
+
+    raw = read_raw(sp.recipe, sp._base(data_dir))  # noqa: SLF001  the species' own data folder
+    ax1.plot(raw.lift_alpha_deg, raw.lift, "--", lw=1.0, color="tab:blue", alpha=0.45, label="section $c_l$ (2-D polar)")
+    ax1.plot(raw.drag_alpha_deg, raw.drag, "--", lw=1.0, color="tab:red", alpha=0.45, label="section $c_d$ (2-D polar)")
+    ax2.plot(raw.lift_alpha_deg, raw.lift / raw.drag, "--", lw=1.0, color="tab:purple", alpha=0.45,
+             label="section $c_l/c_d$ (2-D polar)")
 
 
 def kinematic_bins(sp, data_dir=None):
