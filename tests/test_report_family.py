@@ -295,7 +295,7 @@ def test_a_finite_wings_page_says_which_curves_it_analyses(tmp_path, cli):
     text = _text(_parse(html))
     assert "The curves analysed are the finite wing's" in text and "aspect ratio 6, Oswald e 0.9" in text
     assert "dashed, faint: the section polar itself" in text
-    assert "curves analysed finite wing" in text
+    assert "<th>curves analysed</th><td>finite wing (" in html
     assert "lifting-line theory (AR 6, e 0.9) applies" in text
     coeff = html.split('id="coefficients"')[1].split('id="bifurcation"')[0]
     assert "section $c_l$ (2-D polar)" in coeff and "$C_L$ wing (lifting line)" in coeff
