@@ -167,9 +167,12 @@ def _is_wing(sp) -> bool:
 def _section_curves(sp, data_dir, ax1, ax2) -> None:
     """A finite-wing species' section polar (its own angles, before lifting-line theory), drawn faintly dashed:
     the curves the wing's are made from (:func:`glidecore.aero.fitting.wing_curves`)."""
+    from dataclasses import replace
+
     from ..aero.fitting import read_raw
 
-    raw = read_raw(sp.recipe, sp._base(data_dir))  # noqa: SLF001  the species' own data folder
+    files = tuple(str(p) for p in sp.data_files(data_dir))  # absolute: the species' own data folder
+    raw = read_raw(replace(sp.recipe, files=files), None)
     ax1.plot(raw.lift_alpha_deg, raw.lift, "--", lw=1.0, color="tab:blue", alpha=0.45, label="section $c_l$ (2-D polar)")
     ax1.plot(raw.drag_alpha_deg, raw.drag, "--", lw=1.0, color="tab:red", alpha=0.45, label="section $c_d$ (2-D polar)")
     ax2.plot(raw.lift_alpha_deg, raw.lift / raw.drag, "--", lw=1.0, color="tab:purple", alpha=0.45,
