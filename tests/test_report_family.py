@@ -299,3 +299,18 @@ def test_a_finite_wings_page_says_which_curves_it_analyses(tmp_path, cli):
     assert "lifting-line theory (AR 6, e 0.9) applies" in text
     coeff = html.split('id="coefficients"')[1].split('id="bifurcation"')[0]
     assert "section $c_l$ (2-D polar)" in coeff and "$C_L$ wing (lifting line)" in coeff
+
+
+def test_families_and_species_in_one_command_each_get_their_pages(cli, monkeypatch, tmp_path):
+    import glidecore.report
+
+    seen = []
+    monkeypatch.setattr(glidecore.report, "build_reports", lambda out, species=None, **kw: seen.append(species) or [])
+    r = cli("report", "constant", FAMILY, "--species", "snake", "--mass", MASS, "--area", AREA, "--chord", CHORD,
+            "--out", tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert seen == [["constant", "snake"]]  # the species' report as before, without the family
+    assert (tmp_path / "family.html").is_file() and str(tmp_path / "family.html") in r.stdout
+    seen.clear()
+    assert cli("report", FAMILY, "--mass", MASS, "--area", AREA, "--chord", CHORD, "--out", tmp_path).returncode == 0
+    assert seen == []  # a family alone: no species report (not every registered species)
