@@ -314,3 +314,17 @@ def test_families_and_species_in_one_command_each_get_their_pages(cli, monkeypat
     seen.clear()
     assert cli("report", FAMILY, "--mass", MASS, "--area", AREA, "--chord", CHORD, "--out", tmp_path).returncode == 0
     assert seen == []  # a family alone: no species report (not every registered species)
+
+
+def test_a_family_whose_page_would_be_a_species_page_is_refused(cli, monkeypatch, tmp_path):
+    import glidecore.report
+
+    monkeypatch.setattr(glidecore.report, "build_reports", lambda out, species=None, **kw: [])
+    shutil.copytree(FAMILY, tmp_path / "snake")
+    r = cli("report", tmp_path / "snake", "snake", "--mass", MASS, "--area", AREA, "--chord", CHORD,
+            "--out", tmp_path / "out")
+    assert r.returncode == 2 and "would both write snake.html" in r.stderr
+    shutil.copytree(FAMILY, tmp_path / "index")
+    r = cli("report", tmp_path / "index", "--mass", MASS, "--area", AREA, "--chord", CHORD, "--out", tmp_path / "out")
+    assert r.returncode == 2 and "overwrite the report's own index file" in r.stderr
+    assert not (tmp_path / "out" / "index.html").exists()

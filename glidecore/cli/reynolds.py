@@ -267,12 +267,16 @@ def report_with_families(args, original):
     if twice:
         raise ParameterError(f"two families would write the same page {twice[0]}.html: give each its own folder "
                              "or file name, or write them with separate --out folders")
+    taken = set(ids) & set(_species_ids(rest))
+    if taken:
+        raise ParameterError(f"a family and a species would both write {sorted(taken)[0]}.html: rename the family's "
+                             "folder or file, or write them with separate --out folders")
     written, failed = [], []
     for (fam, size), pid in zip(families, ids):
         try:
             written.append(write_family_report(args.out, fam, size.scales, size.rho, size.label, pid))
         except GlideError as exc:
-            failed.append(f"{fam['file']}: {exc}")
+            failed.append(str(exc))  # glide's errors name the file
     for p in written:
         print(p)
     rc = 0
@@ -282,6 +286,20 @@ def report_with_families(args, original):
     if failed:
         raise GlideError("family report failed: " + "; ".join(failed))
     return rc
+
+
+def _species_ids(specs) -> list[str]:
+    """The ids of the species among ``specs`` that load (one that does not is reported by the species report)."""
+    from ..errors import GlideError
+    from ..species import get_species
+
+    out = []
+    for spec in specs:
+        try:
+            out.append(get_species(spec).id)
+        except GlideError:
+            continue
+    return out
 
 
 #: the most sizes one `glide sizes` compares

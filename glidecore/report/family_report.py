@@ -17,8 +17,8 @@ from ..io.names import safe_identifier
 from ..io.output import output_folder, write_atomic
 from ..io.paths import under
 
-#: names a family's page may not have: the report's own files
-RESERVED = ("index", "species")
+#: names a family's page may not have: the report's own index
+RESERVED = ("index",)
 
 
 def family_page_id(fam: dict) -> str:
