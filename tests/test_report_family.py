@@ -303,17 +303,25 @@ def test_a_finite_wings_page_says_which_curves_it_analyses(tmp_path, cli):
 
 def test_families_and_species_in_one_command_each_get_their_pages(cli, monkeypatch, tmp_path):
     import glidecore.report
+    import glidecore.report.family_report as fr
 
-    seen = []
+    seen, pages = [], []
     monkeypatch.setattr(glidecore.report, "build_reports", lambda out, species=None, **kw: seen.append(species) or [])
+
+    def page(out, fam, scales, rho, label, pid):  # the routing only: the page itself is tested above
+        pages.append((Path(fam["file"]), scales.epsilon, pid))
+        return Path(out) / f"{pid}.html"
+
+    monkeypatch.setattr(fr, "write_family_report", page)
     r = cli("report", "constant", FAMILY, "--species", "snake", "--mass", MASS, "--area", AREA, "--chord", CHORD,
             "--out", tmp_path)
     assert r.returncode == 0, r.stderr
     assert seen == [["constant", "snake"]]  # the species' report as before, without the family
-    assert (tmp_path / "family.html").is_file() and str(tmp_path / "family.html") in r.stdout
+    eps = RHO * CHORD * AREA / (2 * MASS)
+    assert pages == [(FAMILY, pytest.approx(eps, rel=1e-15), "family")] and str(tmp_path / "family.html") in r.stdout
     seen.clear()
     assert cli("report", FAMILY, "--mass", MASS, "--area", AREA, "--chord", CHORD, "--out", tmp_path).returncode == 0
-    assert seen == []  # a family alone: no species report (not every registered species)
+    assert seen == [] and len(pages) == 2  # a family alone: no species report (not every registered species)
 
 
 def test_a_family_whose_page_would_be_a_species_page_is_refused(cli, monkeypatch, tmp_path):
