@@ -135,8 +135,8 @@ def family_page(fam: dict, scales, rho: float, size_label: str, page_id: str) ->
         "pitches_deg": pitches, "equilibria": eqs,
         "stable": {"pitch_deg": [min(stable_pitch), max(stable_pitch)] if stable_pitch else None,
                    "reynolds": [min(stable_re), max(stable_re)] if stable_re else None},
-        "bifurcation": {"figure": embed(sizes_figure([diagram], [size_label], f"{family.name}: the Re-dependent "
-                                                     "model's pitch bifurcation diagram"), f"{page_id}-bifurcation"),
+        "bifurcation": {"figure": embed(sizes_figure([diagram], [size_label]), f"{page_id}-bifurcation"),  # the
+                        # section's heading is its title
                         "folds": [f.as_dict() for f in diagram.folds], "hopf": [h.as_dict() for h in diagram.hopf],
                         "summary": diagram.summary(), "not_unique_deg": diagram.not_unique_deg,
                         "segments": _segments(diagram)},
