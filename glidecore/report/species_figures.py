@@ -27,6 +27,7 @@ from .bifurcation_figure import ZOOMS, bifurcation_inset, draw_bifurcation, feat
 from .paper_figures import SIX
 from .vpd_figure import draw_vpd, figure_size
 from .plotting import plain
+from .svg_compact import compact_svg
 
 DEG = 180.0 / math.pi
 #: SVG larger than this (bytes) is embedded as a 2x PNG instead
@@ -51,7 +52,7 @@ def embed(fig: Figure, name: str, max_svg: int = MAX_SVG) -> dict:
     buf = io.StringIO()
     with rc_context({"svg.fonttype": "none", "svg.hashsalt": name}):
         fig.savefig(buf, format="svg", bbox_inches="tight", metadata={"Date": None})  # pages depend on inputs only
-    svg = buf.getvalue()
+    svg = compact_svg(buf.getvalue())
     if len(svg) <= max_svg:
         svg = _prefix_ids(svg[svg.index("<svg"):], re.sub(r"[^A-Za-z0-9_-]", "-", name))
         w = re.search(r'width="([\d.]+)pt"', svg)
@@ -85,7 +86,7 @@ def link(fig: Figure, files_dir, page_id: str, name: str, alt: str) -> dict:
     buf = io.StringIO()
     with rc_context({"svg.fonttype": "none", "svg.hashsalt": name}):
         fig.savefig(buf, format="svg", bbox_inches="tight", metadata={"Date": None})
-    svg = buf.getvalue().encode("utf-8")
+    svg = compact_svg(buf.getvalue()).encode("utf-8")
     target = under(files_dir, name + ".svg")
     target.parent.mkdir(parents=True, exist_ok=True)
     write_atomic(target, svg)
@@ -130,10 +131,14 @@ def coefficient_figure(sp, model, data_dir=None, bands=None) -> Figure:
                      ms=4, capsize=2, label="$C_D$ bin mean $\\pm$ s.e.m.")
         ax1.set_ylim(-0.5, 4.0)
     elif hasattr(model, "lift"):
+        wing = _is_wing(sp)
+        if wing:  # the section polar the wing's curves are made from, behind them (issue 33)
+            _section_curves(sp, data_dir, ax1, ax2)
+        what = "wing (lifting line)" if wing else "data"
         ax1.plot(model.lift.alpha * DEG, model.lift.values, "o", ms=4, mfc="none", color="tab:blue",
-                 label="$C_L$ data")
+                 label=f"$C_L$ {what}")
         ax1.plot(model.drag.alpha * DEG, model.drag.values, "s", ms=4, mfc="none", color="tab:red",
-                 label="$C_D$ data")
+                 label=f"$C_D$ {what}")
     if bands:
         ab = np.asarray(bands["alpha_deg"])
         ax1.fill_between(ab, bands["cl"]["p5"], bands["cl"]["p95"], color="tab:blue", alpha=0.18, lw=0,
@@ -144,7 +149,7 @@ def coefficient_figure(sp, model, data_dir=None, bands=None) -> Figure:
                          lw=0, label="5-95 % band")
     ax1.plot(a * DEG, cl, color="tab:blue", label="$C_L$ fit")
     ax1.plot(a * DEG, cd, color="tab:red", label="$C_D$ fit")
-    ax2.plot(a * DEG, cl / cd, color="tab:purple", label="$C_L/C_D$ fit")
+    ax2.plot(a * DEG, cl / cd, color="tab:purple", label="$C_L/C_D$ fit" + (" (wing)" if _is_wing(sp) else ""))
     for ax in (ax1, ax2):
         ax.axhline(0, color="0.7", lw=0.8)
         ax.set_xlabel("angle of attack $\\alpha$ (deg)")
@@ -154,6 +159,25 @@ def coefficient_figure(sp, model, data_dir=None, bands=None) -> Figure:
     ax2.set_ylabel("lift-to-drag ratio")
     fig.tight_layout()
     return fig
+
+
+def _is_wing(sp) -> bool:
+    return sp.recipe is not None and bool(sp.recipe.wing)
+
+
+def _section_curves(sp, data_dir, ax1, ax2) -> None:
+    """A finite-wing species' section polar (its own angles, before lifting-line theory), drawn faintly dashed:
+    the curves the wing's are made from (:func:`glidecore.aero.fitting.wing_curves`)."""
+    from dataclasses import replace
+
+    from ..aero.fitting import read_raw
+
+    files = tuple(str(p) for p in sp.data_files(data_dir))  # absolute: the species' own data folder
+    raw = read_raw(replace(sp.recipe, files=files), None)
+    ax1.plot(raw.lift_alpha_deg, raw.lift, "--", lw=1.0, color="tab:blue", alpha=0.45, label="section $c_l$ (2-D polar)")
+    ax1.plot(raw.drag_alpha_deg, raw.drag, "--", lw=1.0, color="tab:red", alpha=0.45, label="section $c_d$ (2-D polar)")
+    ax2.plot(raw.lift_alpha_deg, raw.lift / raw.drag, "--", lw=1.0, color="tab:purple", alpha=0.45,
+             label="section $c_l/c_d$ (2-D polar)")
 
 
 def kinematic_bins(sp, data_dir=None):
