@@ -11,10 +11,18 @@ One 10 s glide of the flying snake at pitch 5 deg (physical units), measured bac
   without any Python.
 
 Accuracy: the largest relative deviation of each run's final state from ``simulate``.
+
+:func:`bench_native_build` times a species' native FMU build (issue 34), side by side in one run: today's
+shared binary, cold (an empty cache: the binary compiled, Linux and, with mingw-w64, win64) and warm (the
+binary cached: only the tables and the zip), against the per-species build of before
+(:mod:`benchmarks.per_species_native`: the species' tables compiled in, every build compiling its binaries), with
+the same platforms; the ratios per-species / cold and per-species / warm.
 """
 
 from __future__ import annotations
 
+import os
+import shutil
 import tempfile
 import time
 from pathlib import Path
@@ -64,4 +72,47 @@ def bench_native(repeats: int = 5) -> dict:
     print(f"     native FMU, FMI 3, fmpy     {us['native_fmi3']:8.2f} us")
     print(f"     native FMU, FMI 2, C master {us['c_host']:8.2f} us   (aim < 2 us)")
     print("     largest relative deviation from simulate: " + ", ".join(f"{k} {v:.1e}" for k, v in err.items()))
+    return out
+
+
+def bench_native_build(species: str = "snake", repeats: int = 5) -> dict:
+    """Seconds per native FMU build of ``species`` (FMI 2 and 3): per-species (before issue 34), shared binary cold
+    (its own empty cache) and warm (best of ``repeats``); with the win64 binary when mingw-w64 is installed."""
+    from glidecore.fmu import native as N
+
+    from .per_species_native import build_per_species_fmu
+
+    windows = shutil.which(N.MINGW) is not None
+    old_cache = os.environ.get("GLIDE_CACHE")
+    rows = {}
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            tmp = Path(tmp)
+            for v in (2, 3):
+                os.environ["GLIDE_CACHE"] = str(tmp / f"cache{v}")  # empty: the first build compiles the binary
+                t0 = time.perf_counter()
+                N.build_native_fmu(species, v, tmp / "cold", windows=windows)
+                cold = time.perf_counter() - t0
+                warm = old = np.inf
+                for _ in range(repeats):
+                    t0 = time.perf_counter()
+                    N.build_native_fmu(species, v, tmp / "warm", windows=windows)
+                    warm = min(warm, time.perf_counter() - t0)
+                for _ in range(max(1, repeats // 2)):
+                    t0 = time.perf_counter()
+                    build_per_species_fmu(species, v, tmp / "old", windows=windows)
+                    old = min(old, time.perf_counter() - t0)
+                rows[f"fmi{v}"] = {"per_species_s": old, "shared_cold_s": cold, "shared_warm_s": warm,
+                                   "per_species_over_cold": old / cold, "per_species_over_warm": old / warm}
+    finally:
+        if old_cache is None:
+            os.environ.pop("GLIDE_CACHE", None)
+        else:
+            os.environ["GLIDE_CACHE"] = old_cache
+    out = {"species": species, "win64": windows, "rows": rows}
+    print(f"   a native FMU build of the {species} ({'Linux and win64' if windows else 'Linux'} binaries):")
+    for k, r in rows.items():
+        print(f"     {k}: per-species {r['per_species_s'] * 1e3:8.1f} ms, shared binary cold "
+              f"{r['shared_cold_s'] * 1e3:8.1f} ms ({r['per_species_over_cold']:.2f}x), warm "
+              f"{r['shared_warm_s'] * 1e3:8.1f} ms ({r['per_species_over_warm']:.0f}x less than per-species)")
     return out

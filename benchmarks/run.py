@@ -19,7 +19,8 @@ the ratios, measured back to back, are what to compare.
 7. The species reports, cold and warm, serial against parallel, and the slider's batched basins
    (:mod:`benchmarks.report_bench`).
 8. Native FMU steps: the native FMUs in fmpy and in a C master against the Python FMU and glidecore.simulate
-   (:mod:`benchmarks.native_bench`).
+   (:mod:`benchmarks.native_bench`); and a species' native FMU build with the shared binary, cold and warm,
+   against the per-species build of before.
 9. The kinematic squirrel's bootstrap, serial against a 2-worker Dask cluster (:mod:`benchmarks.uncertainty_bench`).
 10. The compiled kernels against the Python loops they replace: a pitch history, orbit branches, the slider's
     basins, a velocity polar diagram per species (:mod:`benchmarks.kernels_bench`).
@@ -204,6 +205,11 @@ def main(argv=None) -> int:
 
         print("8. native FMU steps: fmpy and a C master vs the Python FMU and glidecore.simulate", flush=True)
         results["native"] = bench_native(repeats=2 if args.quick else 5)
+        from .native_bench import bench_native_build
+
+        print("8b. native FMU builds: the shared binary (cold: compiled; warm: cached) vs the per-species build",
+              flush=True)
+        results["native"]["build"] = bench_native_build(repeats=2 if args.quick else 5)
     if "uncertainty" in only:
         from .uncertainty_bench import bench_uncertainty
 

@@ -36,7 +36,8 @@ def _run(cmd, cwd):
 
 @pytest.fixture(scope="module")
 def rebuilt(tmp_path_factory):
-    """glide's native FMI 3 FMU, and the same FMU with its binary rebuilt by fmi-bd2cmake + CMake."""
+    """glide's native FMI 3 FMU, and the same FMU (its modelDescription, its resources: the tables the binary reads,
+    and its sources) with its binary rebuilt by fmi-bd2cmake + CMake."""
     original = cached_native_fmu("snake", 3)
     tree = tmp_path_factory.mktemp("bd2cmake") / "fmu"
     with zipfile.ZipFile(original) as z:
@@ -51,7 +52,7 @@ def rebuilt(tmp_path_factory):
     with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
         for path in sorted(tree.rglob("*")):
             rel = path.relative_to(tree).as_posix()
-            if path.is_file() and (rel == "modelDescription.xml" or rel.startswith(("binaries/", "sources/"))):
+            if path.is_file() and (rel == "modelDescription.xml" or rel.startswith(("binaries/", "resources/", "sources/"))):
                 z.write(path, rel)
     return {"original": original, "rebuilt": fmu, "tree": tree}
 

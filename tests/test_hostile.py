@@ -12,6 +12,7 @@ import subprocess
 import sys
 import textwrap
 import time
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -418,9 +419,10 @@ def test_xml_and_modelica_escaping():
 
 
 def test_native_header_has_no_free_text_of_the_species_file(tmp_path):
-    """A hostile source/name/note never reaches the generated C (only the checked id does)."""
+    """A hostile source/name/note never reaches the native FMU's C or its tables: the generated header is the
+    same for every species (not even the id is in it), and the tables file is numbers."""
     from glidecore import load_species_file
-    from glidecore.fmu.native import model_header
+    from glidecore.fmu.native import model_header, tables_file
     from glidecore.fmu.spec import model_spec
 
     hostile = HOSTILE_TEXTS[1]
@@ -428,8 +430,13 @@ def test_native_header_has_no_free_text_of_the_species_file(tmp_path):
         "id = \"evil\"\n" + "".join(f"{k} = {json.dumps(hostile)}\n" for k in ("name", "source", "note"))
         + "[data]\nconstant = [0.5, 0.3]\n")
     spec = model_spec(load_species_file(tmp_path / "evil.toml"))
-    header = model_header(spec, "glide_evil_native", "token", 2)
-    assert "system" not in header and "attribute" not in header and "evil" in header
+    assert spec["species"]["id"] == "evil"
+    header = model_header(2)
+    assert header == model_header(2) and "evil" not in header and "system" not in header
+    assert "attribute" not in header
+    tables = tables_file(spec, 2)
+    for word in (b"evil", b"system", b"attribute", hostile.encode()):
+        assert word not in tables
 
 
 def test_size_limits_refuse_and_force_lifts(monkeypatch):
@@ -646,13 +653,22 @@ def _native_entry():
     return cached_native_fmu("constant", 2, windows=False)
 
 
+def _native_binary_entry():
+    from glidecore.fmu.native import shared_binary
+
+    return shared_binary(2)
+
+
 def _python_fmu_entry():
     from glidecore.fmu.build import cached_fmu
 
     return cached_fmu("constant", 2)
 
 
-CACHE_KINDS = {"kernels": _kernel_entry, "native": _native_entry, "fmus": _python_fmu_entry}
+CACHE_KINDS = {"kernels": _kernel_entry, "native": _native_entry, "fmus": _python_fmu_entry,
+               "native-binary": _native_binary_entry}
+#: the kinds that are code (the attacker plants a library, not an FMU)
+CODE_KINDS = ("kernels", "native-binary")
 ATTACKS = ["cache world-writable", "cache of another user", "subfolder group-writable", "subfolder a symlink",
            "entry a symlink", "entry tampered and resealed", "seal key replaced"]
 
@@ -725,7 +741,7 @@ def test_a_cache_entry_glide_did_not_build_is_never_used(kind, attack, own_cache
     entry = build()  # glide's own entry, in the trusted cache
     assert entry.is_relative_to(own_cache.resolve()) and Path(f"{entry}.sha256").is_file()
     marker = tmp_path / "pwned"
-    evil = _attacker_library(tmp_path, marker) if kind == "kernels" else b"PK\x05\x06" + b"\0" * 18
+    evil = _attacker_library(tmp_path, marker) if kind in CODE_KINDS else b"PK\x05\x06" + b"\0" * 18
     outside = tmp_path / "outside"
     outside.mkdir()
     words = _attack(attack, own_cache.resolve(), entry, evil, outside)
@@ -742,10 +758,15 @@ def test_a_cache_entry_glide_did_not_build_is_never_used(kind, attack, own_cache
     if attack in ("subfolder a symlink", "entry a symlink"):
         assert (own_cache / entry.relative_to(own_cache.resolve())).is_symlink() or \
             (own_cache / entry.relative_to(own_cache.resolve()).parts[0]).is_symlink()  # the link is left alone
-    if kind != "kernels":
+    if kind not in CODE_KINDS:
         from fmpy import read_model_description
 
         read_model_description(str(again))  # glide's own, valid FMU
+    if kind == "native-binary":  # a native FMU built now carries glide's binary, not the attacker's
+        from glidecore.fmu.native import build_native_fmu
+
+        with zipfile.ZipFile(build_native_fmu("constant", 2, tmp_path / "fmu", windows=False)) as z:
+            assert z.read("binaries/linux64/glide_constant_native.so") == again.read_bytes()
 
 
 @pytest.mark.slow

@@ -60,7 +60,8 @@ def test_native_fmus_validate_and_carry_their_sources(native_both):
         with zipfile.ZipFile(path) as z:
             names = z.namelist()
             xml = z.read("modelDescription.xml").decode()
-        assert {f"sources/fmi{v}_glide.c", "sources/glide_core.h", "sources/glide_model.h"} <= set(names)
+        assert {f"sources/fmi{v}_glide.c", "sources/glide_core.h", "sources/glide_model.h", "sources/glide_tables.h",
+                "resources/glide_tables.bin"} <= set(names)
         assert "<ModelExchange" in xml and "<CoSimulation" in xml
         if v == 2:
             assert '<File name="fmi2_glide.c"' in xml
@@ -184,21 +185,25 @@ def test_model_exchange_derivatives_are_the_equations_of_motion(native, tmp_path
     assert lib.fmi2GetDerivatives  # exported
 
 
-def test_tables_match_scipy_splines_and_derivatives(native, tmp_path):
-    """10^5 random angles, CL and CD and their first three derivatives, against the fitted scipy splines."""
-    lib = ctypes.CDLL(str(_library(native["snake"], tmp_path)))
-    lib.glide_coefficient.restype = ctypes.c_double
-    lib.glide_coefficient.argtypes = (ctypes.c_int, ctypes.c_int, ctypes.c_double)
+def test_tables_match_scipy_splines_and_derivatives(native):
+    """10^5 random angles, CL and CD and their first three derivatives in the tables an instance read from its
+    resources, against the fitted scipy splines."""
     model = SNAKE.coefficients()
     rng = np.random.default_rng(12)
     a = rng.uniform(model.alpha_min, model.alpha_max, 100_000)
     cl, cd = model.derivatives(a, order=3)
-    f = np.vectorize(lambda w, nu, x: lib.glide_coefficient(w, nu, x), otypes=[float])
-    for nu in range(4):
-        for which, want in ((0, cl[nu]), (1, cd[nu])):
-            got = f(which, nu, a)
-            scale = np.max(np.abs(want))
-            assert np.max(np.abs(got - want)) <= 1e-14 * max(scale, 1.0) * 10 ** nu, (which, nu)
+    with FmuInstance(native["snake"], start_values=LAUNCH) as inst:
+        lib = inst.fmu.dll
+        lib.glide_coefficient.restype = ctypes.c_double
+        lib.glide_coefficient.argtypes = (ctypes.c_void_p, ctypes.c_int, ctypes.c_int, ctypes.c_double)
+        comp = inst.fmu.component
+        f = np.vectorize(lambda w, nu, x: lib.glide_coefficient(comp, w, nu, x), otypes=[float])
+        for nu in range(4):
+            for which, want in ((0, cl[nu]), (1, cd[nu])):
+                got = f(which, nu, a)
+                scale = np.max(np.abs(want))
+                assert np.max(np.abs(got - want)) <= 1e-14 * max(scale, 1.0) * 10 ** nu, (which, nu)
+        assert math.isnan(lib.glide_coefficient(None, 0, 0, 0.1))  # no instance, no tables
 
 
 def test_a_c_master_without_python_runs_a_10_s_glide(native, tmp_path):

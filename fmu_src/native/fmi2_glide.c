@@ -1,7 +1,9 @@
 /* The FMI 2.0 C API (co-simulation and model exchange) of glide's native FMU, written for glide.
  *
- * The model is glide_core.h (mirroring glidecore/runtime/core.py); glide_model.h (generated) holds the species'
- * tables, defaults and value references (the order of glidecore.fmu.spec.VARIABLES). The instance, its modes,
+ * The model is glide_core.h (mirroring glidecore/runtime/core.py); glide_model.h (generated once per FMI version)
+ * holds the value references (the order of glidecore.fmu.spec.VARIABLES); the species' tables and defaults are read
+ * at instantiation from resources/glide_tables.bin (glide_tables.h: checked against the GUID, which is their
+ * hash, and against every bound before use), so that this one binary serves every species. The instance, its modes,
  * the variables and the FMU states are glide_instance.h, shared with fmi3_glide.c; this file holds the FMI 2
  * signatures and their glue. Every instance owns its state; nothing global is mutable. C99, libc and libm only;
  * built with -std=c99 -Wall -Wextra -Werror.
@@ -30,17 +32,23 @@ typedef struct { fmi2CallbackFunctions cb; char *name; } glide_api;
 
 /* the message goes as the logger's format string, with every % doubled: masters that cannot read C varargs
  * (fmpy's ctypes callback) see the text itself, and printf-style masters print it unchanged */
-static void glide_log(glide_instance *c, fmi2Status status, const char *category, const char *message)
+static void glide_send(const fmi2CallbackFunctions *cb, const char *name, fmi2Status status, const char *category,
+                       const char *message)
 {
     char text[2400];
     size_t i, j = 0;
-    if (!c->api.cb.logger) return;
+    if (!cb->logger) return;
     for (i = 0; message[i] && j + 2 < sizeof text; i++) {
         if (message[i] == '%') text[j++] = '%';
         text[j++] = message[i];
     }
     text[j] = '\0';
-    c->api.cb.logger(c->api.cb.componentEnvironment, c->api.name, status, category, text);
+    cb->logger(cb->componentEnvironment, name, status, category, text);
+}
+
+static void glide_log(glide_instance *c, fmi2Status status, const char *category, const char *message)
+{
+    glide_send(&c->api.cb, c->api.name, status, category, message);
 }
 
 static const char *glide_other_mode(const glide_instance *c)
@@ -64,19 +72,19 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2Boolean visible, fmi2Boolean loggingOn)
 {
     glide_instance *c;
-    char text[400];
-    (void)fmuResourceLocation; (void)visible;
+    char text[1200];
+    (void)visible;
     if (!functions) return NULL;
-    if (glide_token_refused(fmuGUID, "GUID", " (a different build?)", text, sizeof text)) {
-        if (functions->logger)
-            functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError", text);
+    c = glide_new(fmuType == fmi2CoSimulation, loggingOn, fmuResourceLocation, 1, fmuGUID, 2, text, sizeof text);
+    if (!c) {  /* the tables are missing, altered, not this GUID's, or out of bounds: refused, with the reason */
+        char full[1300];
+        snprintf(full, sizeof full, "fmi2Instantiate refused: %s", text);
+        glide_send(functions, instanceName ? instanceName : "glide", fmi2Error, "logStatusError", full);
         return NULL;
     }
-    c = glide_new(fmuType == fmi2CoSimulation, loggingOn);
-    if (!c) return NULL;
     c->api.cb = *functions;
     c->api.name = (char *)malloc(strlen(instanceName ? instanceName : "glide") + 1);
-    if (!c->api.name) { free(c); return NULL; }
+    if (!c->api.name) { glide_delete(c); return NULL; }
     strcpy(c->api.name, instanceName ? instanceName : "glide");
     return c;
 }
@@ -86,7 +94,7 @@ void fmi2FreeInstance(fmi2Component comp)
     glide_instance *c = (glide_instance *)comp;
     if (!c) return;
     free(c->api.name);
-    free(c);
+    glide_delete(c);
 }
 
 fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean toleranceDefined, fmi2Real tolerance,

@@ -1,8 +1,11 @@
 /* The FMI 3.0 C API (co-simulation and model exchange) of glide's native FMU, written for glide.
  *
- * The model is glide_core.h (mirroring glidecore/runtime/core.py); glide_model.h (generated) holds the species'
- * tables, defaults and value references: time 0, then the order of glidecore.fmu.spec.VARIABLES from 1,
- * the three event indicators and der(x) ... der(vz), as in the Python-based FMI 3 FMU. The instance, its modes,
+ * The model is glide_core.h (mirroring glidecore/runtime/core.py); glide_model.h (generated once per FMI version)
+ * holds the value references: time 0, then the order of glidecore.fmu.spec.VARIABLES from 1, the three event
+ * indicators and der(x) ... der(vz), as in the Python-based FMI 3 FMU; the species' tables and defaults are read at
+ * instantiation from resources/glide_tables.bin (glide_tables.h: checked against the instantiation token, which is
+ * their hash, and against every bound before use), so that this one binary serves every species. The instance, its
+ * modes,
  * the variables and the FMU states are glide_instance.h, shared with fmi2_glide.c; this file holds the FMI 3
  * signatures and their glue. Every instance owns its state; nothing global is mutable. C99, libc and libm only;
  * built with -std=c99 -Wall -Wextra -Werror.
@@ -58,18 +61,19 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, siz
     return glide_set_logging((glide_instance *)instance, loggingOn);
 }
 
-static fmi3Instance glide_instantiate(fmi3String instanceName, fmi3String token, int cosim, fmi3Boolean loggingOn,
-                                      fmi3InstanceEnvironment env, fmi3LogMessageCallback log)
+static fmi3Instance glide_instantiate(fmi3String instanceName, fmi3String token, fmi3String resourcePath, int cosim,
+                                      fmi3Boolean loggingOn, fmi3InstanceEnvironment env, fmi3LogMessageCallback log)
 {
     glide_instance *c;
-    char text[400];
+    char text[1200];
     (void)instanceName;
-    if (glide_token_refused(token, "instantiation token", "", text, sizeof text)) {
-        if (log) log(env, fmi3Error, "logStatusError", text);
+    c = glide_new(cosim, loggingOn, resourcePath, 0, token, 3, text, sizeof text);
+    if (!c) {  /* the tables are missing, altered, not this token's, or out of bounds: refused, with the reason */
+        char full[1300];
+        snprintf(full, sizeof full, "fmi3Instantiate refused: %s", text);
+        if (log) log(env, fmi3Error, "logStatusError", full);
         return NULL;
     }
-    c = glide_new(cosim, loggingOn);
-    if (!c) return NULL;
     c->api.env = env;
     c->api.log = log;
     return c;
@@ -80,8 +84,9 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String in
                                           fmi3InstanceEnvironment instanceEnvironment,
                                           fmi3LogMessageCallback logMessage)
 {
-    (void)resourcePath; (void)visible;
-    return glide_instantiate(instanceName, instantiationToken, 0, loggingOn, instanceEnvironment, logMessage);
+    (void)visible;
+    return glide_instantiate(instanceName, instantiationToken, resourcePath, 0, loggingOn, instanceEnvironment,
+                             logMessage);
 }
 
 fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken,
@@ -93,9 +98,10 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                                          fmi3LogMessageCallback logMessage,
                                          fmi3IntermediateUpdateCallback intermediateUpdate)
 {
-    (void)resourcePath; (void)visible; (void)eventModeUsed; (void)earlyReturnAllowed;
+    (void)visible; (void)eventModeUsed; (void)earlyReturnAllowed;
     (void)requiredIntermediateVariables; (void)nRequiredIntermediateVariables; (void)intermediateUpdate;
-    return glide_instantiate(instanceName, instantiationToken, 1, loggingOn, instanceEnvironment, logMessage);
+    return glide_instantiate(instanceName, instantiationToken, resourcePath, 1, loggingOn, instanceEnvironment,
+                             logMessage);
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3String instantiationToken,
@@ -112,7 +118,7 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
     return NULL;
 }
 
-void fmi3FreeInstance(fmi3Instance instance) { free(instance); }
+void fmi3FreeInstance(fmi3Instance instance) { glide_delete((glide_instance *)instance); }
 
 fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
                                        fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime)

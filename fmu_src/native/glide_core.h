@@ -3,9 +3,18 @@
  *
  * It mirrors glidecore/runtime/stepping.py and glidecore/runtime/core.py operation for operation (the same tableau, error
  * norm, step-size rule, dense output and event location, the same order of floating-point operations), so
- * that the native FMU and the Python FMU give the same numbers. glide_model.h, generated per species by
- * glidecore/fmu/native.py, holds the tables, the defaults and the value references. C99, libc and libm only;
- * every function is static and nothing global is mutable: each FMU instance owns a glide_state.
+ * that the native FMU and the Python FMU give the same numbers. C99, libc and libm only; every function is static
+ * and nothing global is mutable: each FMU instance owns a glide_state.
+ *
+ * The species' tables (breakpoints and coefficients of CL and CD, the data range, the defaults) are a glide_tables,
+ * reached from a state by GLIDE_TAB(s). Two ways to have them:
+ *   - the native FMU (glide_model.h defines GLIDE_RUNTIME_TABLES): one binary for every species, which reads the
+ *     tables at instantiation from the FMU's resources (glide_tables.h checks them); each state points at its
+ *     instance's tables;
+ *   - the compiled kernels (glidecore/kernels/): glide_model.h, generated per species, holds the tables as C
+ *     arrays and macros (GLIDE_LIFT_N, glide_lift_breaks, ...), gathered here into glide_builtin_tables, and the
+ *     functions without a state (glide_clcd, glide_range_margin, ...) use those.
+ * Both give the same numbers: the same doubles, the same operations.
  *
  * Units: SI (s, m, m/s, kg, N, rad), or the paper's rescaled units when rescaled != 0.
  */
@@ -26,12 +35,41 @@
  * runtime/core.py's MAX_STEP says the same */
 #define GLIDE_MAX_STEP 1e4
 
+/* a species' tables: CL and CD as n pieces of k coefficients each (highest power first) on n + 1 breakpoints
+ * (rad), the data range [alpha_min, alpha_max] (rad; +-HUGE_VAL unbounded), and the FMU's defaults */
+typedef struct {
+    int lift_n, lift_k, drag_n, drag_k;
+    const double *lift_breaks, *lift_coeffs, *drag_breaks, *drag_coeffs;
+    double alpha_min, alpha_max;
+    int has_physical, def_rescaled, def_strict;
+    double def_mass, def_area, def_chord, def_rho, def_g, def_x0, def_z0, def_vx0, def_vz0;
+} glide_tables;
+
+/* the largest number of coefficients of a piece (glide_coefficient_derivative's scratch row) */
+#define GLIDE_MAX_K 64
+
 typedef struct {
     double time, x, z, vx, vz, pitch;
     double mass, area, chord, rho, g, x0, z0, vx0, vz0;
     double landing_time, h;
     int rescaled, strict, landed, warned;
+#ifdef GLIDE_RUNTIME_TABLES
+    const glide_tables *tab;  /* the instance's tables (never part of an FMU state: set again when one is restored) */
+#endif
 } glide_state;
+
+#ifdef GLIDE_RUNTIME_TABLES
+#define GLIDE_TAB(s) ((s)->tab)
+#else
+static const glide_tables glide_builtin_tables = {
+    GLIDE_LIFT_N, GLIDE_LIFT_K, GLIDE_DRAG_N, GLIDE_DRAG_K,
+    glide_lift_breaks, glide_lift_coeffs, glide_drag_breaks, glide_drag_coeffs,
+    GLIDE_ALPHA_MIN, GLIDE_ALPHA_MAX,
+    GLIDE_HAS_PHYSICAL, GLIDE_DEF_RESCALED, GLIDE_DEF_STRICT,
+    GLIDE_DEF_MASS, GLIDE_DEF_AREA, GLIDE_DEF_CHORD, GLIDE_DEF_RHO, GLIDE_DEF_G, GLIDE_DEF_X0, GLIDE_DEF_Z0,
+    GLIDE_DEF_VX0, GLIDE_DEF_VZ0};
+#define GLIDE_TAB(s) ((void)(s), &glide_builtin_tables)
+#endif
 
 /* a message for the master's logger: level 0 warning, 1 error */
 typedef void (*glide_log_fn)(void *ctx, int level, const char *message);
@@ -55,30 +93,30 @@ static double glide_piecewise(const double *breaks, const double *coeffs, int n,
 }
 
 /* CL and CD at angle of attack a (rad), held at the nearest end of the data range outside it */
-static void glide_clcd(double a, double *cl, double *cd)
+static void glide_clcd_t(const glide_tables *t, double a, double *cl, double *cd)
 {
-    if (a < GLIDE_ALPHA_MIN) a = GLIDE_ALPHA_MIN; else if (a > GLIDE_ALPHA_MAX) a = GLIDE_ALPHA_MAX;
-    *cl = glide_piecewise(glide_lift_breaks, glide_lift_coeffs, GLIDE_LIFT_N, GLIDE_LIFT_K, a);
-    *cd = glide_piecewise(glide_drag_breaks, glide_drag_coeffs, GLIDE_DRAG_N, GLIDE_DRAG_K, a);
+    if (a < t->alpha_min) a = t->alpha_min; else if (a > t->alpha_max) a = t->alpha_max;
+    *cl = glide_piecewise(t->lift_breaks, t->lift_coeffs, t->lift_n, t->lift_k, a);
+    *cd = glide_piecewise(t->drag_breaks, t->drag_coeffs, t->drag_n, t->drag_k, a);
 }
 
 /* CL and CD at a with the end pieces continued past the data range (the library's outside='extend', which its
  * integrators use for trial stages just past an edge; glidecore/kernels/kernel.c) */
-static void glide_clcd_extended(double a, double *cl, double *cd)
+static void glide_clcd_extended_t(const glide_tables *t, double a, double *cl, double *cd)
 {
-    *cl = glide_piecewise(glide_lift_breaks, glide_lift_coeffs, GLIDE_LIFT_N, GLIDE_LIFT_K, a);
-    *cd = glide_piecewise(glide_drag_breaks, glide_drag_coeffs, GLIDE_DRAG_N, GLIDE_DRAG_K, a);
+    *cl = glide_piecewise(t->lift_breaks, t->lift_coeffs, t->lift_n, t->lift_k, a);
+    *cd = glide_piecewise(t->drag_breaks, t->drag_coeffs, t->drag_n, t->drag_k, a);
 }
 
 /* the derivative of order nu (0..3) of CL (which = 0) or CD (which = 1) at a, extending the end pieces */
-static double glide_coefficient_derivative(int which, int nu, double a)
+static double glide_coefficient_derivative_t(const glide_tables *t, int which, int nu, double a)
 {
-    const double *b = which ? glide_drag_breaks : glide_lift_breaks;
-    const double *c = which ? glide_drag_coeffs : glide_lift_coeffs;
-    int n = which ? GLIDE_DRAG_N : GLIDE_LIFT_N, k = which ? GLIDE_DRAG_K : GLIDE_LIFT_K;
-    double tmp[64];
+    const double *b = which ? t->drag_breaks : t->lift_breaks;
+    const double *c = which ? t->drag_coeffs : t->lift_coeffs;
+    int n = which ? t->drag_n : t->lift_n, k = which ? t->drag_k : t->lift_k;
+    double tmp[GLIDE_MAX_K];
     int i, j, m, kk = k;
-    if (k > 64 || nu < 0) return NAN;
+    if (k > GLIDE_MAX_K || nu < 0) return NAN;
     {   /* the piece, as in glide_piecewise */
         int lo = 0, hi = n + 1;
         while (lo < hi) { int mid = (lo + hi) / 2; if (a < b[mid]) hi = mid; else lo = mid + 1; }
@@ -117,14 +155,14 @@ static void glide_accelerations_at(const glide_state *s, double vx, double vz, d
     double cl, cd;
     if (s->rescaled) {
         double v = hypot(vx, vz);
-        if (extend) glide_clcd_extended(glide_gamma(vx, vz) + pitch, &cl, &cd);
-        else glide_clcd(glide_gamma(vx, vz) + pitch, &cl, &cd);
+        if (extend) glide_clcd_extended_t(GLIDE_TAB(s), glide_gamma(vx, vz) + pitch, &cl, &cd);
+        else glide_clcd_t(GLIDE_TAB(s), glide_gamma(vx, vz) + pitch, &cl, &cd);
         *ax = -v * (cl * vz + cd * vx);
         *az = v * (cl * vx - cd * vz) - 1.0;
     } else {
         double k = glide_k(s), v2 = vx * vx + vz * vz, gam = glide_gamma(vx, vz);
-        if (extend) glide_clcd_extended(gam + pitch, &cl, &cd);
-        else glide_clcd(gam + pitch, &cl, &cd);
+        if (extend) glide_clcd_extended_t(GLIDE_TAB(s), gam + pitch, &cl, &cd);
+        else glide_clcd_t(GLIDE_TAB(s), gam + pitch, &cl, &cd);
         *ax = k * v2 * (cl * sin(gam) - cd * cos(gam));
         *az = k * v2 * (cl * cos(gam) + cd * sin(gam)) - s->g;
     }
@@ -172,7 +210,7 @@ static void glide_problems(const glide_state *s, char *msg, size_t size)
         for (i = 0; i < 5; i++)
             if (!glide_finite_positive(phys[i]))
                 GLIDE_ADD("%sparameter %s = %g %s must be finite and positive%s", used ? "; " : "", names[i], phys[i],
-                          units[i], GLIDE_HAS_PHYSICAL ? "" : "; this species has no physical sizes in glide's data: "
+                          units[i], GLIDE_TAB(s)->has_physical ? "" : "; this species has no physical sizes in glide's data: "
                           "set mass, area and chord, or run with rescaled = true");
     for (i = 0; i < 4; i++)
         if (!glide_finite(init[i])) GLIDE_ADD("%sparameter %s = %g must be finite", used ? "; " : "", init_names[i], init[i]);
@@ -184,13 +222,30 @@ static void glide_problems(const glide_state *s, char *msg, size_t size)
 #undef GLIDE_ADD
 }
 
-static double glide_range_margin(double alpha)
+static double glide_range_margin_t(const glide_tables *t, double alpha)
 {
-    double a = alpha - GLIDE_ALPHA_MIN, b = GLIDE_ALPHA_MAX - alpha;
+    double a = alpha - t->alpha_min, b = t->alpha_max - alpha;
     return a < b ? a : b;
 }
 
-static int glide_in_range(const glide_state *s) { return glide_range_margin(glide_gamma(s->vx, s->vz) + s->pitch) >= 0.0; }
+#ifndef GLIDE_RUNTIME_TABLES
+/* the compiled kernels' calls, on the tables of glide_model.h */
+static void glide_clcd(double a, double *cl, double *cd) { glide_clcd_t(&glide_builtin_tables, a, cl, cd); }
+static void glide_clcd_extended(double a, double *cl, double *cd)
+{
+    glide_clcd_extended_t(&glide_builtin_tables, a, cl, cd);
+}
+static double glide_coefficient_derivative(int which, int nu, double a)
+{
+    return glide_coefficient_derivative_t(&glide_builtin_tables, which, nu, a);
+}
+static double glide_range_margin(double alpha) { return glide_range_margin_t(&glide_builtin_tables, alpha); }
+#endif
+
+static int glide_in_range(const glide_state *s)
+{
+    return glide_range_margin_t(GLIDE_TAB(s), glide_gamma(s->vx, s->vz) + s->pitch) >= 0.0;
+}
 
 /* warn once outside the data range (0), or, strict, an error (1 with the message in msg) */
 static int glide_note_range(glide_state *s, glide_log_fn log, void *ctx, char *msg, size_t size)
@@ -200,7 +255,8 @@ static int glide_note_range(glide_state *s, glide_log_fn log, void *ctx, char *m
     if (glide_in_range(s)) return 0;
     alpha = (glide_gamma(s->vx, s->vz) + s->pitch) * 57.29577951308232;
     snprintf(text, sizeof text, "angle of attack %.4g deg at t = %.6g is outside the data range [%.4g, %.4g] deg of "
-             "the coefficients", alpha, s->time, GLIDE_ALPHA_MIN * 57.29577951308232, GLIDE_ALPHA_MAX * 57.29577951308232);
+             "the coefficients", alpha, s->time, GLIDE_TAB(s)->alpha_min * 57.29577951308232,
+             GLIDE_TAB(s)->alpha_max * 57.29577951308232);
     if (s->strict) {
         snprintf(msg, size, "%s (strict = true)", text);
         return 1;
@@ -240,13 +296,13 @@ static const double DP_P[7][4] = {
 #define GLIDE_N 4
 
 /* the event of a step: 0 none, 1 the ground (z), 2 strict: min(ground, data-range margin) or the margin */
-typedef struct { int kind, ground; double pitch; } glide_event;
+typedef struct { int kind, ground; double pitch; const glide_tables *tab; } glide_event;
 
 static double glide_event_value(const glide_event *e, const double *y)
 {
     double m;
     if (e->kind == 1) return y[1];
-    m = glide_range_margin(glide_gamma(y[2], y[3]) + e->pitch);
+    m = glide_range_margin_t(e->tab, glide_gamma(y[2], y[3]) + e->pitch);
     if (e->ground) return y[1] < m ? y[1] : m;
     return m;
 }
@@ -428,14 +484,18 @@ static int dp_advance(glide_state *s, double pitch, double t, double *y, double 
 }
 
 /* --- the FMU's operations (glidecore/runtime/core.py) ---------------------------------------------------------------- */
-static void glide_defaults(glide_state *s)
+#ifdef GLIDE_RUNTIME_TABLES
+/* a state with the defaults of the tables t (which it points at from now on) */
+static void glide_defaults(glide_state *s, const glide_tables *t)
 {
     memset(s, 0, sizeof *s);
-    s->mass = GLIDE_DEF_MASS; s->area = GLIDE_DEF_AREA; s->chord = GLIDE_DEF_CHORD; s->rho = GLIDE_DEF_RHO;
-    s->g = GLIDE_DEF_G; s->x0 = GLIDE_DEF_X0; s->z0 = GLIDE_DEF_Z0; s->vx0 = GLIDE_DEF_VX0; s->vz0 = GLIDE_DEF_VZ0;
-    s->rescaled = GLIDE_DEF_RESCALED; s->strict = GLIDE_DEF_STRICT;
+    s->tab = t;
+    s->mass = t->def_mass; s->area = t->def_area; s->chord = t->def_chord; s->rho = t->def_rho;
+    s->g = t->def_g; s->x0 = t->def_x0; s->z0 = t->def_z0; s->vx0 = t->def_vx0; s->vz0 = t->def_vz0;
+    s->rescaled = t->def_rescaled; s->strict = t->def_strict;
     s->x = s->x0; s->z = s->z0; s->vx = s->vx0; s->vz = s->vz0;
 }
+#endif
 
 static void glide_reset_state(glide_state *s)
 {
@@ -472,6 +532,7 @@ static int glide_do_step(glide_state *s, double t, double h, glide_log_fn log, v
     if (!glide_valid(s)) { glide_problems(s, msg, size); return 1; }
     if (glide_note_range(s, log, ctx, msg, size)) return 1;
     ev.pitch = s->pitch;
+    ev.tab = GLIDE_TAB(s);
     ev.ground = s->z0 > 0.0;
     ev.kind = s->strict ? 2 : (ev.ground ? 1 : 0);
     y[0] = s->x; y[1] = s->z; y[2] = s->vx; y[3] = s->vz;
@@ -512,8 +573,8 @@ static void glide_event_indicators(const glide_state *s, double *e)
 {
     double alpha = glide_gamma(s->vx, s->vz) + s->pitch;
     e[0] = (s->z0 > 0.0 && !s->landed) ? s->z : 1.0;
-    e[1] = glide_finite(GLIDE_ALPHA_MIN) ? alpha - GLIDE_ALPHA_MIN : 1.0;
-    e[2] = glide_finite(GLIDE_ALPHA_MAX) ? GLIDE_ALPHA_MAX - alpha : 1.0;
+    e[1] = glide_finite(GLIDE_TAB(s)->alpha_min) ? alpha - GLIDE_TAB(s)->alpha_min : 1.0;
+    e[2] = glide_finite(GLIDE_TAB(s)->alpha_max) ? GLIDE_TAB(s)->alpha_max - alpha : 1.0;
 }
 
 /* after an event or a completed step of the master: land, note the data range; returns 1 to stop */
@@ -544,12 +605,12 @@ static void glide_outputs_of(const glide_state *s, glide_outputs *o)
     {
         double q, k = glide_k(s);
         o->alpha = o->gamma + s->pitch;
-        glide_clcd(o->alpha, &o->cl, &o->cd);
+        glide_clcd_t(GLIDE_TAB(s), o->alpha, &o->cl, &o->cd);
         glide_accelerations(s, s->vx, s->vz, s->pitch, &o->ax, &o->az);
         q = k * o->v * o->v;
         if (!s->rescaled) { o->lift = s->mass * q * o->cl; o->drag = s->mass * q * o->cd; }
         else { o->lift = q * o->cl / glide_gravity(s); o->drag = q * o->cd / glide_gravity(s); }
-        o->in_range = glide_range_margin(o->alpha) >= 0.0;
+        o->in_range = glide_range_margin_t(GLIDE_TAB(s), o->alpha) >= 0.0;
         if (s->landed) o->ax = o->az = 0.0;
     }
 }

@@ -1,6 +1,8 @@
 /* One glide FMU instance, shared by the FMI 2 and FMI 3 APIs (fmi2_glide.c, fmi3_glide.c): the instance and its
  * modes, logging and refusals, the variables by value reference, initialization, steps and events, and the FMU
- * states (token, size, checksum). The API files keep their signatures and the glue to these functions.
+ * states (token, size, checksum). The API files keep their signatures and the glue to these functions. An instance
+ * owns the species' tables, read from the FMU's resources when it is made (glide_tables.h); its state points at
+ * them.
  *
  * The including file names its API's types and constants before the #include:
  *   typedefs  glide_status (fmi<n>Status), glide_vr (fmi<n>ValueReference), glide_boolean (fmi<n>Boolean) and
@@ -28,6 +30,7 @@ typedef enum { MODE_INSTANTIATED, MODE_INIT, MODE_STEP, MODE_EVENT, MODE_CONTINU
 
 typedef struct {
     glide_state s;
+    glide_loaded_tables tab;  /* the species' tables and their token (the GUID / instantiation token) */
     int cosim;  /* instantiated for co-simulation (else model exchange) */
     glide_mode mode;
     glide_api api;
@@ -89,26 +92,29 @@ static glide_status glide_no_such(glide_instance *c, const char *type, const gli
 }
 
 /* --- the instance and its modes ----------------------------------------------------------------------------- */
-/* 1, with the message in text, when token is not this FMU's (what: "GUID" or "instantiation token"; note ends
- * the message) */
-static int glide_token_refused(const char *token, const char *what, const char *note, char *text, size_t size)
-{
-    if (token && strcmp(token, GLIDE_GUID) == 0) return 0;
-    snprintf(text, size, "%s %.100s does not match this FMU's " GLIDE_GUID "%s", what, token ? token : "(none)",
-             note);
-    return 1;
-}
-
-/* a new instance with the defaults, or NULL without memory */
-static glide_instance *glide_new(int cosim, int logging)
+/* a new instance with the tables at the resource location (uri: FMI 2's URI, else FMI 3's path) whose token must be
+ * `token`, and their defaults; NULL with the reason in text when the tables are refused (or without memory) */
+static glide_instance *glide_new(int cosim, int logging, const char *location, int uri, const char *token, int fmi,
+                                 char *text, size_t size)
 {
     glide_instance *c = (glide_instance *)calloc(1, sizeof *c);
-    if (!c) return NULL;
+    if (!c) { snprintf(text, size, "out of memory for an instance"); return NULL; }
+    if (glide_tables_load(location, uri, token, fmi, &c->tab, text, size)) {
+        free(c);
+        return NULL;
+    }
     c->cosim = cosim;
     c->logging = logging ? 1 : 0;
     c->mode = MODE_INSTANTIATED;
-    glide_defaults(&c->s);
+    glide_defaults(&c->s, &c->tab.t);
     return c;
+}
+
+static void glide_delete(glide_instance *c)
+{
+    if (!c) return;
+    glide_tables_free(&c->tab);
+    free(c);
 }
 
 static glide_status glide_set_logging(glide_instance *c, int on)
@@ -156,7 +162,7 @@ static glide_status glide_terminate(glide_instance *c)
 
 static glide_status glide_reset(glide_instance *c)
 {
-    glide_defaults(&c->s);
+    glide_defaults(&c->s, &c->tab.t);
     c->mode = MODE_INSTANTIATED;
     c->stop = c->start_failed = 0;
     return GLIDE_OK;
@@ -322,9 +328,9 @@ static const char GLIDE_MAGIC[8] = GLIDE_STATE_MAGIC;
 #define GLIDE_SERIALIZED_SIZE (GLIDE_STATE_HEADER + sizeof(glide_snapshot))
 
 /* the FMU state given to overwrite (or none) is this FMU's */
-static int glide_state_is_mine(const void *state)
+static int glide_state_is_mine(const glide_instance *c, const void *state)
 {
-    return !state || glide_token_is_mine(((const glide_snapshot *)state)->token);
+    return !state || glide_token_is_mine(((const glide_snapshot *)state)->token, c->tab.token);
 }
 
 /* the calls take their API's name (call) for the messages */
@@ -335,14 +341,15 @@ static glide_status glide_get_state(glide_instance *c, const char *call, void **
         snprintf(c->msg, sizeof c->msg, "%s: no place for the FMU state given", call);
         return glide_fail(c, GLIDE_ERROR, c->msg);
     }
-    if (!glide_state_is_mine(*state)) {
+    if (!glide_state_is_mine(c, *state)) {
         snprintf(c->msg, sizeof c->msg, "%s: the FMU state given to overwrite was not made by this FMU", call);
         return glide_fail(c, GLIDE_ERROR, c->msg);
     }
     snap = *state ? (glide_snapshot *)*state : (glide_snapshot *)calloc(1, sizeof *snap);
     if (!snap) return glide_fail(c, GLIDE_ERROR, "out of memory for an FMU state");
-    glide_token(snap->token);
+    glide_token(snap->token, c->tab.token);
     snap->s = c->s; snap->mode = c->mode; snap->stop = c->stop;
+    snap->s.tab = NULL;  /* no address in a state: set again from the instance when the state is restored */
 #if GLIDE_STATE_KEEPS_START
     snap->start_failed = c->start_failed;
 #endif
@@ -354,12 +361,13 @@ static glide_status glide_set_state(glide_instance *c, const char *call, const v
 {
     const glide_snapshot *snap = (const glide_snapshot *)state;
     if (!snap) return glide_fail(c, GLIDE_ERROR, "no FMU state given");
-    if (!glide_token_is_mine(snap->token)) {
+    if (!glide_token_is_mine(snap->token, c->tab.token)) {
         snprintf(c->msg, sizeof c->msg, "%s refused: the FMU state was made by another FMU (another species or "
                  "build); the state is unchanged", call);
         return glide_fail(c, GLIDE_ERROR, c->msg);
     }
     c->s = snap->s; c->mode = snap->mode; c->stop = snap->stop;
+    c->s.tab = &c->tab.t;
 #if GLIDE_STATE_KEEPS_START
     c->start_failed = snap->start_failed;
 #endif
@@ -375,12 +383,12 @@ static glide_status glide_free_state(void **state)
 static glide_status glide_serialize_state(glide_instance *c, const char *call, const void *state, void *out,
                                           size_t size)
 {
-    if (!state || !glide_state_is_mine(state)) {
+    if (!state || !glide_state_is_mine(c, state)) {
         snprintf(c->msg, sizeof c->msg, "%s: not an FMU state of this FMU", call);
         return glide_fail(c, GLIDE_ERROR, c->msg);
     }
     if (!out || size < GLIDE_SERIALIZED_SIZE) return glide_fail(c, GLIDE_ERROR, "buffer too small for the FMU state");
-    glide_state_write((unsigned char *)out, GLIDE_MAGIC, state, sizeof(glide_snapshot));
+    glide_state_write((unsigned char *)out, GLIDE_MAGIC, c->tab.token, state, sizeof(glide_snapshot));
     return GLIDE_OK;
 }
 
@@ -393,25 +401,31 @@ static glide_status glide_deserialize_state(glide_instance *c, const char *call,
         snprintf(text, sizeof text, "%s: no place for the FMU state given", call);
         return glide_fail(c, GLIDE_ERROR, text);
     }
-    if (glide_state_check((const unsigned char *)in, size, GLIDE_MAGIC, sizeof(glide_snapshot), c->msg,
+    if (glide_state_check((const unsigned char *)in, size, GLIDE_MAGIC, c->tab.token, sizeof(glide_snapshot), c->msg,
                           sizeof c->msg)) {
         snprintf(text, sizeof text, "%s refused: %s", call, c->msg);
         return glide_fail(c, GLIDE_ERROR, text);
     }
-    if (!glide_state_is_mine(*state)) {
+    if (!glide_state_is_mine(c, *state)) {
         snprintf(text, sizeof text, "%s: the FMU state given to overwrite was not made by this FMU", call);
         return glide_fail(c, GLIDE_ERROR, text);
     }
     snap = *state ? (glide_snapshot *)*state : (glide_snapshot *)malloc(sizeof *snap);
     if (!snap) return glide_fail(c, GLIDE_ERROR, "out of memory for an FMU state");
     memcpy(snap, (const unsigned char *)in + GLIDE_STATE_HEADER, sizeof *snap);
+    snap->s.tab = NULL;  /* whatever address the bytes held: glide_set_state points the state at the instance's tables */
     *state = snap;
     return GLIDE_OK;
 }
 
 /* --- beyond FMI: the FMU's own coefficient tables, for checks against the fitted splines ------------------ */
-/* The derivative of order nu (0-3) of CL (which = 0) or CD (which = 1) at angle of attack alpha (rad), end
- * pieces continued past the data range (as scipy's splines). */
-double glide_coefficient(int which, int nu, double alpha) { return glide_coefficient_derivative(which, nu, alpha); }
+/* The derivative of order nu (0-3) of CL (which = 0) or CD (which = 1) at angle of attack alpha (rad) in the tables
+ * of the instance (an fmi2Component / fmi3Instance), end pieces continued past the data range (as scipy's
+ * splines); NaN without an instance. */
+double glide_coefficient(void *instance, int which, int nu, double alpha)
+{
+    if (!instance) return NAN;
+    return glide_coefficient_derivative_t(&((glide_instance *)instance)->tab.t, which, nu, alpha);
+}
 
 #endif

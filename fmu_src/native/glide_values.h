@@ -1,12 +1,13 @@
 /* The glide FMU's variables by value reference, shared by the FMI 2 and FMI 3 APIs (fmi2_glide.c,
  * fmi3_glide.c): getters and setters of the Real (Float64) and Boolean variables and of the continuous
- * states. The value references come from glide_model.h (VR_<name>); FMI 3 adds VR_time and the event
- * indicators. C99; every function is static and works on one instance's glide_state.
+ * states. The value references come from glide_model.h (VR_<name>: the same for every species, one header per FMI
+ * version); FMI 3 adds VR_time and the event indicators. C99; every function is static and works on one
+ * instance's glide_state.
  */
 #ifndef GLIDE_VALUES_H
 #define GLIDE_VALUES_H
 
-#include "glide_core.h"
+#include "glide_tables.h"
 
 /* a Real variable's value: 1, or 0 for an unknown value reference */
 static int glide_get_real(const glide_state *s, unsigned vr, double *out)
@@ -116,26 +117,28 @@ static void glide_get_states(const glide_state *s, double *x)
 
 /* --- FMU states: signed, so that a state of another FMU is refused -------------------------------------
  * An FMU state (fmi2_glide.c, fmi3_glide.c: glide_snapshot) begins with this FMU's GUID / instantiation
- * token (GLIDE_GUID, unique per species, glide version and sources), NUL-padded to GLIDE_TOKEN_SIZE bytes.
+ * token (the hash of its tables file, which names the species' tables and the binary's build; glide_tables.h),
+ * NUL-padded to GLIDE_TOKEN_SIZE bytes.
  * Serialized, it is: an 8-byte magic (per FMI version), the token again, the snapshot's size and an FNV-1a
  * 64 checksum of it (8 bytes each, little-endian), then the snapshot's bytes. */
 #define GLIDE_TOKEN_SIZE 48
 #define GLIDE_STATE_HEADER (8 + GLIDE_TOKEN_SIZE + 8 + 8)
 
-typedef char glide_token_fits[sizeof GLIDE_GUID <= GLIDE_TOKEN_SIZE ? 1 : -1];
+typedef char glide_token_fits[GLIDE_TOKEN_TEXT <= GLIDE_TOKEN_SIZE ? 1 : -1];
 
-static void glide_token(char *out)
+/* the token `mine` (a NUL-terminated UUID), NUL-padded, into out */
+static void glide_token(char *out, const char *mine)
 {
     memset(out, 0, GLIDE_TOKEN_SIZE);
-    memcpy(out, GLIDE_GUID, sizeof GLIDE_GUID);
+    memcpy(out, mine, strlen(mine) + 1);
 }
 
-/* 1 when the GLIDE_TOKEN_SIZE bytes at t are this FMU's token */
-static int glide_token_is_mine(const char *t)
+/* 1 when the GLIDE_TOKEN_SIZE bytes at t are the token `mine` */
+static int glide_token_is_mine(const char *t, const char *mine)
 {
-    char mine[GLIDE_TOKEN_SIZE];
-    glide_token(mine);
-    return memcmp(t, mine, GLIDE_TOKEN_SIZE) == 0;
+    char padded[GLIDE_TOKEN_SIZE];
+    glide_token(padded, mine);
+    return memcmp(t, padded, GLIDE_TOKEN_SIZE) == 0;
 }
 
 /* the token at t as text when it looks like one (a NUL-terminated UUID), else "an unknown token" */
@@ -172,19 +175,20 @@ static unsigned long long glide_get_u64(const unsigned char *p)
     return v;
 }
 
-/* serialize the snapshot (n bytes, beginning with the token) into out (GLIDE_STATE_HEADER + n bytes) */
-static void glide_state_write(unsigned char *out, const char *magic, const void *snapshot, size_t n)
+/* serialize the snapshot (n bytes, beginning with the token mine) into out (GLIDE_STATE_HEADER + n bytes) */
+static void glide_state_write(unsigned char *out, const char *magic, const char *mine, const void *snapshot, size_t n)
 {
     memcpy(out, magic, 8);
-    glide_token((char *)out + 8);
+    glide_token((char *)out + 8, mine);
     glide_put_u64(out + 8 + GLIDE_TOKEN_SIZE, (unsigned long long)n);
     glide_put_u64(out + 16 + GLIDE_TOKEN_SIZE, glide_fnv1a((const unsigned char *)snapshot, n));
     memcpy(out + GLIDE_STATE_HEADER, snapshot, n);
 }
 
-/* 0 when in (size bytes) is a serialized snapshot of n bytes of this FMU, else 1 with the reason in msg */
-static int glide_state_check(const unsigned char *in, size_t size, const char *magic, size_t n, char *msg,
-                             size_t msize)
+/* 0 when in (size bytes) is a serialized snapshot of n bytes of the FMU whose token is mine, else 1 with the reason
+ * in msg */
+static int glide_state_check(const unsigned char *in, size_t size, const char *magic, const char *mine, size_t n,
+                             char *msg, size_t msize)
 {
     unsigned long long declared;
     if (!in || size < GLIDE_STATE_HEADER) {
@@ -197,12 +201,12 @@ static int glide_state_check(const unsigned char *in, size_t size, const char *m
                  "(garbage, or another FMU's)");
         return 1;
     }
-    if (!glide_token_is_mine((const char *)in + 8)) {
+    if (!glide_token_is_mine((const char *)in + 8, mine)) {
         char token[GLIDE_TOKEN_SIZE + 1];
         memcpy(token, in + 8, GLIDE_TOKEN_SIZE);
         token[GLIDE_TOKEN_SIZE] = '\0';
-        snprintf(msg, msize, "the serialized FMU state was written by another FMU (%s), not by this one (" GLIDE_GUID
-                 "): another species or build", glide_token_text(token));
+        snprintf(msg, msize, "the serialized FMU state was written by another FMU (%s), not by this one (%s): another "
+                 "species or build", glide_token_text(token), mine);
         return 1;
     }
     declared = glide_get_u64(in + 8 + GLIDE_TOKEN_SIZE);
@@ -216,7 +220,7 @@ static int glide_state_check(const unsigned char *in, size_t size, const char *m
         snprintf(msg, msize, "the serialized FMU state does not match its checksum: altered");
         return 1;
     }
-    if (!glide_token_is_mine((const char *)in + GLIDE_STATE_HEADER)) {
+    if (!glide_token_is_mine((const char *)in + GLIDE_STATE_HEADER, mine)) {
         snprintf(msg, msize, "the serialized FMU state holds the state of another FMU");
         return 1;
     }

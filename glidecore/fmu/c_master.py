@@ -1,7 +1,9 @@
 """A master in C without Python for a native FMI 2 co-simulation FMU: the tests check with it that a native
 FMU runs on its own, and the benchmarks time its steps with it.
 
-The program (:data:`C_SOURCE`) loads the FMU's binary with ``dlopen``, instantiates it, sets pitch (rad) and
+The program (:data:`C_SOURCE`) loads the FMU's binary with ``dlopen``, instantiates it (with the GUID and the
+resource location, a ``file:`` URI of the extracted ``resources/`` folder, from which the binary reads the
+species' tables), sets pitch (rad) and
 the launch velocity (vx0, vz0; the FMU's units), initialises, and makes ``nsteps`` steps of ``h`` seconds,
 setting the pitch and reading x, z, vx, vz at every step as a co-simulation master does; it repeats the glide
 ``repeats`` times and prints the best time per step (s) and the final state. It needs a C compiler, libc and
@@ -29,16 +31,19 @@ static void logger(fmi2ComponentEnvironment e, fmi2String n, fmi2Status s, fmi2S
 { (void)e; (void)n; (void)s; (void)c; fprintf(stderr, "%s\n", m); }
 int main(int argc, char **argv)
 {
-    /* argv: library, guid, pitch, vx0, vz0, h, nsteps, repeats */
+    /* argv: library, guid, resource location, pitch, vx0, vz0, h, nsteps, repeats */
     void *h;
     fmi2CallbackFunctions cb = {logger, NULL, NULL, NULL, NULL};
     fmi2ValueReference vr[4] = {VR_X, VR_Z, VR_VX, VR_VZ}, vp[3] = {VR_PITCH, VR_VX0, VR_VZ0};
     fmi2Real x[4] = {0.0, 0.0, 0.0, 0.0}, start[3], pitch, dt, best = 1e30;
     long k, nsteps, rep, repeats;
-    if (argc != 9) { fprintf(stderr, "usage: %s LIBRARY GUID PITCH VX0 VZ0 H NSTEPS REPEATS\n", argv[0]); return 1; }
-    pitch = strtod(argv[3], NULL);
-    start[0] = pitch; start[1] = strtod(argv[4], NULL); start[2] = strtod(argv[5], NULL);
-    dt = strtod(argv[6], NULL); nsteps = strtol(argv[7], NULL, 10); repeats = strtol(argv[8], NULL, 10);
+    if (argc != 10) {
+        fprintf(stderr, "usage: %s LIBRARY GUID RESOURCES PITCH VX0 VZ0 H NSTEPS REPEATS\n", argv[0]);
+        return 1;
+    }
+    pitch = strtod(argv[4], NULL);
+    start[0] = pitch; start[1] = strtod(argv[5], NULL); start[2] = strtod(argv[6], NULL);
+    dt = strtod(argv[7], NULL); nsteps = strtol(argv[8], NULL, 10); repeats = strtol(argv[9], NULL, 10);
     h = dlopen(argv[1], RTLD_NOW);
     if (!h) { fprintf(stderr, "%s\n", dlerror()); return 2; }
     fmi2InstantiateTYPE *inst = (fmi2InstantiateTYPE *)dlsym(h, "fmi2Instantiate");
@@ -52,7 +57,7 @@ int main(int argc, char **argv)
     for (rep = 0; rep < repeats; rep++) {
         struct timespec a, b;
         double el;
-        fmi2Component c = inst("c_master", fmi2CoSimulation, argv[2], "", &cb, fmi2False, fmi2False);
+        fmi2Component c = inst("c_master", fmi2CoSimulation, argv[2], argv[3], &cb, fmi2False, fmi2False);
         if (!c) return 3;
         if (set(c, vp, 3, start) != fmi2OK) return 4;
         if (setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) || enter(c) || leave(c)) return 4;
@@ -119,8 +124,12 @@ def run_c_master(fmu, folder, pitch: float, v0, h: float, nsteps: int, repeats: 
     with zipfile.ZipFile(fmu) as z:
         lib = next(n for n in z.namelist() if n.startswith("binaries/linux64/") and n.endswith(".so"))
         z.extract(lib, folder)
+        for n in z.namelist():
+            if n.startswith("resources/") and not n.endswith("/"):
+                z.extract(n, folder)
         guid = re.search(r'guid="([^"]+)"', z.read("modelDescription.xml").decode()).group(1)
-    args = [str(exe), str(folder / lib), guid, repr(float(pitch)), repr(float(v0[0])), repr(float(v0[1])),
+    resources = (folder / "resources").resolve().as_uri()
+    args = [str(exe), str(folder / lib), guid, resources, repr(float(pitch)), repr(float(v0[0])), repr(float(v0[1])),
             repr(float(h)), str(int(nsteps)), str(int(repeats))]
     r = subprocess.run(args, capture_output=True, text=True, env=env or {"PATH": "/usr/bin:/bin"})
     if r.returncode != 0:

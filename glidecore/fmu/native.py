@@ -1,22 +1,42 @@
-"""Native FMUs: the glide model as generated C, compiled with the system C compiler (no Python inside).
+"""Native FMUs: the glide model in C, compiled with the system C compiler (no Python inside).
 
 :func:`build_native_fmu` writes ``<species>_native_fmi2.fmu`` (FMI 2.0) or ``<species>_native_fmi3.fmu``
 (FMI 3.0), each for co-simulation and model exchange, whose binary (``binaries/linux64/<id>.so``, FMI 3
 ``binaries/x86_64-linux/``; with mingw-w64 installed also the win64 DLL) depends on libc and libm only.
-It holds:
 
-* ``sources/glide_model.h``: generated here: the species' coefficient tables (the exact piecewise
-  polynomials of :mod:`glidecore.runtime.tables`: breakpoints and coefficients, evaluated in C by binary
-  search and Horner's rule), the valid range, the defaults, the GUID and the value references (the order
-  of :data:`glidecore.fmu.spec.VARIABLES`, as in the Python FMU, then der(x), der(z), der(vx), der(vz));
-* ``sources/glide_core.h``, ``glide_values.h``, ``glide_instance.h`` and ``fmi2_glide.c`` or ``fmi3_glide.c``
-  (from ``fmu_src/native/``): the model, a C port of ``glidecore/runtime/core.py`` and
-  ``glidecore/runtime/stepping.py`` operation for operation; the variables by value reference; the instance
-  (modes, logging, values, FMU states) shared by both APIs; and the FMI 2 or FMI 3 C API written for glide
-  (its signatures and the glue to the instance); with the FMI headers (from fmpy's ``c-code`` folder, the
-  standard's release headers), so that any tool can compile the FMU from ``sources/`` (FMI 2
-  ``<SourceFiles>`` in the modelDescription, FMI 3 ``sources/buildDescription.xml``: the one source file,
-  ``fmi<n>_glide.c``, which includes the headers from ``sources/``);
+**One binary per FMI version and platform, not per species.** The C is the same for every species; only the
+tables differ. So the binary is compiled once (:func:`shared_binary`), kept in glide's cache under the hash of
+its C sources, its generated header, the compiler and its flags and the platform, and every species' FMU
+carries a copy of it under the species' model identifier (FMI 2 wants the file named so). The binary reads the
+species' tables at instantiation from ``resources/glide_tables.bin`` (:func:`tables_file`; the format and the
+checks are in ``fmu_src/native/glide_tables.h``): a species' FMU is a zip of the cached binary, its tables, the
+modelDescription and the sources, made in milliseconds once the binary is cached.
+
+**The tables are untrusted input.** The GUID (FMI 2) and the instantiation token (FMI 3) are the tables' hash
+(:func:`token_of`: the first 16 bytes of the SHA-256 of the file, as a UUID): the binary computes the hash of
+the file it reads and refuses to instantiate unless it equals the token the master passes from the
+modelDescription, so an altered table, a table of another species or build, or a modelDescription of another
+build is refused (fmi2Instantiate returns NULL, FMI 3's instantiate functions NULL, with the reason sent to the
+logger). Then the size (at most 8 MiB; exactly the size its counts give), every count (1 to 4096 pieces, 1 to 64
+coefficients a piece), the flags and every number (finite; breakpoints strictly increasing; a data range) are
+checked before use.
+
+The FMU holds:
+
+* ``resources/glide_tables.bin``: the species' coefficient tables (the exact piecewise polynomials of
+  :mod:`glidecore.runtime.tables`: breakpoints and coefficients, as IEEE doubles, evaluated in C by binary
+  search and Horner's rule), the valid range and the defaults;
+* ``sources/glide_model.h`` (generated once per FMI version: the value references, the order of
+  :data:`glidecore.fmu.spec.VARIABLES` as in the Python FMU, then der(x), der(z), der(vx), der(vz); and the
+  binary's id, which the tables name), ``glide_core.h``, ``glide_tables.h``, ``glide_values.h``,
+  ``glide_instance.h`` and ``fmi2_glide.c`` or ``fmi3_glide.c`` (from ``fmu_src/native/``): the model, a C port
+  of ``glidecore/runtime/core.py`` and ``glidecore/runtime/stepping.py`` operation for operation; the tables'
+  reader and checks; the variables by value reference; the instance (modes, logging, values, FMU states) shared
+  by both APIs; and the FMI 2 or FMI 3 C API written for glide (its signatures and the glue to the instance);
+  with the FMI headers (from fmpy's ``c-code`` folder, the standard's release headers), so that any tool can
+  compile the FMU's binary from ``sources/`` (FMI 2 ``<SourceFiles>`` in the modelDescription, FMI 3
+  ``sources/buildDescription.xml``: the one source file, ``fmi<n>_glide.c``, which includes the headers from
+  ``sources/``); the binary so built reads the same ``resources/``;
 * ``modelDescription.xml`` with the variables, units and display units of the Python FMU, the model
   structure (outputs, derivatives, initial unknowns) and three event indicators (the ground, both ends
   of the data range); FMI 3 with the value references of the Python-based FMI 3 FMU.
@@ -28,8 +48,10 @@ fused multiply-add, so that the C arithmetic is the Python arithmetic); the win6
 
 from __future__ import annotations
 
+import hashlib
 import os
 import shutil
+import struct
 import subprocess
 import tempfile
 import uuid
@@ -40,11 +62,10 @@ from pathlib import Path
 
 from .. import __version__
 from ..errors import OutputError, ParameterError
-from ..io.escape import c_comment
 from ..io.jsonfile import canonical
 from ..io.names import c_name
 from ..kernels import find_compiler
-from ..kernels.header import C_FLAGS, c_double, table_lines
+from ..kernels.header import C_FLAGS
 from .spec import VARIABLES, model_spec
 
 STATES = ("x", "z", "vx", "vz")
@@ -84,25 +105,68 @@ def value_references(fmi: int) -> dict:
     return {n: k for k, n in enumerate(order)}
 
 
-def model_header(spec: dict, model_id: str, guid: str, fmi: int = 2) -> str:
-    """``glide_model.h`` of one species: tables, range, defaults, GUID (FMI 3: instantiation token), value
-    references."""
-    co = spec["coefficients"]
-    d = spec["defaults"]
-    # no free text of the species file here: its id (a checked name) goes through the comment escaping too
-    out = [f"/* generated by glide {__version__} for species {c_comment(spec['species']['id'])} */",
-           "#ifndef GLIDE_MODEL_H", "#define GLIDE_MODEL_H", "#include <math.h>", "",
-           f'#define GLIDE_MODEL_IDENTIFIER "{model_id}"', f'#define GLIDE_GUID "{guid}"']
-    out += table_lines(co)  # the tables exactly, as the compiled kernels have them
-    out.append(f"#define GLIDE_HAS_PHYSICAL {0 if spec['physical'] is None else 1}")
-    for name in ("mass", "area", "chord", "rho", "g", "x0", "z0", "vx0", "vz0"):
-        out.append(f"#define GLIDE_DEF_{name.upper()} {c_double(d[name])}")
-    out += [f"#define GLIDE_DEF_RESCALED {int(bool(d['rescaled']))}",
-            f"#define GLIDE_DEF_STRICT {int(bool(d['strict']))}"]
-    for name, vr in value_references(fmi).items():
-        out.append(f"#define VR_{name} {vr}")
-    out += ["", "#endif", ""]
-    return "\n".join(out)
+#: the C sources of the native FMU in fmu_src/native/, besides fmi<n>_glide.c
+CORE_SOURCES = ("glide_core.h", "glide_tables.h", "glide_values.h", "glide_instance.h")
+#: the tables file in the FMU's resources, and its format (fmu_src/native/glide_tables.h says the layout)
+TABLES_FILE = "glide_tables.bin"
+TABLES_FORMAT = 1
+TABLES_MAGIC = b"GLIDETBL"
+
+
+def _vr_lines(fmi: int) -> list[str]:
+    return [f"#define VR_{name} {vr}" for name, vr in value_references(fmi).items()]
+
+
+def _source_texts(fmi: int) -> list[str]:
+    """Name and text of every C source the binary is compiled from (but glide_model.h)."""
+    return [name + "\0" + (native_dir() / name).read_text(encoding="utf-8")
+            for name in (*CORE_SOURCES, f"fmi{fmi}_glide.c")]
+
+
+def binary_id(fmi: int) -> str:
+    """16 hex digits naming the C of the FMI ``fmi`` binary: the hash of its sources, its value references and
+    the tables format. The binary has it compiled in and refuses tables that name another."""
+    from ..io.cache import content_hash
+
+    return content_hash(f"glide native binary, tables format {TABLES_FORMAT}", str(fmi), *_source_texts(fmi),
+                        *_vr_lines(fmi), digits=16)
+
+
+def model_header(fmi: int = 2) -> str:
+    """``glide_model.h`` of the shared binary (the same for every species): the tables are read at run time
+    (``GLIDE_RUNTIME_TABLES``), the binary's id (:func:`binary_id`) and the value references."""
+    return "\n".join([f"/* generated by glide {__version__}: the native FMU's value references (FMI {fmi}); the "
+                      "species' tables are read at instantiation from resources/" + TABLES_FILE + " */",
+                      "#ifndef GLIDE_MODEL_H", "#define GLIDE_MODEL_H", "", "#define GLIDE_RUNTIME_TABLES 1",
+                      f'#define GLIDE_BINARY_ID "{binary_id(fmi)}"', *_vr_lines(fmi), "", "#endif", ""])
+
+
+def tables_file(spec: dict, fmi: int) -> bytes:
+    """The species' ``resources/glide_tables.bin`` for the FMI ``fmi`` binary: the header (magic, format, FMI
+    version, binary id, the counts, the flags, the data range, the defaults) and the tables' doubles, all
+    little-endian (layout: ``fmu_src/native/glide_tables.h``). The doubles are the Python tables' bit for bit."""
+    co, d = spec["coefficients"], spec["defaults"]
+    lift, drag = co["lift"], co["drag"]
+    lo = float("-inf") if co["alpha_min"] is None else float(co["alpha_min"])
+    hi = float("inf") if co["alpha_max"] is None else float(co["alpha_max"])
+    head = TABLES_MAGIC + struct.pack("<II", TABLES_FORMAT, fmi) + binary_id(fmi).encode("ascii")
+    head += struct.pack("<4I", len(lift["coeffs"]), len(lift["coeffs"][0]), len(drag["coeffs"]),
+                        len(drag["coeffs"][0]))
+    head += struct.pack("<4I", 0 if spec["physical"] is None else 1, int(bool(d["rescaled"])),
+                        int(bool(d["strict"])), 0)
+    head += struct.pack("<2d", lo, hi)
+    head += struct.pack("<9d", *(float(d[n]) for n in ("mass", "area", "chord", "rho", "g", "x0", "z0", "vx0",
+                                                         "vz0")))
+    values = []
+    for table in (lift, drag):
+        values += [float(b) for b in table["breaks"]] + [float(c) for row in table["coeffs"] for c in row]
+    return head + struct.pack(f"<{len(values)}d", *values)
+
+
+def token_of(tables: bytes) -> str:
+    """The GUID / instantiation token of an FMU with these tables: the first 16 bytes of their SHA-256 as a UUID
+    (what the binary computes from the file it reads, glide_tables.h's glide_token_of)."""
+    return str(uuid.UUID(bytes=hashlib.sha256(tables).digest()[:16]))
 
 
 def _units(root, spec):
@@ -273,14 +337,80 @@ HEADERS = {2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
 #: the platform folder of the binaries: FMI 2 names, FMI 3 names
 PLATFORMS = {2: {"linux": "linux64", "windows": "win64"}, 3: {"linux": "x86_64-linux", "windows": "x86_64-windows"}}
 MINGW = "x86_64-w64-mingw32-gcc"
+SUFFIX = {"linux": ".so", "windows": ".dll"}
+
+
+def write_sources(folder: Path, fmi: int) -> Path:
+    """The FMU's ``sources/`` into ``folder`` (created): the C sources, the generated ``glide_model.h``, the FMI
+    headers and, FMI 3, ``buildDescription.xml`` (whose model identifier is that of the FMU: written by the
+    build)."""
+    include, _ = fmi_headers(fmi)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "glide_model.h").write_text(model_header(fmi), encoding="utf-8")
+    for name in (*CORE_SOURCES, f"fmi{fmi}_glide.c"):
+        shutil.copyfile(native_dir() / name, folder / name)
+    for h in HEADERS[fmi]:
+        shutil.copyfile(include / h, folder / h)
+    return folder
+
+
+def _compiler_id(cc: str) -> str:
+    """The compiler as the cache key sees it: its path, and the size and time of the file it resolves to (a
+    reinstalled compiler is another key)."""
+    path = shutil.which(cc) or cc
+    try:
+        st = os.stat(path)
+        return f"{os.path.realpath(path)}:{st.st_size}:{st.st_mtime_ns}"
+    except OSError:
+        return path
+
+
+def binary_key(fmi: int, platform: str = "linux") -> str:
+    """The cache key of the shared binary: the hash of its C sources and generated header, the FMI headers,
+    the compiler and its flags, and the platform."""
+    from ..io.cache import content_hash
+
+    include, _ = fmi_headers(fmi)
+    cc = compiler() if platform == "linux" else MINGW
+    return content_hash(__version__, model_header(fmi), *_source_texts(fmi),
+                        *((include / h).read_text(encoding="utf-8") for h in HEADERS[fmi]), " ".join(CFLAGS),
+                        _compiler_id(cc), platform, digits=16)
+
+
+def shared_binary(fmi: int = 2, platform: str = "linux") -> Path:
+    """The native FMU binary of FMI ``fmi`` for ``platform`` ("linux", or "windows": cross-built with mingw-w64),
+    compiled once and kept in glide's cache (``$GLIDE_CACHE/native-binary``, sealed like every cached file,
+    :mod:`glidecore.io.cache`) under :func:`binary_key`: the one binary every species' FMU carries. Its seal is
+    checked on every call (a binary replaced in the cache is refused with one warning and compiled again), not
+    remembered. Raises OutputError when no compiler is found or compilation fails."""
+    from ..io.cache import entry, make_folder, seal, verified
+    from ..io.output import write_atomic
+
+    if fmi not in (2, 3):
+        raise ParameterError(f"fmi must be 2 or 3, got {fmi!r}")
+    if platform not in SUFFIX:
+        raise ParameterError(f"platform must be linux or windows, got {platform!r}")
+    key = binary_key(fmi, platform)
+    path = entry("native-binary", f"glide_fmi{fmi}_{platform}_{key}{SUFFIX[platform]}")
+    if not verified(path):  # missing, corrupt or not sealed by glide (then removed with a warning): compile it
+        include, _ = fmi_headers(fmi)
+        with tempfile.TemporaryDirectory(prefix="glide_native_") as tmp:
+            src = write_sources(Path(tmp) / "sources", fmi)
+            out = Path(tmp) / f"glide{SUFFIX[platform]}"
+            compile_shared(src, out, include, fmi, cc=None if platform == "linux" else MINGW)
+            make_folder(path.parent)
+            write_atomic(path, out.read_bytes())
+        seal(path)
+    return path
 
 
 def build_native_fmu(species, fmi: int = 2, out_dir=".", data_dir=None, overrides: dict | None = None,
                      windows: bool | None = None) -> Path:
-    """Generate, compile and package the native FMU of ``species``; returns its path.
+    """Package the native FMU of ``species`` around the shared binary (:func:`shared_binary`, compiled on the
+    first call for this FMI version and platform) and the species' tables; returns its path.
 
     ``fmi`` is 2 or 3; ``out_dir`` is created; the FMU is ``<id>_native_fmi<fmi>.fmu``. ``windows``: also
-    cross-build the win64 binary with mingw-w64 (``x86_64-w64-mingw32-gcc``; default: when it is
+    carry the win64 binary, cross-built with mingw-w64 (``x86_64-w64-mingw32-gcc``; default: when it is
     installed). Raises OutputError when no compiler is found or compilation fails.
     """
     if fmi not in (2, 3):
@@ -290,60 +420,53 @@ def build_native_fmu(species, fmi: int = 2, out_dir=".", data_dir=None, override
     spec = model_spec(species, data_dir, overrides)
     sid = spec["species"]["id"]
     model_id = f"glide_{c_name(sid)}_native" + ("_fmi3" if fmi == 3 else "")
-    header = model_header(spec, model_id, "", fmi)
-    token = str(uuid.uuid5(uuid.NAMESPACE_URL, f"glide:{__version__}:{model_id}:{header}"))
-    include, _ = fmi_headers(fmi)
+    tables = tables_file(spec, fmi)
+    token = token_of(tables)
     if windows is None:
         windows = shutil.which(MINGW) is not None
+    binaries = {f"binaries/{PLATFORMS[fmi]['linux']}/{model_id}.so": shared_binary(fmi, "linux")}
+    if windows:
+        binaries[f"binaries/{PLATFORMS[fmi]['windows']}/{model_id}.dll"] = shared_binary(fmi, "windows")
     out = output_folder(out_dir)
     target = out / f"{sid}_native_fmi{fmi}.fmu"
+    xml = model_description(spec, model_id, token) if fmi == 2 else model_description_fmi3(spec, model_id, token)
     with tempfile.TemporaryDirectory(prefix="glide_native_") as tmp:
-        tmp = Path(tmp)
-        src = tmp / "sources"
-        src.mkdir()
-        (src / "glide_model.h").write_text(model_header(spec, model_id, token, fmi), encoding="utf-8")
-        for name in ("glide_core.h", "glide_values.h", "glide_instance.h", f"fmi{fmi}_glide.c"):
-            shutil.copyfile(native_dir() / name, src / name)
-        for h in HEADERS[fmi]:
-            shutil.copyfile(include / h, src / h)
+        src = write_sources(Path(tmp) / "sources", fmi)
         if fmi == 3:
             (src / "buildDescription.xml").write_bytes(build_description(model_id))
-        binaries = {}
-        lib = tmp / f"{model_id}.so"
-        compile_shared(src, lib, include, fmi)
-        binaries[f"binaries/{PLATFORMS[fmi]['linux']}/{model_id}.so"] = lib
-        if windows:
-            dll = tmp / f"{model_id}.dll"
-            compile_shared(src, dll, include, fmi, cc=MINGW)
-            binaries[f"binaries/{PLATFORMS[fmi]['windows']}/{model_id}.dll"] = dll
-        xml = model_description(spec, model_id, token) if fmi == 2 else model_description_fmi3(spec, model_id, token)
         fd, part = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=out)
         os.close(fd)
-        with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
-            z.writestr("modelDescription.xml", xml)
-            for name, path in binaries.items():
-                z.write(path, name)
-            for p in sorted(src.iterdir()):
-                z.write(p, f"sources/{p.name}")
-        os.chmod(part, 0o644)
-        os.replace(part, target)
+        try:
+            with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
+                z.writestr("modelDescription.xml", xml)
+                for name, path in binaries.items():  # the cached binary under the species' model identifier
+                    # (deflate's fastest level: most of a build's time is compressing the binaries, and level 6
+                    # saves only 7 % more of their size at 2.7 times the time)
+                    z.write(path, name, compresslevel=1)
+                z.writestr(f"resources/{TABLES_FILE}", tables)
+                for p in sorted(src.iterdir()):
+                    z.write(p, f"sources/{p.name}")
+            os.chmod(part, 0o644)
+            os.replace(part, target)
+        except BaseException:
+            Path(part).unlink(missing_ok=True)
+            raise
     return target
 
 
 def cached_native_fmu(species, fmi: int = 2, data_dir=None, folder=None, windows: bool | None = None) -> Path:
-    """The native FMU of ``species``, built once per content (glide version, the C sources, the species'
-    model and defaults, the compiler flags, whether it carries the win64 binary) in ``folder`` (default
-    ``$GLIDE_CACHE/native`` or ``~/.cache/glide/native``): the one build that the report, the scenarios, the
-    design switch and the tests share. ``windows``: as :func:`build_native_fmu` (default: with the win64
-    binary when mingw-w64 is installed)."""
+    """The native FMU of ``species``, built once per content (glide version, the binary's key, the species'
+    model and defaults, whether it carries the win64 binary) in ``folder`` (default ``$GLIDE_CACHE/native`` or
+    ``~/.cache/glide/native``): the one build that the report, the scenarios, the design switch and the tests
+    share. ``windows``: as :func:`build_native_fmu` (default: with the win64 binary when mingw-w64 is
+    installed)."""
     from ..io.cache import content_hash, entry, make_folder, seal, verified
 
     if windows is None:
         windows = shutil.which(MINGW) is not None
     spec = model_spec(species, data_dir)
-    sources = [p.name + p.read_text(encoding="utf-8") for p in sorted(native_dir().iterdir())
-               if p.suffix in (".c", ".h")]
-    key = content_hash(__version__, *sources, canonical(spec), " ".join(CFLAGS),
+    platforms = ("linux", "windows") if windows else ("linux",)
+    key = content_hash(__version__, *(binary_key(fmi, p) for p in platforms), canonical(spec),
                        build_description("").decode("utf-8"), "win64" if windows else "")
     sid = spec["species"]["id"]
     name = (f"{sid}_fmi{fmi}_{key}", f"{sid}_native_fmi{fmi}.fmu")

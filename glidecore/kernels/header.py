@@ -1,4 +1,5 @@
-"""The coefficient tables as C: the part of ``glide_model.h`` that the native FMUs and the compiled kernels share.
+"""The coefficient tables as C: the part of the compiled kernels' ``glide_model.h`` (the native FMUs read the same
+doubles at run time from their resources, :func:`glidecore.fmu.native.tables_file`; C_FLAGS are both's).
 
 Every number is written with ``repr`` (shortest round-trip form), so the C tables are the Python tables bit
 for bit; infinite range limits are ``HUGE_VAL``. No free text goes into the header.
