@@ -80,7 +80,7 @@ def bench_native_build(species: str = "snake", repeats: int = 5) -> dict:
     (its own empty cache) and warm (best of ``repeats``); with the win64 binary when mingw-w64 is installed."""
     from glidecore.fmu import native as N
 
-    from .per_species_native import build_per_species_fmu
+    from .per_species_native import build_per_species_fmu, old_sources
 
     windows = shutil.which(N.MINGW) is not None
     old_cache = os.environ.get("GLIDE_CACHE")
@@ -88,6 +88,7 @@ def bench_native_build(species: str = "snake", repeats: int = 5) -> dict:
     try:
         with tempfile.TemporaryDirectory() as tmp:
             tmp = Path(tmp)
+            sources = old_sources(tmp / "old_sources")  # read from git once, outside the timings
             for v in (2, 3):
                 os.environ["GLIDE_CACHE"] = str(tmp / f"cache{v}")  # empty: the first build compiles the binary
                 t0 = time.perf_counter()
@@ -100,7 +101,7 @@ def bench_native_build(species: str = "snake", repeats: int = 5) -> dict:
                     warm = min(warm, time.perf_counter() - t0)
                 for _ in range(max(1, repeats // 2)):
                     t0 = time.perf_counter()
-                    build_per_species_fmu(species, v, tmp / "old", windows=windows)
+                    build_per_species_fmu(species, v, tmp / "old", windows=windows, sources=sources)
                     old = min(old, time.perf_counter() - t0)
                 rows[f"fmi{v}"] = {"per_species_s": old, "shared_cold_s": cold, "shared_warm_s": warm,
                                    "per_species_over_cold": old / cold, "per_species_over_warm": old / warm}

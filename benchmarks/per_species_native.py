@@ -1,6 +1,8 @@
 """The native FMU as glide built it before issue 34, for comparison only (not used by the package): one binary
-per species, compiled from the C sources of that time (``benchmarks/per_species_native/``, unchanged) with the
-species' tables compiled in from a generated ``glide_model.h``.
+per species, compiled from the C sources of that time (``fmu_src/native/`` at commit :data:`OLD_COMMIT`, read
+from the repository's git history: no copy is kept) with the species' tables compiled in from a generated
+``glide_model.h``. Without git or that commit (a wheel, a shallow clone), :func:`old_sources` raises
+:class:`OldSourcesMissing`.
 
 :func:`build_per_species_fmu` is the old ``glidecore.fmu.native.build_native_fmu``: the header of the old
 ``model_header`` (the tables as C from :func:`glidecore.kernels.header.table_lines`, the defaults, the GUID, the
@@ -18,7 +20,33 @@ import uuid
 import zipfile
 from pathlib import Path
 
-OLD_SOURCES = Path(__file__).with_name("per_species_native")
+#: the last commit whose native FMU compiled the species' tables in
+OLD_COMMIT = "1767733"
+OLD_FILES = ("glide_core.h", "glide_values.h", "glide_instance.h", "fmi2_glide.c", "fmi3_glide.c")
+_REPO = Path(__file__).resolve().parents[1]
+
+
+class OldSourcesMissing(RuntimeError):
+    """The old C sources cannot be read: no git, or a clone without :data:`OLD_COMMIT`."""
+
+
+def old_sources(folder: Path) -> Path:
+    """Write the old C sources (:data:`OLD_FILES` at :data:`OLD_COMMIT`) into ``folder``; return it."""
+    import subprocess
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    for name in OLD_FILES:
+        try:
+            r = subprocess.run(["git", "-C", str(_REPO), "show", f"{OLD_COMMIT}:fmu_src/native/{name}"],
+                               capture_output=True, timeout=60)
+        except (OSError, subprocess.TimeoutExpired) as exc:
+            raise OldSourcesMissing(f"git cannot be run: {exc}") from None
+        if r.returncode != 0:
+            raise OldSourcesMissing(f"fmu_src/native/{name} at commit {OLD_COMMIT} is not in {_REPO}'s history "
+                                    f"({r.stderr.decode(errors='replace').strip()[:200]})")
+        (folder / name).write_bytes(r.stdout)
+    return folder
 
 
 def old_model_header(spec: dict, model_id: str, guid: str, fmi: int = 2) -> str:
@@ -45,8 +73,10 @@ def old_model_header(spec: dict, model_id: str, guid: str, fmi: int = 2) -> str:
     return "\n".join(out)
 
 
-def build_per_species_fmu(species, fmi: int = 2, out_dir=".", data_dir=None, windows: bool = False) -> Path:
-    """The old build: generate the species' header, compile the old sources (twice with ``windows``), zip."""
+def build_per_species_fmu(species, fmi: int = 2, out_dir=".", data_dir=None, windows: bool = False,
+                          sources: Path | None = None) -> Path:
+    """The old build: generate the species' header, compile the old sources (twice with ``windows``), zip.
+    ``sources``: a folder :func:`old_sources` filled (read from git on every call when None)."""
     from glidecore import __version__
     from glidecore.fmu.native import (HEADERS, MINGW, PLATFORMS, build_description, compile_shared, fmi_headers,
                                       model_description, model_description_fmi3)
@@ -64,11 +94,12 @@ def build_per_species_fmu(species, fmi: int = 2, out_dir=".", data_dir=None, win
     target = out / f"{sid}_native_fmi{fmi}.fmu"
     with tempfile.TemporaryDirectory(prefix="glide_old_native_") as tmp:
         tmp = Path(tmp)
+        old = Path(sources) if sources is not None else old_sources(tmp / "old")
         src = tmp / "sources"
         src.mkdir()
         (src / "glide_model.h").write_text(old_model_header(spec, model_id, token, fmi), encoding="utf-8")
         for name in ("glide_core.h", "glide_values.h", "glide_instance.h", f"fmi{fmi}_glide.c"):
-            shutil.copyfile(OLD_SOURCES / name, src / name)
+            shutil.copyfile(old / name, src / name)
         for h in HEADERS[fmi]:
             shutil.copyfile(include / h, src / h)
         if fmi == 3:

@@ -1,6 +1,6 @@
 """One native FMU binary per FMI version and platform (issue 34): the FMUs of the shared binary, which reads the
-species' tables from its resources, against the per-species FMUs glide built before (benchmarks/per_species_native:
-the old C sources and header, unchanged), bit for bit in fmpy and in the strict master; the binary compiled once
+species' tables from its resources, against the per-species FMUs glide built before (benchmarks/per_species_native.py:
+the old C sources, read from git history at the commit before the change, and the old header), bit for bit in fmpy and in the strict master; the binary compiled once
 and cached; and the tables refused, with an FMI error and a logged message, when they are missing, altered,
 truncated, oversized or out of bounds."""
 
@@ -17,7 +17,7 @@ import pytest
 from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 
-from benchmarks.per_species_native import build_per_species_fmu
+from benchmarks.per_species_native import OldSourcesMissing, build_per_species_fmu, old_sources
 from glidecore.fmu import native as N
 from glidecore.fmu.spec import model_spec
 
@@ -42,6 +42,10 @@ OUTPUTS = ["x", "z", "vx", "vz", "v", "gamma", "alpha", "ax", "az", "lift", "dra
 def pairs(tmp_path_factory):
     """(species, FMI version) -> (the FMU of the shared binary, the per-species FMU of before)."""
     out = tmp_path_factory.mktemp("shared")
+    try:
+        old_sources(out / "probe")
+    except OldSourcesMissing as exc:  # a clone without history: the comparison with the old build cannot run
+        pytest.skip(str(exc))
     return {(sid, v): (N.build_native_fmu(sid, v, out / "new", windows=False),
                        build_per_species_fmu(sid, v, out / "old"))
             for sid in SPECIES for v in (2, 3)}
