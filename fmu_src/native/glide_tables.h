@@ -187,8 +187,10 @@ static int glide_tables_path(const char *location, int uri, char *out, size_t si
             snprintf(msg, msize, "the resource location %.200s is not an absolute file: URI", location);
             return 1;
         }
-        /* file:///C:/... on Windows: the path begins at the drive letter */
+#ifdef _WIN32
+        /* file:///C:/... on Windows: the path begins at the drive letter (on POSIX /x:/ is a folder name) */
         if (p[1] && p[2] == ':') p++;
+#endif
     }
     for (; *p; p++) {
         char ch = *p;
