@@ -78,6 +78,8 @@ def run_fmpy(fmu_path, scenario, launch: dict, stop_time: float | None = None) -
     """One launch with ``fmpy.simulate_fmu`` (CS, or ME with CVode at rtol 1e-10)."""
     from fmpy import simulate_fmu
 
+    from ..fmu.fmpy_logger import restore_fmpy_logger
+
     messages = []
     if scenario.fmi == 2:
         def logger(env, instance, status, category, message):
@@ -87,10 +89,17 @@ def run_fmpy(fmu_path, scenario, launch: dict, stop_time: float | None = None) -
             messages.append((int(status), message.decode("utf-8")))
     extra = {"solver": "CVode", "relative_tolerance": 1e-10} if scenario.kind == "me" else {}
     stop = scenario.stop_time if stop_time is None else stop_time
-    res = simulate_fmu(str(fmu_path), fmi_type="ModelExchange" if scenario.kind == "me" else "CoSimulation",
-                       start_time=scenario.start_time, stop_time=stop, output_interval=scenario.step,
-                       input=pitch_signal(scenario), start_values=start_values(scenario, launch),
-                       output=list(OUTPUTS), debug_logging=True, logger=logger, **extra)
+    try:
+        res = simulate_fmu(str(fmu_path), fmi_type="ModelExchange" if scenario.kind == "me" else "CoSimulation",
+                           start_time=scenario.start_time, stop_time=stop, output_interval=scenario.step,
+                           input=pitch_signal(scenario), start_values=start_values(scenario, launch),
+                           output=list(OUTPUTS), debug_logging=True, logger=logger, **extra)
+    finally:
+        if scenario.fmi == 2:
+            # fmpy keeps this run's logger in its one process-wide proxy pointer, and the callback is freed when
+            # simulate_fmu returns: the next FMU on fmpy's default callbacks that logs would call freed memory
+            # (SIGSEGV / SIGILL in fmi2DoStep; glidecore/fmu/fmpy_logger.py, tests/test_fmpy_logger.py)
+            restore_fmpy_logger()
     data = {k: np.asarray(res[k], dtype=bool if k in _BOOLEAN else float) for k in OUTPUTS}
     t = np.asarray(res["time"], float)
     ended = "stop time" if t[-1] >= stop - 1e-9 * max(1.0, abs(stop)) else "terminated"
