@@ -47,6 +47,10 @@ from GLIDE_RUNTIME import slave_common as common
 
 try:
     from GLIDE_RUNTIME import core
+    # every module of the runtime now: FMUs share one GLIDE_RUNTIME per glide version in a process, and a
+    # later FMU that imported a module lazily would look for it in this FMU's folder, gone once a host
+    # such as fmpy removes it
+    from GLIDE_RUNTIME import errors, reynolds, stepping, system, tables  # noqa: F401
     _MISSING = None
 except ImportError as _exc:  # numpy is missing in the Python that runs the FMU
     core = None
