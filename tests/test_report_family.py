@@ -163,7 +163,10 @@ def test_the_bifurcation_table_is_the_re_dependent_diagrams(tmp_path, cli):
     assert len(d.folds) == len(d.hopf) == 1
     assert got == pytest.approx(want, rel=1e-12)
     html = (tmp_path / "family.html").read_text(encoding="utf-8")
-    assert "first Lyapunov coefficient not computed for a family" in html
+    (h,) = d.hopf  # the page gives the Hopf point's first Lyapunov coefficient and type, not "not computed"
+    assert h.lyapunov is not None and h.criticality in ("supercritical", "subcritical")
+    assert f"first Lyapunov coefficient {h.lyapunov:.4g} ({h.criticality}" in html
+    assert "not computed for a family" not in html
 
 
 def test_hostile_file_names_are_escaped(tmp_path, cli):

@@ -184,6 +184,10 @@ def test_bifurcation_of_a_family_on_the_command_line(cli):
     assert all(x["reynolds"] == pytest.approx(re_star * x["v"], rel=1e-12) for x in b)
     text = cli("bifurcation", FAMILY, "--mass", mass, "--area", area, "--chord", chord)
     assert "fold (max pitch): pitch 7.32" in text.stdout and "Hopf: pitch 7.32" in text.stdout
+    (h,) = want.hopf  # its first Lyapunov coefficient and type, in the JSON and the text
+    assert got["hopf"][0]["lyapunov"] == pytest.approx(h.lyapunov, rel=1e-12)
+    assert got["hopf"][0]["criticality"] == h.criticality in ("supercritical", "subcritical")
+    assert f"first Lyapunov coefficient {h.lyapunov:.4g} ({h.criticality}" in text.stdout
 
 
 def test_sizes_side_by_side_and_where_the_dynamics_change(cli, tmp_path):

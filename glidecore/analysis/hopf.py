@@ -120,10 +120,18 @@ def lyapunov_si_printed(system, alpha: float) -> float:
 
 
 def _derivative_tensors(system, alpha, pitch, h=2e-3):
-    """Second and third derivative tensors of the polar RHS at the equilibrium, by central differences
-    with one Richardson step (error O(h^4)); all stencil points are evaluated in one vectorised call."""
+    """Second and third derivative tensors of the polar RHS at the equilibrium (:func:`stencil_tensors`)."""
     g, _, v, *_ = equilibrium_state(system, alpha)
     x0 = np.array([float(g), float(v)])
+    coeffs = coefficients_of(system)
+    return stencil_tensors(lambda gam, vel: polar_rhs(gam, vel, pitch, coeffs, outside="extend"), x0, h)
+
+
+def stencil_tensors(fun, x0, h=2e-3):
+    """Second and third derivative tensors H[i, j, k], T[i, j, k, l] of a planar right-hand side at ``x0``, by
+    central differences with one Richardson step (error O(h^4)); all stencil points are evaluated in one
+    vectorised call ``fun(x_array, y_array) -> (f1_array, f2_array)``."""
+    x0 = np.asarray(x0, float)
     signs3 = np.array([(a, b, c) for a in (1, -1) for b in (1, -1) for c in (1, -1)], float)
     signs2 = signs3[::2, :2]  # (+,+), (+,-), (-,+), (-,-)
     idx2 = [(i, j) for i in range(2) for j in range(2)]
@@ -140,7 +148,7 @@ def _derivative_tensors(system, alpha, pitch, h=2e-3):
         parts.append(x0 + s * (s2[:, :1] * E[i2[:, 0]] + s2[:, 1:2] * E[i2[:, 1]]))
         parts.append(x0 + s * (s3[:, :1] * E[i3[:, 0]] + s3[:, 1:2] * E[i3[:, 1]] + s3[:, 2:3] * E[i3[:, 2]]))
     P = np.concatenate(parts)
-    F = np.array(polar_rhs(P[:, 0], P[:, 1], pitch, coefficients_of(system), outside="extend")).T  # (n_points, 2)
+    F = np.array(fun(P[:, 0], P[:, 1])).T  # (n_points, 2)
     w2 = np.prod(signs2, axis=1)
     w3 = np.prod(signs3, axis=1)
     H = np.zeros((2, 2, 2))
@@ -172,8 +180,15 @@ def lyapunov_kuznetsov(system, alpha: float, h: float = 2e-3) -> float:
     A, F1, F2, v, L, D, omega, P = _hopf_basis(system, alpha)
     pitch = alpha - float(np.arctan2(D, L))
     H, T = _derivative_tensors(system, alpha, pitch, h)
+    return kuznetsov_re_c1(A, H, T, P @ np.array([1.0, -1j]) / 2.0, omega)
+
+
+def kuznetsov_re_c1(A, H, T, q, omega: float) -> float:
+    """Re c1 of Kuznetsov's invariant formula (Elements of Applied Bifurcation Theory, eq 3.20) from the
+    Jacobian ``A`` (eigenvalues +- i ``omega``), the derivative tensors ``H``, ``T`` and the eigenvector ``q``
+    (A q = i omega q; its scale fixes the coordinates the coefficient is in), with p normalised by
+    conj(p) . q = 1 (the formula of :func:`lyapunov_kuznetsov`)."""
     Aj = A
-    q = P @ np.array([1.0, -1j]) / 2.0
     w, V = np.linalg.eig(Aj.T)
     p = V[:, np.argmin(np.abs(w + 1j * omega))]
     p = p / np.conj(np.vdot(p, q))  # make conj(p) . q = 1

@@ -12,8 +12,9 @@ root of v = (CL^2 + CD^2)^(-1/4) with CL, CD at (alpha, Re* v)
 * A **Hopf point** is where trace J = 0 with det J > 0: a pair of eigenvalues +- i omega, omega = sqrt(det J).
 
 With CL_x = CD_x = 0 (a family of identical members) det J and trace J are the paper's (eq 2.10-2.12), so
-the diagram is today's (:func:`glidecore.analysis.bifurcation.critical_points`); the first Lyapunov
-coefficient of the Hopf points is not computed for a family (a limitation, said in the output).
+the diagram is today's (:func:`glidecore.analysis.bifurcation.critical_points`). Each Hopf point carries its
+first Lyapunov coefficient and its type (:mod:`glidecore.analysis.reynolds_hopf`: Kuznetsov's formula on the
+whole right-hand side; with identical members it is SI eq 6.39's a).
 The branch is the CL > 0 one (as today's). Angles where the equilibrium speed is not unique, or outside the
 family's Reynolds range, split it into segments; no fold or Hopf point is claimed across a split.
 """
@@ -72,7 +73,13 @@ class ReynoldsFold:
 
 @dataclass(frozen=True)
 class ReynoldsHopf:
-    """A Hopf point (trace J = 0, det J > 0): angles in degrees, omega = sqrt(det J) in rad/rescaled time."""
+    """A Hopf point (trace J = 0, det J > 0): angles in degrees, omega = sqrt(det J) in rad/rescaled time.
+
+    ``lyapunov`` is the first Lyapunov coefficient a (:func:`~glidecore.analysis.reynolds_hopf.family_lyapunov`;
+    SI eq 6.39's a for identical members), ``criticality`` 'supercritical' (a < 0) or 'subcritical' (a > 0),
+    ``d`` = d Re(lambda) / d theta (per rad of pitch) and ``cycle_side`` +1 if the small orbit exists for pitch
+    above the Hopf point, -1 below (sign of -d / a; 0 if a or d is 0). None where they could not be computed.
+    """
 
     pitch_deg: float
     gamma_deg: float
@@ -81,9 +88,13 @@ class ReynoldsHopf:
     reynolds: float
     omega: float
     trace: float
+    lyapunov: float | None = None
+    criticality: str | None = None
+    d: float | None = None
+    cycle_side: int | None = None
 
     def as_dict(self) -> dict:
-        return dict(self.__dict__, period=2 * np.pi / self.omega, lyapunov=None)
+        return dict(self.__dict__, period=2 * np.pi / self.omega)
 
 
 @dataclass
@@ -130,6 +141,23 @@ def _refine(fun, a, f):
         except ValueError:  # the speed became not unique inside the bracket: no root claimed there
             continue
     return out
+
+
+def _hopf_type(family, alpha, gamma, v, pitch, re_star) -> dict:
+    """lyapunov, criticality, d and cycle_side of a located Hopf point (all None, with a warning, where the
+    finite-difference stencil or the branch around it leaves the family's data)."""
+    from ..errors import GlideError
+    from .reynolds_hopf import criticality, crossing_speed, family_lyapunov
+
+    try:
+        a = family_lyapunov(gamma, v, pitch, family, re_star)
+        d = crossing_speed(family, alpha, re_star)
+    except GlideError as exc:
+        log.warning("%s: the first Lyapunov coefficient of the Hopf point at alpha %.4f deg is not computed: %s",
+                    family.name or "Reynolds family", np.rad2deg(alpha), exc)
+        return {}
+    side = int(np.sign(-d / a)) if a != 0 and d != 0 else 0
+    return {"lyapunov": float(a), "criticality": criticality(a), "d": float(d), "cycle_side": side}
 
 
 def reynolds_bifurcation(family, re_star: float, n_grid: int = 801) -> ReynoldsDiagram:
@@ -195,7 +223,8 @@ def reynolds_bifurcation(family, re_star: float, n_grid: int = 801) -> ReynoldsD
         if d > 0:  # (NaN, NaN) where the speed is not unique: no Hopf point claimed
             g, vr, th = branch_state(family, r, re_star)
             hopfs.append(ReynoldsHopf(float(np.rad2deg(th)), float(np.rad2deg(g)), float(np.rad2deg(r)), float(vr),
-                                      float(re_star * vr), float(np.sqrt(d)), float(t)))
+                                      float(re_star * vr), float(np.sqrt(d)), float(t),
+                                      **_hopf_type(family, r, g, vr, th, re_star)))
     seg = np.cumsum(np.r_[0, (ok[1:] & ~ok[:-1]).astype(int)]) + (1 if ok[0] else 0) - 1
     keep = np.flatnonzero(ok)
     branch = {"alpha_deg": np.rad2deg(alphas[keep]).tolist(), "gamma_deg": np.rad2deg(gam[keep]).tolist(),

@@ -188,14 +188,15 @@ def bifurcation_of_family(args, original):
 
 def diagram_lines(d) -> list[str]:
     """The text lines of one diagram: folds, Hopf points, splits of the branch."""
+    from ..analysis.reynolds_hopf import type_text
+
     lines = []
     for f in d.folds:
         lines.append(f"  fold ({f.kind}): pitch {f.pitch_deg:.4f} deg, glide angle {f.gamma_deg:.4f} deg, alpha "
                      f"{f.alpha_deg:.4f} deg, Re {f.reynolds:.4g}")
     for h in d.hopf:
         lines.append(f"  Hopf: pitch {h.pitch_deg:.4f} deg, glide angle {h.gamma_deg:.4f} deg, alpha "
-                     f"{h.alpha_deg:.4f} deg, Re {h.reynolds:.4g}, omega {h.omega:.4f} (first Lyapunov coefficient "
-                     "not computed for a family)")
+                     f"{h.alpha_deg:.4f} deg, Re {h.reynolds:.4g}, omega {h.omega:.4f}, " + type_text(h))
     if not d.folds and not d.hopf:
         lines.append("  no fold and no Hopf point on the branch")
     s = d.summary()

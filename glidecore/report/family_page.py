@@ -30,8 +30,8 @@ ABSENT = (
      "Not drawn for a Reynolds family yet: they need trajectories of the Re-dependent model, which glide does not "
      "integrate yet, and a fixed-Re diagram in their place would be another glider's."),
     ("Periodic orbits",
-     "Not computed for a Reynolds family yet: its Hopf points, if any, are located in the diagram above, but neither their "
-     "orbits nor their first Lyapunov coefficients (so sub- or supercritical is not said)."),
+     "Not computed for a Reynolds family on this page yet: its Hopf points, if any, are in the table above with their "
+     "first Lyapunov coefficients and types (sub- or supercritical), but their orbits are not drawn."),
     ("Basins of attraction at take-off",
      "Not computed for a Reynolds family yet (they need the same trajectories as the velocity polar diagrams)."),
     ("Linear analysis (python-control) and transfer functions",
@@ -105,6 +105,7 @@ def family_page(fam: dict, scales, rho: float, size_label: str, page_id: str) ->
     """
     from ..analysis.reynolds import MU_AIR, family_of, reynolds_equilibria, reynolds_scale
     from ..analysis.reynolds_bifurcation import reynolds_bifurcation
+    from ..analysis.reynolds_hopf import type_text
     from ..io.polars import read_polar_family
     from .reynolds_figure import family_curves_figure, sizes_figure
     from .species_figures import embed
@@ -137,7 +138,8 @@ def family_page(fam: dict, scales, rho: float, size_label: str, page_id: str) ->
                    "reynolds": [min(stable_re), max(stable_re)] if stable_re else None},
         "bifurcation": {"figure": embed(sizes_figure([diagram], [size_label]), f"{page_id}-bifurcation"),  # the
                         # section's heading is its title
-                        "folds": [f.as_dict() for f in diagram.folds], "hopf": [h.as_dict() for h in diagram.hopf],
+                        "folds": [f.as_dict() for f in diagram.folds], "hopf": [dict(h.as_dict(), type_text=type_text(h))
+                                                                          for h in diagram.hopf],
                         "summary": diagram.summary(), "not_unique_deg": diagram.not_unique_deg,
                         "segments": _segments(diagram)},
         "absent": [{"section": s, "text": t} for s, t in ABSENT],
