@@ -83,5 +83,4 @@ def test_the_sign_agrees_with_a_direct_simulation(re_star, past_deg, kind):
         assert late.max() > 0.3 * h.omega * rho
     else:
         # no small orbit: the glide leaves the neighbourhood (here the data range) soon
-        assert r.status != "time_limit" or dist.max() > 0.03
         assert dist.max() > 0.03

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from ..errors import ParameterError
+from ..errors import GlideError, ParameterError
 from .reynolds import _type, equilibrium_speed, grid_speeds, jacobian
 
 log = logging.getLogger(__name__)
@@ -143,11 +143,23 @@ def _refine(fun, a, f):
     return out
 
 
+def crossing_speed(family, alpha: float, re_star: float, da: float = 1e-6) -> float:
+    """d Re(lambda) / d theta at the branch's angle of attack ``alpha`` (rad), by central differences."""
+    vals = []
+    for a in (alpha - da, alpha + da):
+        s = branch_state(family, a, re_star)
+        if s is None:
+            raise ParameterError(f"the branch is not followed at alpha {np.rad2deg(a):.6g} deg (speed not unique "
+                                 "or out of the family's range): no crossing speed")
+        vals.append((float(np.trace(jacobian(*s, family, re_star))), s[2]))
+    (t0, th0), (t1, th1) = vals
+    return 0.5 * (t1 - t0) / (th1 - th0)
+
+
 def _hopf_type(family, alpha, gamma, v, pitch, re_star) -> dict:
     """lyapunov, criticality, d and cycle_side of a located Hopf point (all None, with a warning, where the
     finite-difference stencil or the branch around it leaves the family's data)."""
-    from ..errors import GlideError
-    from .reynolds_hopf import criticality, crossing_speed, family_lyapunov
+    from .reynolds_hopf import criticality, family_lyapunov
 
     try:
         a = family_lyapunov(gamma, v, pitch, family, re_star)

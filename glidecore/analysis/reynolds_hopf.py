@@ -20,7 +20,7 @@ the coefficient is the Guckenheimer-Holmes a of SI eq 6.39 (:class:`glidecore.an
 subcritical (a small unstable orbit where it is stable).
 
 The crossing speed d = d Re(lambda) / d theta = (d trace J / d alpha) / (2 d theta / d alpha) is taken by
-central differences along the branch. Near the Hopf point the orbit has radius rho = sqrt(-d / a (theta -
+central differences along the branch (:func:`glidecore.analysis.reynolds_bifurcation.crossing_speed`). Near the Hopf point the orbit has radius rho = sqrt(-d / a (theta -
 theta_H)) in P's coordinates (SI eq 6.42), where that is real.
 """
 
@@ -110,21 +110,6 @@ def family_lyapunov(gamma: float, v: float, pitch: float, family, re_star: float
     k = int(np.argmax(w.imag))
     q = V[:, k] * (P[0, 0] / 2.0) / V[0, k]  # scaled so that its first entry is P's, -J12 / 2
     return kuznetsov_re_c1(J, H, T, q, float(w[k].imag))
-
-
-def crossing_speed(family, alpha: float, re_star: float, da: float = 1e-6) -> float:
-    """d Re(lambda) / d theta at the branch's angle of attack ``alpha`` (rad), by central differences."""
-    from .reynolds_bifurcation import branch_state
-
-    vals = []
-    for a in (alpha - da, alpha + da):
-        s = branch_state(family, a, re_star)
-        if s is None:
-            raise ParameterError(f"the branch is not followed at alpha {np.rad2deg(a):.6g} deg (speed not unique "
-                                 "or out of the family's range): no crossing speed")
-        vals.append((float(np.trace(jacobian(*s, family, re_star))), s[2]))
-    (t0, th0), (t1, th1) = vals
-    return 0.5 * (t1 - t0) / (th1 - th0)
 
 
 def criticality(a: float) -> str:

@@ -21,12 +21,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ..errors import GlideError, ParameterError
+from ..integrate import TOLERANCES, solve_one
 from .reynolds import jacobian, reynolds_equilibria
 
-RTOL, ATOL = 1e-11, 1e-12
+RTOL, ATOL = TOLERANCES["orbits"]  # as the fixed-curve orbits' (glidecore.analysis.orbits)
 
 
 @dataclass(frozen=True)
@@ -93,17 +93,18 @@ def _field(family, re_star, pitch):
 
 
 def flow(family, re_star: float, pitch: float, x0, T: float, dense: bool = False):
-    """solve_ivp's solution of the state (gamma, v) and its state-transition matrix from ``x0`` over [0, T]
-    (DOP853, rtol 1e-11); a ParameterError if it leaves the family's data or fails."""
+    """solve_ivp's solution (through :func:`glidecore.integrate.solve_one`) of the state (gamma, v) and its
+    state-transition matrix from ``x0`` over [0, T] (DOP853 at the orbits' tolerances, rtol 1e-11, atol 1e-13);
+    a ParameterError if it leaves the family's data or fails."""
     y0 = np.concatenate([np.asarray(x0, float), np.eye(2).ravel()])
     try:
-        sol = solve_ivp(_field(family, re_star, pitch), (0.0, T), y0, method="DOP853", rtol=RTOL, atol=ATOL,
+        one = solve_one(_field(family, re_star, pitch), (0.0, T), y0, method="DOP853", rtol=RTOL, atol=ATOL,
                         dense_output=dense)
+    except ParameterError as exc:  # the integrator failed
+        raise ParameterError(f"the orbit's integration failed: {exc}") from None
     except GlideError as exc:  # CL, CD asked outside the family's Reynolds or angle range
         raise ParameterError(f"the trial orbit leaves the family's data: {exc}") from None
-    if sol.status != 0:
-        raise ParameterError(f"the orbit's integration failed: {sol.message}")
-    return sol
+    return one.sol
 
 
 def focus_at(family, re_star: float, pitch: float, hopf):

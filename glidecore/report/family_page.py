@@ -9,7 +9,8 @@ taken at Re = Re* v (:mod:`glidecore.analysis.reynolds`). Its page shows
   pitches, labelled with that Re and the pitch, with the members' curves faintly behind them;
 * every equilibrium at those pitches, with its ``reynolds`` (= Re* v), speed in m/s and the eigenvalues of
   the generalised Jacobian (the speed partials through Re);
-* the pitch bifurcation diagram of the Re-dependent model, folds and Hopf points
+* the pitch bifurcation diagram of the Re-dependent model, folds and Hopf points (with their first Lyapunov
+  coefficients and types)
   (:func:`glidecore.analysis.reynolds_bifurcation.reynolds_bifurcation`).
 
 The sections of a species' page that glide does not compute for a family yet (velocity polar diagrams and
