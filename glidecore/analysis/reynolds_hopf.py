@@ -20,8 +20,9 @@ the coefficient is the Guckenheimer-Holmes a of SI eq 6.39 (:class:`glidecore.an
 subcritical (a small unstable orbit where it is stable).
 
 The crossing speed d = d Re(lambda) / d theta = (d trace J / d alpha) / (2 d theta / d alpha) is taken by
-central differences along the branch (:func:`glidecore.analysis.reynolds_bifurcation.crossing_speed`). Near the Hopf point the orbit has radius rho = sqrt(-d / a (theta -
-theta_H)) in P's coordinates (SI eq 6.42), where that is real.
+central differences along the branch (:func:`glidecore.analysis.reynolds_bifurcation.crossing_speed`). Near
+the Hopf point the orbit has radius rho = sqrt(-d / a (theta - theta_H)) in P's coordinates (SI eq 6.42),
+where that is real.
 """
 
 from __future__ import annotations

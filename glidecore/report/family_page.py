@@ -139,8 +139,8 @@ def family_page(fam: dict, scales, rho: float, size_label: str, page_id: str) ->
                    "reynolds": [min(stable_re), max(stable_re)] if stable_re else None},
         "bifurcation": {"figure": embed(sizes_figure([diagram], [size_label]), f"{page_id}-bifurcation"),  # the
                         # section's heading is its title
-                        "folds": [f.as_dict() for f in diagram.folds], "hopf": [dict(h.as_dict(), type_text=type_text(h))
-                                                                          for h in diagram.hopf],
+                        "folds": [f.as_dict() for f in diagram.folds],
+                        "hopf": [dict(h.as_dict(), type_text=type_text(h)) for h in diagram.hopf],
                         "summary": diagram.summary(), "not_unique_deg": diagram.not_unique_deg,
                         "segments": _segments(diagram)},
         "absent": [{"section": s, "text": t} for s, t in ABSENT],
