@@ -55,6 +55,7 @@ def build_parser() -> Parser:
     dynamics.add_parsers(sub)
     reynolds.add_parsers(sub)  # a Reynolds family where a species goes (after dynamics: it extends its parsers)
     figures.add_parsers(sub)
+    reynolds.add_vpd_parsers(sub)  # a Reynolds family's VPD (after figures: it extends `glide vpd`)
     fmu.add_parsers(sub)
     reynolds.add_fmu_parsers(sub)  # a Reynolds family's FMU (after fmu: it extends `glide fmu build`)
     ssp.add_parsers(sub)

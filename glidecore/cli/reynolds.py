@@ -367,6 +367,83 @@ def add_fmu_parsers(sub) -> None:
                       "(alpha, ln Re) and the size; CL and CD at Re = rho |v| c / mu; one more output, reynolds.")
 
 
+def vpd_of_family(args, original):
+    """``glide vpd FAMILY --pitch DEG --mass .. --area .. --chord ..``: the family's velocity polar diagram
+    (:func:`glidecore.analysis.reynolds_vpd.family_vpd`); one pair of curves runs the species' command."""
+    import math
+
+    from ..analysis.reynolds_vpd import family_vpd
+    from .common import whole
+    from .figures import vpd_box
+
+    fam = _family_given(args)
+    if fam is None:
+        if getattr(args, "mu", None) is not None:
+            raise ParameterError(f"{args.species} is one pair of curves, not a Reynolds family: --mu sets a family's "
+                                 "Reynolds number only")
+        _refuse_size_flags(args)
+        return original(args)
+    if args.inset:
+        raise ParameterError(f"{args.species} is a Reynolds family: --inset draws the 2nd/3rd-order approximations "
+                             "of the unstable manifold (SI 6.4), which are not computed for a family; leave it out")
+    whole(args.n_edge, "--n-edge")
+    whole(args.grid, "--grid")
+    box = vpd_box(args.box)
+    size = glider_size_of(args, fam)
+    from ..analysis.reynolds import family_of
+
+    family = family_of(fam["source"], name=fam["name"])
+    d = family_vpd(family, size, pitch_rad(args.pitch), box=box, n_edge=args.n_edge, grid=args.grid)
+    written = None
+    if args.out:
+        from ..report.vpd_figure import save_figure, vpd_figure
+
+        written = save_figure(vpd_figure(d, nullclines=tuple(args.nullclines), title=d.title()), args.out)
+    if args.json:
+        out = d.as_dict()
+        out["figure"] = str(written) if written else None
+        print(dump(out))
+        return 0
+    print(f"{family.name}: velocity polar diagram of the Reynolds family (Re {', '.join(f'{r:g}' for r in family.reynolds)})"
+          f" at mass {size.mass:g} kg, area {size.area:g} m^2, chord {size.chord:g} m: Re* {d.re_star:.6g}, pitch "
+          f"{args.pitch:g} deg; box vx in [{d.box[0]:g}, {d.box[1]:g}], vz in [{d.box[2]:g}, {d.box[3]:g}] (rescaled)")
+    ends = {}
+    for s in d.paths.status:
+        ends[s] = ends.get(s, 0) + 1
+    print(f"  {len(d.paths)} trajectories (DOP853, rtol {d.paths.rtol:g}, CL and CD at Re = Re* v): "
+          + (", ".join(f"{n} {what}" for what, n in sorted(ends.items())) or "none"))
+    for e in d.equilibria:
+        print(f"  {e.type:<15} glide angle {math.degrees(e.gamma):8.3f} deg, vx {e.vx:.5f}, vz {e.vz:.5f}, "
+              f"Re {e.reynolds:.4g}" + ("" if d.contains(e.vx, e.vz) else "  (outside the box)"))
+    for sm in d.saddles:
+        print(f"  saddle at {math.degrees(sm.saddle.gamma):.3f} deg: unstable branches "
+              + "; ".join(b.end for b in sm.unstable) + "; stable branches " + "; ".join(b.end for b in sm.stable))
+    print(f"  nullclines: {len(d.nullclines['vx'])} vx, {len(d.nullclines['vz'])} vz line(s); "
+          f"{len(d.low_acceleration)} region(s) with |a| < {d.threshold:g} g")
+    for n in d.notes:
+        print(f"  note: {n}")
+    if written:
+        print(f"wrote {written}")
+    return 0
+
+
+def add_vpd_parsers(sub) -> None:
+    """Size options on ``glide vpd`` (a family's diagram); called after :mod:`glidecore.cli.figures` made it."""
+    p = sub.choices["vpd"]
+    size_arguments(p)
+    p.add_argument("--mu", type=float, default=None, metavar="PA_S",
+                   help="the air's dynamic viscosity in Pa s (a Reynolds family only; default 1.81e-5)")
+    original = p.get_default("func")
+    p.set_defaults(func=lambda args, _o=original: vpd_of_family(args, _o))
+    p.description += ("\n\nA Reynolds family (a folder of polars, a solver CSV with several Re, or a species .toml "
+                      "whose [data] polar names one) goes where SPECIES goes, with --mass KG --area M2 --chord M "
+                      "(--rho, --mu; or the file's [physical]): trajectories, equilibria (each with its 'reynolds'), "
+                      "saddle manifolds and nullclines of the model with CL and CD at Re = Re* v; launches and "
+                      "trajectories stop outside the family's Reynolds range. Not computed for a family (listed in "
+                      "'notes'): the manifold's approximations (--inset), slow directions, periodic orbits, trial. "
+                      "JSON adds re_star, size, family_reynolds_range, speed_range and notes.")
+
+
 #: the most sizes one `glide sizes` compares
 MAX_SIZES = 12
 
