@@ -54,6 +54,7 @@ def _cartesian(family, re_star, pitch):
     return f
 
 
+@pytest.mark.slow
 def test_identical_members_give_the_single_polars_diagram():
     """Members all the same polar (Re 1e2..1e8: every launch's Re inside): the same box, launches, trajectory
     ends (to 1e-8) and stops, and the same equilibria (to 1e-12) as velocity_polar_diagram of that polar."""
@@ -172,6 +173,33 @@ def test_nullclines_are_zeros_of_the_reynolds_dependent_field(sd7003, diagram):
             assert np.max(np.abs(vals)) < 1e-9
             n += len(line)
     assert n > 10
+
+
+def _winding(rings, x, y):
+    """The winding number of each point (x, y) about the closed rings, summed (written out here)."""
+    w = np.zeros(x.shape)
+    for r in rings:
+        a = np.arctan2(r[:, 1][:, None] - y[None, :], r[:, 0][:, None] - x[None, :])
+        d = np.diff(np.vstack([a, a[:1]]), axis=0)
+        w += np.sum((d + np.pi) % (2 * np.pi) - np.pi, axis=0) / (2 * np.pi)
+    return np.rint(w)
+
+
+def test_the_regions_without_data_are_the_speeds_and_angles_outside_the_family(sd7003):
+    """A box reaching beyond the family's speeds: the hatched polygons (their summed winding number, the nonzero
+    rule draw_vpd's patch is filled by) cover exactly the points whose angle of attack or Re* |v| lies outside
+    the family's data, away from the edges by 0.01 (the circles are 181-gons)."""
+    d = family_vpd(sd7003, SIZE, PITCH, box=(0.0, 3.5, -3.5, 0.25), n_edge=2, grid=21)
+    x, y = (a.ravel() for a in np.meshgrid(np.linspace(0.01, 3.49, 50), np.linspace(-3.49, 0.24, 50)))
+    v = np.hypot(x, y)
+    alpha = np.arctan2(-y, x) + PITCH
+    lo, hi = sd7003.reynolds[0] / SIZE.re_star, sd7003.reynolds[-1] / SIZE.re_star
+    outside = (v < lo) | (v > hi) | (alpha < sd7003.alpha_min) | (alpha > sd7003.alpha_max)
+    clear = (np.minimum(np.abs(v - lo), np.abs(v - hi)) > 0.01) & (
+        np.minimum(np.abs(alpha - sd7003.alpha_min), np.abs(alpha - sd7003.alpha_max)) * v > 0.01)
+    w = _winding([r for poly in d.out_of_data for r in poly], x, y)
+    assert np.count_nonzero(outside & clear) > 500 and np.count_nonzero(~outside & clear) > 100
+    np.testing.assert_array_equal((w != 0)[clear], outside[clear])
 
 
 def test_what_is_not_computed_is_said(diagram):

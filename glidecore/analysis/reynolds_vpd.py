@@ -307,19 +307,21 @@ def _circle(r, box, n=181):
 
 
 def _outside_speeds(speed_range, box):
-    """The parts of the box whose speed lies outside ``speed_range`` (rescaled): polygons (lists of rings)."""
+    """The parts of the box whose speed lies outside ``speed_range`` (rescaled): polygons (lists of rings; outer
+    rings clockwise like :func:`~glidecore.analysis.phaseplane.out_of_data`'s wedge, holes counter-clockwise, so
+    that a drawing by the nonzero winding rule fills their overlaps with the wedge)."""
     lo, hi = speed_range
     polys = []
     inner = _circle(lo, box)
     if inner.shape[0] >= 3:
-        polys.append([inner])
+        polys.append([inner[::-1]])  # clockwise, as the angle-of-attack wedge (out_of_data): overlaps add up
     x0, x1, z0, z1 = box
-    corners = np.array([[x0, z0], [x1, z0], [x1, z1], [x0, z1]])
+    corners = np.array([[x0, z0], [x0, z1], [x1, z1], [x1, z0]])  # clockwise
     if np.max(np.hypot(corners[:, 0], corners[:, 1])) > hi:
         ring = _circle(hi, box)
         rings = [corners]
         if ring.shape[0] >= 3:
-            rings.append(ring[::-1])  # a hole: the other orientation
+            rings.append(ring)  # a hole: counter-clockwise
         polys.append(rings)
     return polys
 
