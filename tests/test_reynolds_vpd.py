@@ -81,22 +81,16 @@ def test_identical_members_give_the_single_polars_diagram():
 
 def test_every_trajectory_end_against_solve_ivp(sd7003, diagram):
     """From each launch, solve_ivp (DOP853, rtol 1e-12) of the Cartesian equations over the path's own time
-    reaches the path's end to 1e-8; a path that stopped on an edge of the data ends on it."""
+    reaches the path's end to 1e-8."""
     d = diagram
     f = _cartesian(sd7003, SIZE.re_star, PITCH)
     assert len(d.paths) >= 2
-    lo, hi = d.speed_range
     for k in range(len(d.paths)):
         t_end = d.paths.t[k][-1]
         sol = solve_ivp(f, (0.0, t_end), [d.paths.vx[k][0], d.paths.vz[k][0]], method="DOP853", rtol=1e-12,
                         atol=1e-14)
         assert sol.status == 0
         assert abs(sol.y[0, -1] - d.paths.vx[k][-1]) < 1e-8 and abs(sol.y[1, -1] - d.paths.vz[k][-1]) < 1e-8
-        v_end = np.hypot(d.paths.vx[k][-1], d.paths.vz[k][-1])
-        if d.paths.status[k] == "alpha_range":
-            alpha = np.arctan2(-d.paths.vz[k][-1], d.paths.vx[k][-1]) + PITCH
-            on_edge = [abs(v_end - lo), abs(v_end - hi), abs(alpha - sd7003.alpha_min), abs(alpha - sd7003.alpha_max)]
-            assert min(on_edge) < 1e-9
     # the launches left out are exactly those outside the data (speed or angle of attack)
     assert any("launches lie outside the data" in n for n in d.notes)
 
@@ -133,7 +127,7 @@ def test_saddle_manifolds_follow_the_field_and_start_along_its_eigenvectors(sd70
     u, s = vec[:, np.argmax(lam.real)], vec[:, np.argmin(lam.real)]
     for d_got, d_want in ((sm.unstable_direction, u), (sm.stable_direction, s)):
         assert abs(abs(np.dot(d_got, d_want)) - 1.0) < 1e-8  # the same line (finite differences: ~1e-10)
-    checked = 0
+    checked, edges = 0, []
     for b, direction in [(b, u) for b in sm.unstable] + [(b, s) for b in sm.stable]:
         P = np.column_stack([b.vx, b.vz])
         dist = np.hypot(P[:, 0] - e.vx, P[:, 1] - e.vz)
@@ -157,11 +151,16 @@ def test_saddle_manifolds_follow_the_field_and_start_along_its_eigenvectors(sd70
         assert np.all(cross[ok] < 1e3 * ds[ok] ** 2), cross[ok].max()
         assert np.all(np.sum(tn * fn, axis=1) > 0.99)  # and in the branch's direction of time
         checked += np.count_nonzero(ok)
+        if b.end == "alpha_range":  # stopped on an edge of the data: the angle of attack's or the speed's
+            alpha = np.arctan2(-P[-1, 1], P[-1, 0]) + PITCH
+            v, (lo, hi) = np.hypot(*P[-1]), diagram.speed_range
+            edges.append(min(abs(v - lo), abs(v - hi), abs(alpha - sd7003.alpha_min), abs(alpha - sd7003.alpha_max)))
         # consecutive points lie on one solution of the rhs (backward for a stable branch)
         for i in range(0, len(P) - 1, max(1, (len(P) - 1) // 12)):
             sol = solve_ivp(f, (b.t[i], b.t[i + 1]), P[i], method="DOP853", rtol=1e-12, atol=1e-14)
             assert np.max(np.abs(sol.y[:, -1] - P[i + 1])) < 1e-9
     assert checked > 40
+    assert len(edges) >= 1 and max(edges) < 1e-9
 
 
 def test_nullclines_are_zeros_of_the_reynolds_dependent_field(sd7003, diagram):
@@ -207,6 +206,19 @@ def test_what_is_not_computed_is_said(diagram):
     text = " ".join(diagram.notes)
     for word in ("approximations", "slow directions", "periodic orbits"):
         assert word in text
+
+
+def test_a_size_whose_speeds_miss_the_box_says_so(sd7003):
+    """A light animal (Re* 2.2e4): its data need speeds 2.7 to 9.1, the paper's box has none, and no equilibrium
+    flies inside the Re range: an empty diagram whose notes say both (and which speeds to look at)."""
+    size = GliderSize(0.01, 0.0148, 0.1)
+    d = family_vpd(sd7003, size, PITCH, n_edge=3, grid=21)
+    lo = sd7003.reynolds[0] / size.re_star
+    assert lo > np.hypot(1.25, 1.25) and d.box == (0.0, 1.25, -1.25, 0.0)
+    assert len(d.paths) == 0 and d.equilibria == [] and d.saddles == []
+    text = " ".join(d.notes)
+    assert "no equilibrium at pitch 2 deg" in text and f"reaching speeds {lo:.4g}" in text
+    assert json.loads(json.dumps(d.as_dict()))["trajectories"] == []
 
 
 def test_bad_size_is_refused(sd7003):

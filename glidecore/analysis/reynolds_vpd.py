@@ -387,6 +387,14 @@ def family_vpd(family, size: GliderSize, pitch: float, box=None, n_edge: int = 2
         notes.append(f"{np.count_nonzero(~ok)} of {ok.size} launches lie outside the data (angle of attack or "
                      "Reynolds number): left out")
     lo, hi = d.speed_range
+    if not eqs:
+        notes.append(f"no equilibrium at pitch {math.degrees(pitch):g} deg flies inside the family's Reynolds range "
+                     "(or its speed is not unique there: a warning then names the angles)")
+    x0, x1, z0, z1 = box
+    far = max(math.hypot(x, z) for x in (x0, x1) for z in (z0, z1))
+    near = math.hypot(min(max(0.0, x0), x1), min(max(0.0, z0), z1))
+    if far < lo or near > hi:
+        notes.append(f"the box holds no speed with data: give a box reaching speeds {lo:.4g} to {hi:.4g} (rescaled)")
     notes.append(f"the family's data reach speeds {lo:.4g} to {hi:.4g} (rescaled; Re {reynolds_range[0]:.4g} to "
                  f"{reynolds_range[1]:.4g} at Re* {re_star:.4g}); trajectories stop where the Reynolds number "
                  "leaves that range ('alpha_range', the data range)")
