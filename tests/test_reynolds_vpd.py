@@ -141,7 +141,8 @@ def test_saddle_manifolds_follow_the_field_and_start_along_its_eigenvectors(sd70
         # the rhs tangent to the curve at the interior points (quadratic through three points, by arclength)
         h1 = np.hypot(*(P[1:-1] - P[:-2]).T)
         h2 = np.hypot(*(P[2:] - P[1:-1]).T)
-        tan = (h1[:, None] ** 2 * (P[2:] - P[1:-1]) + h2[:, None] ** 2 * (P[1:-1] - P[:-2])) / (h1 * h2 * (h1 + h2))[:, None]
+        tan = ((h1[:, None] ** 2 * (P[2:] - P[1:-1]) + h2[:, None] ** 2 * (P[1:-1] - P[:-2]))
+               / (h1 * h2 * (h1 + h2))[:, None])
         F = np.array([f(0.0, p) for p in P[1:-1]]) * np.sign(b.t[-1])  # the direction of time of the branch
         tn = tan / np.hypot(tan[:, 0], tan[:, 1])[:, None]
         fn = F / np.hypot(F[:, 0], F[:, 1])[:, None]

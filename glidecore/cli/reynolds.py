@@ -1,4 +1,4 @@
-"""``glide`` with a Reynolds family (issue 33): ``equilibria`` and ``bifurcation`` of a family, and ``sizes``.
+"""``glide`` with a Reynolds family (issue 33): ``equilibria``, ``bifurcation``, ``vpd`` of a family; ``sizes``.
 
 A family (a folder of solver polars, a solver CSV with several Re, or a species ``.toml`` whose
 ``[data] polar`` names one without a ``reynolds``) goes where a species id goes; the animal's size is
@@ -404,7 +404,8 @@ def vpd_of_family(args, original):
         out["figure"] = str(written) if written else None
         print(dump(out))
         return 0
-    print(f"{family.name}: velocity polar diagram of the Reynolds family (Re {', '.join(f'{r:g}' for r in family.reynolds)})"
+    members = ", ".join(f"{r:g}" for r in family.reynolds)
+    print(f"{family.name}: velocity polar diagram of the Reynolds family (Re {members})"
           f" at mass {size.mass:g} kg, area {size.area:g} m^2, chord {size.chord:g} m: Re* {d.re_star:.6g}, pitch "
           f"{args.pitch:g} deg; box vx in [{d.box[0]:g}, {d.box[1]:g}], vz in [{d.box[2]:g}, {d.box[3]:g}] (rescaled)")
     ends = {}
