@@ -249,6 +249,22 @@ def test_cli_writes_the_figure_and_json(cli, tmp_path, sd7003, diagram):
     assert r.returncode == 0 and "Re* 69799.7" in r.stdout and "note:" in r.stdout
 
 
+@pytest.mark.slow
+def test_cli_takes_the_size_from_a_family_tomls_physical_table(cli, tmp_path, diagram):
+    import shutil
+
+    shutil.copytree(HERE / "family", tmp_path / "sd7003_polars")
+    toml = tmp_path / "animal.toml"
+    toml.write_text('name = "SD7003 animal"\n[data]\npolar = "sd7003_polars"\n[physical]\nchord_cm = 10.0\n'
+                    'mass_g = 100.0\narea_cm2 = 148.0\n')
+    r = cli("vpd", toml, "--pitch", 2, "--n-edge", 3, "--grid", 41, "--json")
+    assert r.returncode == 0, r.stderr
+    got = json.loads(r.stdout)
+    assert got["species"] == "SD7003 animal" and got["re_star"] == pytest.approx(SIZE.re_star, rel=1e-12)
+    assert [e["reynolds"] for e in got["equilibria"]] == pytest.approx([e.reynolds for e in diagram.equilibria],
+                                                                         rel=1e-12)
+
+
 def test_cli_refuses_inset_for_a_family_and_sizes_for_a_species(cli):
     r = cli("vpd", HERE / "family", "--pitch", 2, "--mass", 0.1, "--area", 0.0148, "--chord", 0.1, "--inset")
     assert r.returncode != 0 and "--inset" in r.stderr and "not computed for a family" in r.stderr
