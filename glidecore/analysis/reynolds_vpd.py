@@ -4,7 +4,7 @@ The diagram of :func:`glidecore.analysis.vpd.velocity_polar_diagram`, for curves
 taken at the speed's Reynolds number Re = Re* |v-hat| (rescaled units, eq 2.5-2.6 with Re* = rho c V* / mu):
 
 * trajectories from the same launch velocities (:func:`glidecore.analysis.vpd.launch_velocities`), integrated
-  by the same DOP853 (:func:`glidecore.integrate.dop853.solve_many`, rtol 1e-12, atol 1e-12) on the
+  by the same DOP853 (:func:`glidecore.integrate.dop853.solve_many`, rtol 1e-12, atol 1e-14) on the
   Re-dependent right-hand side (:class:`glidecore.runtime.reynolds.ReynoldsGlideSystem`), to t = 30 or until
   they leave the box, the angle-of-attack range or the family's Reynolds range [Re_1, Re_n] (each end located
   on its edge); launches outside either range are left out;
@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ParameterError
-from ..integrate import Stop, dop853
+from ..integrate import TOLERANCES, Stop, dop853
 from ..integrate.stops import ON_EDGE, box_margin, stop_array
 from ..runtime.reynolds import LOG_RE_TOL
 from ..runtime.system import check_pitch
@@ -43,8 +43,8 @@ from .reynolds import jacobian, reynolds_equilibria
 from .reynolds_glide import GliderSize, family_system
 from .vpd import BOX, LOW_ACCELERATION, box_containing, box_reason, launch_velocities
 
-#: the integrator's tolerances (those of glidecore.trajectories.integrate_paths)
-RTOL = ATOL = 1e-12
+#: the integrator's tolerances (those of glidecore.trajectories.integrate_paths: rtol 1e-12, atol 1e-14)
+RTOL, ATOL = TOLERANCES["paths"]
 #: distance (rescaled velocity) from the saddle where a manifold branch starts
 MANIFOLD_STEP = 1e-6
 #: integration time of a manifold branch (rescaled)
