@@ -194,7 +194,7 @@ def simulate(
         An initial angle of attack (glide angle of ``v0`` + pitch) outside the data range.
     """
     coeffs, system, scales = _glide_system(species, pitch, physical, scales, data_dir)
-    v0, x0, t_max, z0 = _checked_job(v0, x0, t_max, physical, scales, rtol, atol, max_steps, height, dt, force)
+    v0, x0, t_max, z0 = checked_job(v0, x0, t_max, physical, scales, rtol, atol, max_steps, height, dt, force)
     theta = system.pitch_at
     _check_launch(system, coeffs, v0, theta)
     events = _stop_events(system, theta, height, box, v0)
@@ -228,8 +228,9 @@ def _glide_system(species, pitch, physical: bool, scales, data_dir):
     return coeffs, GlideSystem(coeffs, "physical" if physical else "rescaled", scales, pitch=pitch), scales
 
 
-def _checked_job(v0, x0, t_max, physical: bool, scales, rtol, atol, max_steps, height, dt, force: bool):
-    """:func:`simulate`'s numbers checked and the job's size counted before it starts: (v0, x0, t_max, z0)."""
+def checked_job(v0, x0, t_max, physical: bool, scales, rtol, atol, max_steps, height, dt, force: bool):
+    """:func:`simulate`'s numbers checked and the job's size counted before it starts: (v0, x0, t_max, z0).
+    Also :func:`glidecore.analysis.reynolds_glide.simulate_family`'s (``scales`` its size's)."""
     v0 = launch_velocity(v0)
     x0 = float(finite("x0", x0))
     if t_max is None:

@@ -24,13 +24,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..checks import finite, launch_velocity, positive
+from ..checks import finite, positive
 from ..errors import OutOfRangeError, ParameterError
 from ..integrate import STOP_REASONS, Stop, StopEvent, data_range_event, ground_event, solve_one
 from ..runtime.reynolds import LOG_RE_TOL, ReynoldsGlideSystem
 from ..runtime.system import check_pitch, glide_angle
 from ..scaling import G, RHO_AIR, Scales
-from ..simulation import ATOL, MAX_STEPS, RTOL, T_MAX_RESCALED, GlideResult
+from ..simulation import ATOL, MAX_STEPS, RTOL, GlideResult, checked_job
 from .reynolds import MU_AIR, reynolds_scale
 
 
@@ -135,29 +135,6 @@ def _step_limit(max_steps: int) -> StopEvent:
     return StopEvent(Stop.STEP_LIMIT, step_limit)
 
 
-def _checked_job(v0, x0, t_max, physical: bool, size, rtol, atol, max_steps, height, dt, force: bool):
-    """:func:`simulate_family`'s numbers checked and the job's size counted, as :func:`glidecore.simulate` does:
-    (v0, x0, t_max, z0)."""
-    v0 = launch_velocity(v0)
-    x0 = float(finite("x0", x0))
-    t_max = positive("t_max", T_MAX_RESCALED * (size.scales.time if physical else 1.0) if t_max is None else t_max)
-    positive("rtol", rtol)
-    positive("atol", atol)
-    if not (isinstance(max_steps, (int, np.integer)) and max_steps >= 1):
-        raise ParameterError(f"max_steps must be a whole number >= 1, got {max_steps!r}")
-    from ..io.limits import MAX_POINTS, check_size
-    from ..simulation import BYTES_PER_STEP, SECONDS_PER_STEP
-
-    check_size(f"integrator steps (max_steps {max_steps})", max_steps, MAX_POINTS, bytes_each=BYTES_PER_STEP,
-               seconds_each=SECONDS_PER_STEP, force=force)
-    z0 = 0.0 if height is None else positive("height", height)
-    if dt is not None:
-        positive("dt", dt)
-        check_size(f"output times (t_max {t_max:g} / dt {dt:g})", t_max / dt, MAX_POINTS, bytes_each=7 * 8.0,
-                   force=force)
-    return v0, x0, t_max, z0
-
-
 def _pieces(system, pitch, y0, t_max: float, dt, breaks, events, rtol: float, atol: float):
     """The glide integrated piece by piece between the pitch's jumps ``breaks``: (t, y, the last piece's
     OneSolution); the samples before each piece's end, then the end once."""
@@ -233,7 +210,8 @@ def simulate_family(family, size: GliderSize, v0, pitch=0.0, *, t_max: float | N
     if not callable(pitch):
         pitch = check_pitch(pitch)
     system = family_system(family, size, physical, pitch)
-    v0, x0, t_max, z0 = _checked_job(v0, x0, t_max, physical, size, rtol, atol, max_steps, height, dt, force)
+    v0, x0, t_max, z0 = checked_job(v0, x0, t_max, physical, size.scales, rtol, atol, max_steps, height, dt,
+                                    force)
     theta = system.pitch_at
     coeffs = system.coefficients
     vx0, vz0 = float(v0[0]), float(v0[1])
