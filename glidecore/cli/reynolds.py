@@ -353,19 +353,25 @@ def fmu_build_of_family(args, original):
     return 0
 
 
-def add_fmu_parsers(sub) -> None:
-    """Size options on ``glide fmu build`` (a family's FMU); called after :mod:`glidecore.cli.fmu` made it."""
-    fsub = next(a for a in sub.choices["fmu"]._actions if a.dest == "fmu_command")
-    p = fsub.choices["build"]
+def _family_route(p, handler, description: str) -> None:
+    """``p`` (a subcommand's parser) takes a Reynolds family too: the size options and --mu, ``handler(args,
+    original)`` in front of its function, and ``description`` appended to its --help."""
     size_arguments(p)
     p.add_argument("--mu", type=float, default=None, metavar="PA_S",
                    help="the air's dynamic viscosity in Pa s (a Reynolds family only; default 1.81e-5)")
     original = p.get_default("func")
-    p.set_defaults(func=lambda args, _o=original: fmu_build_of_family(args, _o))
-    p.description += ("\n\nA Reynolds family (a folder of polars, a solver CSV with several Re, or a species .toml "
+    p.set_defaults(func=lambda args, _o=original: handler(args, _o))
+    p.description += "\n\n" + description
+
+
+def add_fmu_parsers(sub) -> None:
+    """Size options on ``glide fmu build`` (a family's FMU); called after :mod:`glidecore.cli.fmu` made it."""
+    fsub = next(a for a in sub.choices["fmu"]._actions if a.dest == "fmu_command")
+    _family_route(fsub.choices["build"], fmu_build_of_family,
+                  ("A Reynolds family (a folder of polars, a solver CSV with several Re, or a species .toml "
                       "whose [data] polar names one) with --mass KG --area M2 --chord M (--rho, --mu; or the file's "
                       "[physical]): <name>_family_fmi2.fmu, FMI 2.0 co-simulation, carrying the family's tables in "
-                      "(alpha, ln Re) and the size; CL and CD at Re = rho |v| c / mu; one more output, reynolds.")
+                      "(alpha, ln Re) and the size; CL and CD at Re = rho |v| c / mu; one more output, reynolds."))
 
 
 def vpd_of_family(args, original):
@@ -431,19 +437,14 @@ def vpd_of_family(args, original):
 
 def add_vpd_parsers(sub) -> None:
     """Size options on ``glide vpd`` (a family's diagram); called after :mod:`glidecore.cli.figures` made it."""
-    p = sub.choices["vpd"]
-    size_arguments(p)
-    p.add_argument("--mu", type=float, default=None, metavar="PA_S",
-                   help="the air's dynamic viscosity in Pa s (a Reynolds family only; default 1.81e-5)")
-    original = p.get_default("func")
-    p.set_defaults(func=lambda args, _o=original: vpd_of_family(args, _o))
-    p.description += ("\n\nA Reynolds family (a folder of polars, a solver CSV with several Re, or a species .toml "
+    _family_route(sub.choices["vpd"], vpd_of_family,
+                  ("A Reynolds family (a folder of polars, a solver CSV with several Re, or a species .toml "
                       "whose [data] polar names one) goes where SPECIES goes, with --mass KG --area M2 --chord M "
                       "(--rho, --mu; or the file's [physical]): trajectories, equilibria (each with its 'reynolds'), "
                       "saddle manifolds and nullclines of the model with CL and CD at Re = Re* v; launches and "
                       "trajectories stop outside the family's Reynolds range. Not computed for a family (listed in "
                       "'notes'): the manifold's approximations (--inset), slow directions, periodic orbits, trial. "
-                      "JSON adds re_star, size, family_reynolds_range, speed_range and notes.")
+                      "JSON adds re_star, size, family_reynolds_range, speed_range and notes."))
 
 
 #: the most sizes one `glide sizes` compares
