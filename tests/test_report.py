@@ -163,15 +163,23 @@ def test_provenance_names_files_with_their_sha256(built_reports):
 
 
 def test_second_build_renders_from_the_cache(built_reports, tmp_path, monkeypatch):
+    """A build right after another renders every page from the cache and writes the same page. (Both builds
+    are this test's: another test may recompute a species' cache entry, with its own date and timings, after
+    built_reports was made; issue 37, found by a shuffled single-process run, seed 101. built_reports is
+    still asked for: its build fills the cache, so that the first build here is a render too.)"""
     from glidecore.report import build as build_mod
+
+    species = ["constant", "squirrel_trial_54"]
+    build_mod.build_reports(tmp_path / "first", species=species, jobs=1, progress=False)  # cached, or computed
 
     def fail(*a, **k):
         raise AssertionError("recomputed a cached page")
 
     monkeypatch.setattr(build_mod, "_compute", fail)
     out = tmp_path / "again"
-    build_mod.build_reports(out, species=["constant", "squirrel_trial_54"], jobs=1, progress=False)
-    assert (out / "constant.html").read_text() == (built_reports / "constant.html").read_text()
+    build_mod.build_reports(out, species=species, jobs=1, progress=False)
+    for sid in species:
+        assert (out / f"{sid}.html").read_text() == (tmp_path / "first" / f"{sid}.html").read_text()
     assert (out / "constant" / "constant_fmi2.fmu").is_file()  # linked files come from the cache too
 
 
